@@ -1,0 +1,1 @@
+"""The ptc command line: offline closed loop, demo launcher, bag analysis."""

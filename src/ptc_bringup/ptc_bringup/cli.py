@@ -1,0 +1,45 @@
+"""``ptc``: the suite's command line.
+
+    ptc simulate   offline closed loop (law + plant + reference, no ROS), summary/figures/bag
+    ptc demo       the closed-loop pick-and-place demo, recorded and analysed
+    ptc bench      benchmarks that print numbers (real-time factor, per-step costs)
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ptc_bringup import bench, demo, simulate
+
+COMMANDS = {
+    "simulate": (simulate, "run the offline closed loop (the paper's scenario by default)"),
+    "demo": (demo, "run the closed-loop pick-and-place demo, record and analyse it"),
+    "bench": (bench, "print benchmark numbers (e.g. 'ptc bench offline')"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="ptc",
+        description="Prescribed-time trajectory tracking for Baxter's right arm: simulate, "
+                    "run the ROS 2 demo, analyse recordings.")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, (module, help_text) in COMMANDS.items():
+        sub = subparsers.add_parser(name, help=help_text, description=module.__doc__)
+        module.add_arguments(sub)
+        sub.set_defaults(handler=module.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.handler(args)
+    except KeyboardInterrupt:
+        print("ptc: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

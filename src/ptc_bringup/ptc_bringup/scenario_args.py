@@ -1,0 +1,89 @@
+"""Command-line flags for a scenario (law, disturbance, mismatch, initial condition).
+
+Shared by ``ptc simulate``, ``ptc bench`` and ``ptc demo`` so that every command takes the
+same flags with the same defaults (the paper's Sec. 6).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from ptc_baxter_sim.plant import Disturbance
+from ptc_controller.law import GainSchedule, PrescribedTimeParams
+from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
+from ptc_msgs_util.spline import PiecewiseQuintic
+from ptc_trajectory.pick_and_place import check_admissible, pick_and_place_reference
+from ptc_trajectory.waypoints import load_waypoints
+
+from ptc_bringup.offline_loop import Scenario
+
+_PAPER = PrescribedTimeParams()
+_DISTURBANCE = Disturbance()
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    """Flags for every parameter of a run; defaults reproduce the paper's scenario."""
+    law = parser.add_argument_group("law (eqs. 9-22, 46)")
+    law.add_argument("--terminal-time", "-T", type=float, default=_PAPER.terminal_time_s,
+                     metavar="S", help="prescribed time T, s (default %(default)s)")
+    law.add_argument("--k-theta", type=float, default=_PAPER.k_plus_theta,
+                     help="k + theta (default %(default)s)")
+    law.add_argument("--eta", type=float, default=_PAPER.eta,
+                     help="nonlinear damping gain eta (default %(default)s)")
+    law.add_argument("--alpha", type=float, default=_PAPER.alpha,
+                     help="alpha of z = dw/dt + alpha w (default %(default)s)")
+    law.add_argument("--zeta", type=float, default=_PAPER.zeta,
+                     help="gain clipping point, mu1 <= 1/(1 - zeta) (default %(default)s)")
+    law.add_argument("--gain-schedule", choices=[s.value for s in GainSchedule],
+                     default=_PAPER.schedule.value,
+                     help="clipped (46), unclipped (9) or fixed mu1 = 1 (a PD baseline)")
+    plant = parser.add_argument_group("plant and disturbance (eq. 1)")
+    plant.add_argument("--amplitude", type=float, default=_DISTURBANCE.amplitude_nm,
+                       metavar="NM", help="disturbance amplitude a of a sin(w t) + b")
+    plant.add_argument("--frequency", type=float, default=_DISTURBANCE.frequency_rad_s,
+                       metavar="RAD_S", help="disturbance frequency w")
+    plant.add_argument("--bias", type=float, default=_DISTURBANCE.bias_nm, metavar="NM",
+                       help="disturbance bias b (the paper's second case: 0.05)")
+    plant.add_argument("--mass-scale", type=float, default=1.0,
+                       help="plant link masses and inertias x this (model mismatch)")
+    plant.add_argument("--rotor-inertia", type=float, default=0.0, metavar="KG_M2",
+                       help="rotor inertia the plant has and the estimate lacks")
+    plant.add_argument("--coulomb", type=float, default=0.0, metavar="NM",
+                       help="Coulomb friction the plant has and the estimate lacks")
+    plant.add_argument("--urdf", default=None, help="Baxter URDF (default: example-robot-data)")
+    run = parser.add_argument_group("run")
+    run.add_argument("--waypoints", default=None, metavar="FILE",
+                     help="reference from a waypoint YAML file (default: built-in pick-and-place)")
+    run.add_argument("--offset-deg", type=float, default=20.0,
+                     help="initial error on every joint, deg (default %(default)s)")
+    run.add_argument("--delay-ticks", type=int, default=1,
+                     help="ticks between a state and its command taking effect (default 1)")
+    run.add_argument("--dt", type=float, default=1e-3, metavar="S",
+                     help="control and plant period, s (default 0.001: Baxter's 1 kHz)")
+    run.add_argument("--duration", type=float, default=None, metavar="S",
+                     help="run length, s (default: the whole reference)")
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """The validated scenario; raises ValueError with a clear message on a bad value."""
+    law = PrescribedTimeParams(
+        terminal_time_s=args.terminal_time, k_plus_theta=args.k_theta, eta=args.eta,
+        alpha=args.alpha, zeta=args.zeta, schedule=GainSchedule(args.gain_schedule))
+    return Scenario(
+        law=law,
+        disturbance=Disturbance(args.amplitude, args.frequency, args.bias),
+        mismatch=ModelMismatch(args.mass_scale, args.rotor_inertia, args.coulomb),
+        initial_offset_deg=args.offset_deg,
+        dt_s=args.dt,
+        delay_ticks=args.delay_ticks,
+        duration_s=args.duration,
+    )
+
+
+def reference_from_args(args: argparse.Namespace, model: ArmModel) -> tuple[PiecewiseQuintic,
+                                                                           list[str]]:
+    """The reference and the admissibility warnings about it (torque margin 80 %)."""
+    reference = (load_waypoints(args.waypoints, model) if args.waypoints
+                 else pick_and_place_reference())
+    warnings = check_admissible(reference, model).problems(torque_margin=0.8)
+    return reference, warnings

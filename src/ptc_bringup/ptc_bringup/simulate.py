@@ -1,0 +1,84 @@
+"""``ptc simulate``: the offline closed loop, its summary, figures and bag."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.bag_io import write_offline_bag
+from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, summarize
+
+from ptc_bringup.offline_loop import OfflineResult, run_offline
+from ptc_bringup.scenario_args import (
+    add_scenario_arguments,
+    reference_from_args,
+    scenario_from_args,
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_scenario_arguments(parser)
+    out = parser.add_argument_group("output")
+    out.add_argument("--json", metavar="FILE", help="write the summary as JSON")
+    out.add_argument("--plots", metavar="DIR", help="write the paper's figures as PNG")
+    out.add_argument("--bag", metavar="DIR",
+                     help="write the run as a rosbag2 MCAP bag in the ROS suite's layout")
+    out.add_argument("--settling-band-deg", type=float, default=DEFAULT_SETTLING_BAND_DEG,
+                     help="band of the settling time, deg (default %(default)s)")
+
+
+def result_summary(result: OfflineResult, settling_band_deg: float) -> dict:
+    """The ``--json`` document of an offline run."""
+    law = result.run.params["law"]
+    summary = summarize(result.run, law["terminal_time_s"],
+                        law["zeta"] * law["terminal_time_s"], settling_band_deg)
+    summary["real_time_factor"] = result.real_time_factor
+    summary["plant_limit_hits"] = result.plant_limit_hits
+    return summary
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.bag and Path(args.bag).exists():
+        print(f"ptc simulate: error: {args.bag} exists; bags are never overwritten",
+              file=sys.stderr)
+        return 2
+    try:
+        scenario = scenario_from_args(args)
+        model = ArmModel(args.urdf)
+        reference, warnings = reference_from_args(args, model)
+    except (ValueError, FileNotFoundError) as error:
+        print(f"ptc simulate: error: {error}", file=sys.stderr)
+        return 2
+    for warning in warnings:
+        print(f"ptc simulate: warning: reference: {warning}", file=sys.stderr)
+    result = run_offline(scenario, reference, model)
+    summary = result_summary(result, args.settling_band_deg)
+    law = scenario.law
+    print(f"offline loop: T = {law.terminal_time_s} s, k+theta = {law.k_plus_theta}, "
+          f"eta = {law.eta}, alpha = {law.alpha}, zeta = {law.zeta} ({law.schedule.value}), "
+          f"offset {scenario.initial_offset_deg} deg, D = {scenario.disturbance.amplitude_nm} "
+          f"sin({scenario.disturbance.frequency_rad_s} t) + {scenario.disturbance.bias_nm} Nm, "
+          f"delay {scenario.delay_ticks} tick(s), dt = {scenario.dt_s * 1e3:g} ms")
+    print(format_table(summary))
+    print(f"{summary['samples']} ticks in {result.wall_time_s:.2f} s: "
+          f"{result.real_time_factor:.1f}x real time")
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+        print(f"summary: {args.json}")
+    if args.plots:
+        from ptc_msgs_util.plots import write_figures  # matplotlib only when asked for
+
+        files = write_figures([result.run], args.plots, model, law.terminal_time_s,
+                              law.clip_time_s)
+        print(f"figures: {', '.join(str(f) for f in files)}")
+    if args.bag:
+        Path(args.bag).parent.mkdir(parents=True, exist_ok=True)
+        counts = write_offline_bag(args.bag, result.run, reference,
+                                   {"source": "ptc simulate", "scenario": scenario.describe(),
+                                    "task_start_stamp_ns": 0})
+        print(f"bag: {args.bag} ({sum(counts.values())} messages)")
+    return 0

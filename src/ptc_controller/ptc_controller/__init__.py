@@ -1,0 +1,1 @@
+"""Clipped prescribed-time trajectory-tracking controller node for Baxter's right arm (Pinocchio dynamics)."""

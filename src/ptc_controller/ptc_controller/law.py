@@ -1,0 +1,176 @@
+r"""The clipped prescribed-time tracking law of the paper, eqs. (9)-(22) and (46).
+
+Errors (8):  eps = q - q_r,  deps = dq - dq_r.
+Scaling (9), (13), (46):  mu1(t) = T / (T - min(t, zeta T)),  mu = mu1^2.
+Scaled state (11), (12), (14):
+    w = mu eps,   z = dw/dt + alpha w = mu [ (alpha + 2 mu1 / T) eps + deps ].
+Nonlinear damping (22):  psi(dq) = |dq|^2 + |dq| + 1.
+
+Derived law.  By (17), dz/dt = mu [ dde - (...) w + (...) z ] with dde = M^-1(tau - C dq - G -
+F - D) - ddq_r (18).  The Lyapunov derivative (27) holds, with its (M^-1 M_hat - I) ddq_r
+term, only for
+
+    tau = M_hat(q) [ ddq_r - (k + theta + eta psi^2) z ] + G_hat(q) + F_hat(dq),        (21*)
+
+i.e. in error coordinates
+
+    tau = -mu1^2 (k + theta + eta psi^2) M_hat [ (alpha + 2 mu1 / T) eps + deps ]
+          + M_hat ddq_r + G_hat + F_hat.                                                 (42*)
+
+The printed (21) has the feed-forward with the wrong sign (-M_hat ddq_r) and the printed
+(42) scales it by mu1^2; both break exact tracking (see test_law.py).  The law leaves
+C(q, dq) dq uncompensated on purpose: Assumption 1, (3), bounds it and the robustness
+absorbs it.  With gain clipping (46) mu1 stops growing at t = zeta T and the law becomes a
+PD with constant gains; the error settles to a neighbourhood of zero, not to zero.
+
+Units: s, rad, rad/s, rad/s^2, Nm.  No ROS, no clock: time is an argument.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import numbers
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from ptc_msgs_util.arm_model import ArmModel
+
+
+class GainSchedule(enum.Enum):
+    """How mu1(t) evolves."""
+
+    CLIPPED = "clipped"  #: eq. (46), the paper's practical law (default)
+    UNCLIPPED = "unclipped"  #: eq. (9); grows without bound, refused at t >= T
+    FIXED = "fixed"  #: mu1 = 1 for all t: a fixed-gain PD baseline, not the paper's law
+
+
+class PrescribedTimeExpired(RuntimeError):
+    """The unclipped law was asked for a torque at or after the terminal time T."""
+
+
+@dataclass(frozen=True)
+class PrescribedTimeParams:
+    """Parameters of the law, Sec. 3 and (46); defaults are the paper's Sec. 6.
+
+    Attributes:
+        terminal_time_s: T > 0, the prescribed settling time, s.
+        k_plus_theta: k + theta > 0, the scaled PD gain (treated as one parameter, Sec. 5).
+        eta: eta > 0, gain of the nonlinear damping term psi^2.
+        alpha: alpha > 0, ratio of proportional to derivative action in z = dw/dt + alpha w.
+        zeta: 0 < zeta < 1, the clipping point: mu1 <= 1 / (1 - zeta) (46).
+        schedule: clipped (46), unclipped (9), or fixed (mu1 = 1, a baseline).
+    """
+
+    terminal_time_s: float = 6.0
+    k_plus_theta: float = 5.0
+    eta: float = 0.005
+    alpha: float = 2.0
+    zeta: float = 0.4
+    schedule: GainSchedule = GainSchedule.CLIPPED
+
+    def __post_init__(self) -> None:
+        for name in ("terminal_time_s", "k_plus_theta", "eta", "alpha", "zeta"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+                raise ValueError(f"{name} must be a finite number, got {value!r}")
+        for name in ("terminal_time_s", "k_plus_theta", "eta", "alpha"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if not 0.0 < self.zeta < 1.0:
+            raise ValueError(f"zeta must be in (0, 1), got {self.zeta}")
+        if not isinstance(self.schedule, GainSchedule):
+            raise ValueError(f"schedule must be a GainSchedule, got {self.schedule!r}")
+
+    @property
+    def mu1_max(self) -> float:
+        """Upper bound of the clipped gain, 1 / (1 - zeta) (45)."""
+        return 1.0 / (1.0 - self.zeta)
+
+    @property
+    def clip_time_s(self) -> float:
+        """zeta T: the time at which the clipped gain stops growing."""
+        return self.zeta * self.terminal_time_s
+
+
+def scaling_gain_mu1(t_s: float, params: PrescribedTimeParams) -> float:
+    """mu1(t): eq. (9), clipped by (46), or 1 for the fixed-gain baseline.
+
+    Raises:
+        ValueError: t < 0 (the task has not started) or not finite.
+        PrescribedTimeExpired: unclipped schedule at t >= T.
+    """
+    if not t_s >= 0.0 or not math.isfinite(t_s):
+        raise ValueError(f"task time must be finite and >= 0, got {t_s}")
+    period = params.terminal_time_s
+    if params.schedule is GainSchedule.CLIPPED:
+        return period / (period - min(t_s, params.zeta * period))
+    if params.schedule is GainSchedule.FIXED:
+        return 1.0
+    if t_s >= period:
+        raise PrescribedTimeExpired(
+            f"the unclipped law is undefined at t = {t_s} s >= T = {period} s; use gain clipping"
+        )
+    return period / (period - t_s)
+
+
+class LawOutput(NamedTuple):
+    """Torque and diagnostics of one evaluation.
+
+    Attributes:
+        torque: tau of (21*), Nm, before any saturation.
+        mu1: the scaling gain used.
+        w: scaled position error mu eps (11), rad.
+        z: scaled error dw/dt + alpha w (12), rad/s.
+        psi: nonlinear damping weight (22).
+    """
+
+    torque: np.ndarray
+    mu1: float
+    w: np.ndarray
+    z: np.ndarray
+    psi: float
+
+
+class PrescribedTimeLaw:
+    """tau(t, q, dq, q_r, dq_r, ddq_r) of (21*), with M_hat, G_hat, F_hat from ``estimate``.
+
+    Args:
+        params: validated law parameters.
+        estimate: the controller's model of the arm (may differ from the plant).
+    """
+
+    def __init__(self, params: PrescribedTimeParams, estimate: ArmModel) -> None:
+        self.params = params
+        self.estimate = estimate
+        self._model = estimate.pin_model
+        self._data = estimate.new_data()
+        self._zero_velocity = np.zeros(estimate.nv)
+
+    def compute(
+        self,
+        t_s: float,
+        q: np.ndarray,
+        dq: np.ndarray,
+        q_r: np.ndarray,
+        dq_r: np.ndarray,
+        ddq_r: np.ndarray,
+    ) -> LawOutput:
+        """One evaluation of (21*) at task time ``t_s`` (seconds since the task started)."""
+        params = self.params
+        mu1 = scaling_gain_mu1(t_s, params)
+        mu = mu1 * mu1  # (13)
+        error = q - q_r  # (8)
+        w = mu * error  # (11)
+        z = mu * ((params.alpha + 2.0 * mu1 / params.terminal_time_s) * error + (dq - dq_r))  # (14)
+        speed = math.sqrt(float(dq @ dq))
+        psi = speed * speed + speed + 1.0  # (22)
+        gain = params.k_plus_theta + params.eta * psi * psi
+        commanded_acceleration = ddq_r - gain * z
+        # RNEA with zero velocity: M_hat(q) a + G_hat(q) in one pass; F_hat added after.
+        torque = pin.rnea(self._model, self._data, q, self._zero_velocity, commanded_acceleration)
+        torque = torque + self.estimate.friction(dq)
+        return LawOutput(torque, mu1, w, z, psi)

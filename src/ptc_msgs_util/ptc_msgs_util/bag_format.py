@@ -1,0 +1,67 @@
+"""The recording layout shared by the ROS recorder and the offline loop.
+
+A run is a rosbag2 bag (``metadata.yaml`` + one ``.mcap``, ros2 profile, ros2msg schemas, CDR)
+under ``bags/<run-name>/`` holding these topics:
+
+==================================  ====================================  =====================
+topic                               type                                  stamp / rate
+==================================  ====================================  =====================
+/robot/joint_states                 sensor_msgs/msg/JointState            sample time, 1 kHz
+/robot/limb/right/joint_command     sensor_msgs/msg/JointState (effort)   stamp of the state
+                                    or baxter_core_msgs/msg/JointCommand  it answers
+/ptc/reference                      trajectory_msgs/msg/JointTrajectory   stamp of the state;
+                                    (one point: q_r, dq_r, ddq_r; time_   control rate
+                                    from_start = task time)
+/ptc/controller/diagnostics         sensor_msgs/msg/JointState, named     stamp of the state;
+                                    channels in ``position`` (see         control rate
+                                    ``CONTROLLER_DIAGNOSTIC_CHANNELS``)
+/ptc/reference_trajectory           trajectory_msgs/msg/JointTrajectory   once (the knots)
+/ptc/run_info                       std_msgs/msg/String (JSON)            once
+/diagnostics                        diagnostic_msgs/msg/DiagnosticArray   1 Hz (loop quality)
+==================================  ====================================  =====================
+
+The log time of every message is its receive time (recorder) or its stamp (offline loop).
+"""
+
+from __future__ import annotations
+
+from ptc_msgs_util.baxter import (
+    TOPIC_CONTROLLER_DIAGNOSTICS,
+    TOPIC_DIAGNOSTICS,
+    TOPIC_JOINT_COMMAND,
+    TOPIC_JOINT_STATES,
+    TOPIC_REFERENCE_SAMPLE,
+    TOPIC_REFERENCE_TRAJECTORY,
+    TOPIC_RUN_INFO,
+)
+
+JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
+JOINT_TRAJECTORY_TYPE = "trajectory_msgs/msg/JointTrajectory"
+STRING_TYPE = "std_msgs/msg/String"
+DIAGNOSTIC_ARRAY_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
+BAXTER_JOINT_COMMAND_TYPE = "baxter_core_msgs/msg/JointCommand"
+
+#: Topic -> message type of a run recorded with the default (JointState) command type.
+SUITE_TOPIC_TYPES: dict[str, str] = {
+    TOPIC_JOINT_STATES: JOINT_STATE_TYPE,
+    TOPIC_JOINT_COMMAND: JOINT_STATE_TYPE,
+    TOPIC_REFERENCE_SAMPLE: JOINT_TRAJECTORY_TYPE,
+    TOPIC_CONTROLLER_DIAGNOSTICS: JOINT_STATE_TYPE,
+    TOPIC_REFERENCE_TRAJECTORY: JOINT_TRAJECTORY_TYPE,
+    TOPIC_RUN_INFO: STRING_TYPE,
+    TOPIC_DIAGNOSTICS: DIAGNOSTIC_ARRAY_TYPE,
+}
+
+#: Topics published once and latched (transient local) rather than streamed.
+LATCHED_TOPICS = frozenset({TOPIC_REFERENCE_TRAJECTORY, TOPIC_RUN_INFO})
+
+#: The ROS 1 message definition of Baxter's command, for bags a real robot recorded.
+BAXTER_JOINT_COMMAND_MSG = """int32 mode
+float64[] command
+string[] names
+
+int32 POSITION_MODE=1
+int32 VELOCITY_MODE=2
+int32 TORQUE_MODE=3
+int32 RAW_POSITION_MODE=4
+"""

@@ -1,0 +1,106 @@
+"""Per-joint tracking and torque figures of a run: the numbers ``--json`` writes.
+
+All errors are the true tracking error at every sample (eq. (8)), in degrees.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ptc_msgs_util.run_data import RunData
+
+#: Default settling band: the paper's Sec. 6 claims residuals "< 0.2 deg after 2.5 s".
+DEFAULT_SETTLING_BAND_DEG = 0.2
+#: A command within this fraction of its limit counts as saturated.
+SATURATION_TOLERANCE = 1e-6
+
+
+def _max_abs_after(time_s: np.ndarray, values: np.ndarray, start_s: float) -> list[float | None]:
+    mask = time_s >= start_s
+    if not mask.any():
+        return [None] * values.shape[1]
+    return [float(v) for v in np.abs(values[mask]).max(axis=0)]
+
+
+def settling_times(time_s: np.ndarray, error_deg: np.ndarray, band_deg: float
+                   ) -> list[float | None]:
+    """Per joint, the first time after which |e| stays inside ``band_deg`` (None if never)."""
+    result: list[float | None] = []
+    outside = np.abs(error_deg) > band_deg
+    for j in range(error_deg.shape[1]):
+        indices = np.flatnonzero(outside[:, j])
+        if indices.size == 0:
+            result.append(float(time_s[0]))
+        elif indices[-1] == time_s.size - 1:
+            result.append(None)
+        else:
+            result.append(float(time_s[indices[-1] + 1]))
+    return result
+
+
+def summarize(run: RunData, terminal_time_s: float, clip_time_s: float,
+              settling_band_deg: float = DEFAULT_SETTLING_BAND_DEG) -> dict:
+    """The summary of ``ptc simulate --json`` / ``ptc analyze --json`` for one run.
+
+    Args:
+        run: the aligned series.
+        terminal_time_s: T of the law; errors after T are reported separately.
+        clip_time_s: zeta T, where the clipped gain stops growing.
+        settling_band_deg: band of the settling time.
+    """
+    error_deg = np.degrees(run.error)
+    torque = run.command_torque
+    valid = ~np.isnan(torque).any(axis=1)
+    torque_valid = torque[valid]
+    limit = run.torque_limit_nm
+    if torque_valid.size:
+        peak = np.abs(torque_valid).max(axis=0)
+        saturated = (np.abs(torque_valid) >= limit * (1.0 - SATURATION_TOLERANCE)).mean(axis=0)
+        steps = np.abs(np.diff(torque_valid, axis=0))
+        max_step = steps.max(axis=0) if steps.size else np.zeros(limit.size)
+    else:
+        peak = saturated = max_step = np.full(limit.size, math.nan)
+    return {
+        "joints": list(run.joint_names),
+        "params": run.params,
+        "duration_s": float(run.time_s[-1] - run.time_s[0]) if run.num_samples else 0.0,
+        "samples": run.num_samples,
+        "max_abs_error_deg": {
+            "after_zeta_T": _max_abs_after(run.time_s, error_deg, clip_time_s),
+            "after_T": _max_abs_after(run.time_s, error_deg, terminal_time_s),
+        },
+        "settling_time_s": settling_times(run.time_s, error_deg, settling_band_deg),
+        "settling_band_deg": settling_band_deg,
+        "peak_abs_torque_nm": [float(x) for x in peak],
+        "torque_limit_nm": [float(x) for x in limit],
+        "saturated_fraction": [float(x) for x in saturated],
+        "max_torque_step_nm": [float(x) for x in max_step],
+    }
+
+
+def format_table(summary: dict) -> str:
+    """The per-joint table printed by ``ptc simulate`` and ``ptc analyze``."""
+    header = (f"{'joint':<10} {'max|e| >=zT':>12} {'max|e| >=T':>11} {'settle':>8} "
+              f"{'peak|tau|':>10} {'limit':>6} {'sat %':>6} {'max dtau':>9}")
+    lines = [header, "-" * len(header)]
+
+    def number(value: float | None, fmt: str) -> str:
+        return "n/a" if value is None or (isinstance(value, float) and math.isnan(value)) \
+            else format(value, fmt)
+
+    for j, name in enumerate(summary["joints"]):
+        lines.append(
+            f"{name:<10} "
+            f"{number(summary['max_abs_error_deg']['after_zeta_T'][j], '.4f'):>12} "
+            f"{number(summary['max_abs_error_deg']['after_T'][j], '.4f'):>11} "
+            f"{number(summary['settling_time_s'][j], '.3f'):>8} "
+            f"{number(summary['peak_abs_torque_nm'][j], '.2f'):>10} "
+            f"{summary['torque_limit_nm'][j]:>6.0f} "
+            f"{number(100.0 * summary['saturated_fraction'][j], '.2f'):>6} "
+            f"{number(summary['max_torque_step_nm'][j], '.3f'):>9}"
+        )
+    lines.append(f"errors in deg; settle = time after which |e| < {summary['settling_band_deg']} deg;"
+                 " torques in Nm")
+    return "\n".join(lines)

@@ -1,0 +1,148 @@
+"""Load a joint-space reference from a waypoint YAML file the user writes.
+
+Format (radians; ``t`` in seconds is when each waypoint is reached; consecutive waypoints
+are joined by rest-to-rest quintic, i.e. minimum-jerk, segments; a repeated q is a dwell)::
+
+    joints: [right_s0, right_s1, right_e0, right_e1, right_w0, right_w1, right_w2]
+    waypoints:
+      - {t: 0.0, q: [0.0, -0.55, 0.0, 1.2, 0.0, 0.9, 0.0]}
+      - {t: 3.0, q: [0.5, -0.35, 0.2, 1.0, -0.2, 1.0, 0.3]}
+
+``joints`` may list the seven right-arm joints in any order; columns are mapped by name.
+Every fault raises :class:`WaypointFileError` naming the file and line.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.baxter import RIGHT_ARM_JOINTS
+from ptc_msgs_util.spline import PiecewiseQuintic
+
+#: Peak speed of a rest-to-rest minimum-jerk segment is this times |dq| / duration.
+MIN_JERK_PEAK_SPEED_FACTOR = 1.875
+
+
+class WaypointFileError(ValueError):
+    """A waypoint file that cannot be turned into a reference; the message names the line."""
+
+
+def _where(path: str, node: yaml.Node) -> str:
+    return f"{path}:{node.start_mark.line + 1}"
+
+
+def _number(path: str, node: yaml.Node, what: str) -> float:
+    bad_tags = ("tag:yaml.org,2002:bool", "tag:yaml.org,2002:null")
+    if not isinstance(node, yaml.ScalarNode) or node.tag in bad_tags:
+        raise WaypointFileError(f"{_where(path, node)}: {what} must be a number")
+    try:
+        value = float(node.value)
+    except ValueError:
+        raise WaypointFileError(
+            f"{_where(path, node)}: {what} must be a number, got {node.value!r}"
+        ) from None
+    if not math.isfinite(value):
+        raise WaypointFileError(f"{_where(path, node)}: {what} must be finite, got {node.value}")
+    return value
+
+
+def _mapping_get(node: yaml.MappingNode, key: str) -> yaml.Node | None:
+    for key_node, value_node in node.value:
+        if isinstance(key_node, yaml.ScalarNode) and key_node.value == key:
+            return value_node
+    return None
+
+
+def parse_waypoints(text: str, path: str = "<waypoints>", model: ArmModel | None = None
+                    ) -> PiecewiseQuintic:
+    """Parse waypoint YAML ``text``; with ``model``, also check position and velocity limits."""
+    try:
+        root = yaml.compose(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        line = f":{mark.line + 1}" if mark is not None else ""
+        raise WaypointFileError(f"{path}{line}: not valid YAML ({error})") from None
+    if not isinstance(root, yaml.MappingNode):
+        raise WaypointFileError(f"{path}:1: expected a mapping with 'joints' and 'waypoints'")
+    joints_node = _mapping_get(root, "joints")
+    waypoints_node = _mapping_get(root, "waypoints")
+    for key, node in (("joints", joints_node), ("waypoints", waypoints_node)):
+        if not isinstance(node, yaml.SequenceNode):
+            where = _where(path, node) if node is not None else f"{path}:1"
+            raise WaypointFileError(f"{where}: '{key}' must be a list")
+    names: list[str] = []
+    for name_node in joints_node.value:
+        name = name_node.value if isinstance(name_node, yaml.ScalarNode) else None
+        if name not in RIGHT_ARM_JOINTS:
+            raise WaypointFileError(
+                f"{_where(path, name_node)}: unknown joint {name!r}; expected right-arm joints "
+                f"{list(RIGHT_ARM_JOINTS)}"
+            )
+        if name in names:
+            raise WaypointFileError(f"{_where(path, name_node)}: joint {name!r} listed twice")
+        names.append(name)
+    missing = [name for name in RIGHT_ARM_JOINTS if name not in names]
+    if missing:
+        raise WaypointFileError(f"{_where(path, joints_node)}: missing joints {missing}")
+    column = [names.index(name) for name in RIGHT_ARM_JOINTS]
+    if len(waypoints_node.value) < 2:
+        raise WaypointFileError(f"{_where(path, waypoints_node)}: need at least two waypoints")
+
+    times: list[float] = []
+    positions: list[np.ndarray] = []
+    for entry in waypoints_node.value:
+        where = _where(path, entry)
+        if not isinstance(entry, yaml.MappingNode):
+            raise WaypointFileError(f"{where}: a waypoint must be a mapping {{t: ..., q: [...]}}")
+        t_node, q_node = _mapping_get(entry, "t"), _mapping_get(entry, "q")
+        if t_node is None or q_node is None:
+            raise WaypointFileError(f"{where}: a waypoint needs both 't' and 'q'")
+        t = _number(path, t_node, "t")
+        if not isinstance(q_node, yaml.SequenceNode):
+            raise WaypointFileError(f"{_where(path, q_node)}: 'q' must be a list")
+        if len(q_node.value) != len(names):
+            raise WaypointFileError(
+                f"{_where(path, q_node)}: 'q' has {len(q_node.value)} values for "
+                f"{len(names)} joints"
+            )
+        q_file = [_number(path, value, "q value") for value in q_node.value]
+        if times and t <= times[-1]:
+            raise WaypointFileError(
+                f"{where}: times must increase, got t = {t} after t = {times[-1]}"
+            )
+        q = np.array([q_file[i] for i in column])
+        if model is not None:
+            for i, name in enumerate(RIGHT_ARM_JOINTS):
+                low, high = model.position_lower[i], model.position_upper[i]
+                if not low <= q[i] <= high:
+                    raise WaypointFileError(
+                        f"{where}: {name} = {q[i]} rad is outside its range [{low:.3f}, {high:.3f}]"
+                    )
+            if positions:
+                speed = MIN_JERK_PEAK_SPEED_FACTOR * np.abs(q - positions[-1]) / (t - times[-1])
+                over = np.flatnonzero(speed > model.velocity_limit)
+                if over.size:
+                    i = int(over[0])
+                    raise WaypointFileError(
+                        f"{where}: reaching this waypoint needs {speed[i]:.2f} rad/s on "
+                        f"{RIGHT_ARM_JOINTS[i]} (limit {model.velocity_limit[i]:.2f}); "
+                        f"allow more time"
+                    )
+        times.append(t)
+        positions.append(q)
+    return PiecewiseQuintic.rest_to_rest(RIGHT_ARM_JOINTS, np.array(times), np.array(positions))
+
+
+def load_waypoints(path: str | Path, model: ArmModel | None = None) -> PiecewiseQuintic:
+    """Read and parse a waypoint file (see :func:`parse_waypoints`)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise WaypointFileError(f"{path}: cannot read ({error.strerror})") from None
+    return parse_waypoints(text, str(path), model)

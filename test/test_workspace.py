@@ -1,0 +1,85 @@
+"""The colcon workspace: valid ament_python packages that build into the `ros2 run` layout."""
+
+from __future__ import annotations
+
+import configparser
+import os
+import subprocess
+import sys
+import xml.etree.ElementTree as ElementTree
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("ptc_msgs_util", "ptc_controller", "ptc_baxter_sim", "ptc_trajectory", "ptc_bringup")
+#: Executables each package installs under install/<pkg>/lib/<pkg>/ (what `ros2 run` finds).
+EXECUTABLES = {
+    "ptc_controller": ["pt_controller"],
+    "ptc_baxter_sim": ["baxter_sim"],
+    "ptc_trajectory": ["pick_and_place"],
+    "ptc_bringup": ["ptc"],
+}
+ROLE_PACKAGES = ("ptc_controller", "ptc_baxter_sim", "ptc_trajectory")
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_package_is_a_valid_ament_python_package(package):
+    source = ROOT / "src" / package
+    manifest = ElementTree.parse(source / "package.xml").getroot()
+    assert manifest.get("format") == "3"
+    assert manifest.findtext("name") == package
+    assert manifest.find("export/build_type").text == "ament_python"
+    assert "@" in manifest.find("maintainer").get("email")
+    assert manifest.findall("exec_depend"), "a package with no run dependencies declared"
+    config = configparser.ConfigParser()
+    config.read(source / "setup.cfg")
+    assert config["install"]["install_scripts"] == f"$base/lib/{package}"
+    assert (source / "resource" / package).is_file()
+
+
+@pytest.mark.parametrize("package", ROLE_PACKAGES)
+def test_role_packages_use_only_the_ground_floor(package):
+    """Imports run downward: controller, robot and reference never import each other."""
+    others = [p for p in ROLE_PACKAGES + ("ptc_bringup",) if p != package]
+    for path in (ROOT / "src" / package / package).glob("*.py"):
+        text = path.read_text()
+        for other in others:
+            assert f"from {other}" not in text and f"import {other}" not in text, (path, other)
+
+
+CORE_MODULES = ["ptc_controller/ptc_controller/law.py", "ptc_baxter_sim/ptc_baxter_sim/plant.py",
+                "ptc_trajectory/ptc_trajectory/pick_and_place.py",
+                "ptc_trajectory/ptc_trajectory/waypoints.py",
+                "ptc_msgs_util/ptc_msgs_util/arm_model.py", "ptc_msgs_util/ptc_msgs_util/spline.py",
+                "ptc_bringup/ptc_bringup/offline_loop.py"]
+
+
+@pytest.mark.parametrize("module", CORE_MODULES)
+def test_cores_import_no_ros_and_read_no_clock(module):
+    text = (ROOT / "src" / module).read_text()
+    assert "rclpy" not in text
+    if not module.endswith("offline_loop.py"):  # the offline loop times itself, nothing else
+        assert "time.time" not in text and "perf_counter" not in text
+
+
+def test_colcon_build_installs_every_executable(tmp_path):
+    colcon = Path(sys.executable).parent / "colcon"
+    env = dict(os.environ, COLCON_LOG_PATH=str(tmp_path / "log"))
+    result = subprocess.run(
+        [str(colcon), "build", "--base-paths", str(ROOT / "src"),
+         "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    for package, names in EXECUTABLES.items():
+        for name in names:
+            executable = tmp_path / "install" / package / "lib" / package / name
+            assert executable.is_file() and os.access(executable, os.X_OK), executable
+        share = tmp_path / "install" / package / "share" / package / "package.xml"
+        assert share.is_file()
+    ptc = tmp_path / "install" / "ptc_bringup" / "lib" / "ptc_bringup" / "ptc"
+    started = subprocess.run(
+        ["bash", "-c", f". {tmp_path}/install/setup.bash && {ptc} --help"],
+        capture_output=True, text=True, timeout=120)
+    assert started.returncode == 0, started.stderr
+    assert "simulate" in started.stdout
