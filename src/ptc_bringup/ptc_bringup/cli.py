@@ -11,11 +11,14 @@ import argparse
 import sys
 
 from ptc_bringup import bench, demo, simulate
+from ptc_bringup import analyze, bag_check
 
 COMMANDS = {
     "simulate": (simulate, "run the offline closed loop (the paper's scenario by default)"),
     "demo": (demo, "run the closed-loop pick-and-place demo, record and analyse it"),
     "bench": (bench, "print benchmark numbers (e.g. 'ptc bench offline')"),
+    "analyze": (analyze, "summarize recorded runs (bags): table, JSON, figures, CSV"),
+    "bag": (bag_check, "check a bag is complete and repair it ('ptc bag check BAG --repair')"),
 }
 
 

@@ -1,28 +1,349 @@
-"""``ptc demo``: the closed-loop pick-and-place from the paper's initial condition.
+"""``ptc demo``: the closed-loop pick-and-place over ROS 2, recorded and analysed.
 
-Runs the paper's scenario (20 deg error on every joint, D = 0.1 sin 5t) through the offline
-closed loop and writes, under ``bags/demo-<time>/``: the bag (``bag/``), the summary
-(``summary.json``) and the paper's figures (``plots/``).
+Starts the recorder, ``pick_and_place``, ``pt_controller`` and ``baxter_sim`` as separate
+processes on a private ROS domain with discovery kept on this machine, runs the reference
+from the paper's initial condition (20 deg on every joint) to its end, stops every node in
+order, then analyses the bag: the per-joint table of ``ptc simulate``, the loop statistics
+and the lost-message counts.  Writes ``bags/demo-<time>/`` (``bag/``, ``logs/``,
+``summary.json``, ``plots/``).  A node that dies ends the demo with exit code 1; Ctrl-C stops
+everything (no process is left behind).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import random
+import sys
 import time
 from pathlib import Path
 
-from ptc_bringup import simulate
+import numpy as np
+
+from ptc_bringup import launcher
+from ptc_bringup.launcher import Launch, NodeProcess, find_executable
+from ptc_bringup.scenario_args import add_scenario_arguments, reference_from_args, \
+    scenario_from_args
+from ptc_controller import default_config_path
+from ptc_msgs_util import baxter
+from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, summarize
+
+#: Wall-clock allowance for start-up (discovery, model loading) before the loop must run.
+STARTUP_TIMEOUT_S = 60.0
+PROGRESS_PERIOD_S = 1.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    simulate.add_arguments(parser)
-    parser.add_argument("--output", default=None, metavar="DIR",
-                        help="where to write the run (default bags/demo-<time>)")
+    add_scenario_arguments(parser, offline=False)
+    ros = parser.add_argument_group("ROS")
+    ros.add_argument("--lockstep", action="store_true",
+                     help="lock-step: the robot publishes /clock and steps only once the "
+                          "command answering its last state arrived (deterministic)")
+    ros.add_argument("--params", metavar="FILE", default=None,
+                     help="controller parameter file (default: the installed "
+                          "pt_controller.yaml); the law flags above override it")
+    ros.add_argument("--command-type", choices=("joint_state", "baxter_core_msgs"),
+                     default="joint_state", help="message type of the torque command")
+    ros.add_argument("--domain-id", type=int, default=None,
+                     help="ROS_DOMAIN_ID (default: a random one in 1..101)")
+    ros.add_argument("--allow-network", action="store_true",
+                     help="let discovery leave this machine (off by default: never reach a "
+                          "real robot by accident)")
+    ros.add_argument("--realtime-priority", type=int, default=launcher.LOOP_PRIORITY,
+                     help="SCHED_FIFO priority of the robot and the controller (0: off; "
+                          "default %(default)s)")
+    out = parser.add_argument_group("output")
+    out.add_argument("--no-record", action="store_true", help="do not record a bag")
+    out.add_argument("--output", metavar="DIR", default=None,
+                     help="run directory (default bags/demo-<time>)")
+    out.add_argument("--json", metavar="FILE", help="also write the summary here")
+    out.add_argument("--no-plots", action="store_true", help="skip the figures")
+    out.add_argument("--settling-band-deg", type=float, default=DEFAULT_SETTLING_BAND_DEG,
+                     help="band of the settling time, deg (default %(default)s)")
+
+
+def _law_overrides(scenario) -> list[str]:
+    law = scenario.law
+    return ["-p", f"terminal_time_s:={law.terminal_time_s}", "-p",
+            f"k_plus_theta:={law.k_plus_theta}", "-p", f"eta:={law.eta}", "-p",
+            f"alpha:={law.alpha}", "-p", f"zeta:={law.zeta}", "-p",
+            f"gain_schedule:={law.schedule.value}"]
+
+
+def yaml_string(text: str) -> str:
+    """A ``-p name:=value`` value that ROS reads as this string (values are YAML)."""
+    return "'" + text.replace("'", "''") + "'"
+
+
+def _nodes(args, scenario, q0: np.ndarray, run_dir: Path, duration_s: float,
+           record: bool) -> list[NodeProcess]:
+    """The four nodes, in start order (the robot last: it waits for its readers)."""
+    logs = run_dir / "logs"
+    disturbance = scenario.disturbance
+    mismatch = scenario.mismatch
+    run_info = json.dumps({"source": "ptc demo", "scenario": scenario.describe(),
+                           "lockstep": args.lockstep, "duration_s": duration_s})
+    nodes = []
+    if record:
+        nodes.append(NodeProcess("recorder", [
+            find_executable("ptc_msgs_util", "recorder"), "--ros-args",
+            "-p", f"output_dir:={run_dir / 'bag'}", "-p", f"command_type:={args.command_type}",
+            "-p", f"run_info:={yaml_string(run_info)}"], logs / "recorder.log"))
+    waypoints = ["-p", f"waypoints_file:={yaml_string(str(Path(args.waypoints).resolve()))}"] \
+        if args.waypoints else []
+    nodes.append(NodeProcess("pick_and_place", [
+        find_executable("ptc_trajectory", "pick_and_place"), "--ros-args", *waypoints],
+        logs / "pick_and_place.log"))
+    sim_time = ["-p", "use_sim_time:=true"] if args.lockstep else []
+    nodes.append(NodeProcess("pt_controller", [
+        find_executable("ptc_controller", "pt_controller"), "--ros-args",
+        "--params-file", str(args.params or default_config_path()), *_law_overrides(scenario),
+        "-p", f"command_type:={args.command_type}", *sim_time],
+        logs / "pt_controller.log", realtime_priority=args.realtime_priority))
+    nodes.append(NodeProcess("baxter_sim", [
+        find_executable("ptc_baxter_sim", "baxter_sim"), "--ros-args",
+        "-p", f"initial_positions:={[round(float(x), 9) for x in q0]}",
+        "-p", f"disturbance_amplitude_nm:={disturbance.amplitude_nm}",
+        "-p", f"disturbance_frequency_rad_s:={disturbance.frequency_rad_s}",
+        "-p", f"disturbance_bias_nm:={disturbance.bias_nm}",
+        "-p", f"mass_scale:={mismatch.mass_scale}",
+        "-p", f"rotor_inertia_kg_m2:={mismatch.rotor_inertia_kg_m2}",
+        "-p", f"coulomb_friction_nm:={mismatch.coulomb_friction_nm}",
+        "-p", f"clock_mode:={'lockstep' if args.lockstep else 'wall'}",
+        "-p", f"command_type:={args.command_type}",
+        "-p", f"duration_s:={duration_s}",
+        "-p", f"wait_for_subscribers:={2 if record else 1}"],
+        logs / "baxter_sim.log", realtime_priority=args.realtime_priority))
+    return nodes
+
+
+class Progress:
+    """Follows /diagnostics to print one line a second (a light node of this process)."""
+
+    def __init__(self, env: dict[str, str]) -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.node import Node
+
+        from ptc_msgs_util import qos
+
+        self._rclpy = rclpy
+        self._context = rclpy.Context()
+        rclpy.init(context=self._context, domain_id=int(env["ROS_DOMAIN_ID"]))
+        self.node = Node("ptc_demo", context=self._context)
+        self.latest: dict[str, dict[str, str]] = {}
+        self.node.create_subscription(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS, self._on_status,
+                                      qos.CONTROL)
+        self._executor = rclpy.executors.SingleThreadedExecutor(context=self._context)
+        self._executor.add_node(self.node)
+
+    def _on_status(self, message) -> None:
+        for status in message.status:
+            self.latest[status.name] = {kv.key: kv.value for kv in status.values}
+
+    def spin(self, seconds: float) -> None:
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self._executor.spin_once(timeout_sec=max(0.0, deadline - time.monotonic()))
+
+    def line(self, duration_s: float) -> str:
+        robot = self.latest.get("baxter_sim: loop", {})
+        controller = self.latest.get("pt_controller: law", {})
+        if not robot:
+            return "waiting for the simulated robot ..."
+        tracking = json.loads(controller.get("tracking", "{}") or "{}")
+        window = tracking.get("window_max_abs_error_deg")
+        error = f"max|e| {window:6.2f} deg" if window is not None else "max|e|    n/a"
+        return (f"t = {float(robot.get('plant_time_s', 'nan')):6.2f} / {duration_s:.2f} s | "
+                f"{robot.get('mode', '?'):6s} | {controller.get('state', '?'):10s} | {error} | "
+                f"fresh {float(robot.get('fresh_command_ratio', 'nan')):7.2%} | "
+                f"rtt p99 {float(robot.get('round_trip_p99_ms', 'nan')):.2f} ms")
+
+    def close(self) -> None:
+        self._executor.shutdown()
+        self.node.destroy_node()
+        self._rclpy.shutdown(context=self._context)
+
+
+def _number(value: str | None) -> float | int | None:
+    if value is None or value == "None":
+        return None
+    number = float(value)
+    return int(number) if number.is_integer() and "." not in value else number
+
+
+def loop_summary(statuses: dict) -> dict:
+    """The ``loop`` object from the robot's final statistics."""
+    robot = statuses.get("baxter_sim: loop", {})
+    get = robot.get
+    return {
+        "state_rate_hz": _number(get("state_rate_hz")),
+        "fresh_command_ratio": _number(get("fresh_command_ratio")),
+        "stale_ticks": _number(get("stale_ticks")),
+        "missed_ticks": _number(get("missed_ticks")),
+        "round_trip_ms": {"p50": _number(get("round_trip_p50_ms")),
+                          "p99": _number(get("round_trip_p99_ms")),
+                          "max": _number(get("round_trip_max_ms"))},
+        "timeouts": _number(get("timeouts")),
+        "rejected_commands": _number(get("rejected_commands")),
+        "states_published": _number(get("states_published")),
+    }
+
+
+def recorded_counts(bag: Path) -> dict[str, int]:
+    """Messages per topic in a closed bag, from its metadata.yaml."""
+    import yaml
+
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    return {entry["topic_metadata"]["name"]: entry["message_count"]
+            for entry in info["topics_with_message_count"]}
+
+
+def lost_per_topic(run, statuses: dict) -> dict:
+    """Published minus recorded, per topic, from the publishers' own final counts; the
+    stamp-gap counts of the analysis are kept under ``stamp_gaps``."""
+    robot = statuses.get("baxter_sim: loop", {})
+    controller = statuses.get("pt_controller: law", {})
+    published = {baxter.TOPIC_JOINT_STATES: _number(robot.get("states_published")),
+                 baxter.TOPIC_JOINT_COMMAND: _number(controller.get("answered")),
+                 baxter.TOPIC_REFERENCE_SAMPLE: _number(controller.get("answered")),
+                 baxter.TOPIC_CONTROLLER_DIAGNOSTICS: _number(controller.get("answered"))}
+    counts = recorded_counts(Path(run.extra["bag"]))
+    lost = {}
+    for topic, count in published.items():
+        if count is not None and topic in counts:
+            lost[topic] = int(count) - int(counts[topic])
+    lost["stamp_gaps"] = run.extra.get("lost_messages", {})
+    return lost
 
 
 def run(args: argparse.Namespace) -> int:
-    output = Path(args.output or f"bags/demo-{time.strftime('%Y%m%d-%H%M%S')}")
-    args.json = args.json or str(output / "summary.json")
-    args.plots = args.plots or str(output / "plots")
-    args.bag = args.bag or str(output / "bag")
-    return simulate.run(args)
+    try:
+        scenario = scenario_from_args(args)
+        model = ArmModel()
+        reference, warnings = reference_from_args(args, model)
+    except (ValueError, FileNotFoundError) as error:
+        print(f"ptc demo: error: {error}", file=sys.stderr)
+        return 2
+    for warning in warnings:
+        print(f"ptc demo: warning: reference: {warning}", file=sys.stderr)
+    record = not args.no_record
+    run_dir = Path(args.output or f"bags/demo-{time.strftime('%Y%m%d-%H%M%S')}").resolve()
+    if run_dir.exists():
+        print(f"ptc demo: error: {run_dir} exists; runs are never overwritten", file=sys.stderr)
+        return 2
+    duration = scenario.duration_s or reference.end_time_s
+    q0 = reference.sample(0.0).position + math.radians(scenario.initial_offset_deg)
+    domain = args.domain_id if args.domain_id is not None else random.randint(1, 101)
+    env = launcher.ros_environment(domain, localhost_only=not args.allow_network)
+    try:
+        nodes = _nodes(args, scenario, q0, run_dir, duration, record)
+    except FileNotFoundError as error:
+        print(f"ptc demo: error: {error}", file=sys.stderr)
+        return 2
+    print(f"ptc demo: ROS_DOMAIN_ID={domain}"
+          f"{'' if args.allow_network else ', discovery on localhost only'}; "
+          f"{'lock-step' if args.lockstep else 'real time'}, {duration:.1f} s of "
+          f"pick-and-place from {scenario.initial_offset_deg} deg initial error; "
+          f"output {run_dir}")
+    launch = Launch(env)
+    progress = None
+    outcome = 0
+    try:
+        progress = Progress(env)  # first: a participant joining later can stall publishers
+        for node in nodes:
+            launch.start(node)
+            if node.realtime_priority and not node.realtime_applied:
+                print(f"ptc demo: note: {node.name} runs without SCHED_FIFO (not permitted)")
+        outcome = _follow(launch, progress, duration, args.lockstep)
+    except KeyboardInterrupt:
+        print("\nptc demo: interrupted; stopping every node", file=sys.stderr)
+        outcome = 130
+    finally:
+        launch.stop(["pt_controller", "pick_and_place", "baxter_sim", "recorder"])
+        launch.kill_all()
+        if progress is not None:
+            progress.close()
+    for node in launch.nodes:
+        if node.returncode() not in (0, None) and outcome == 0:
+            print(f"ptc demo: {node.name} exited with code {node.returncode()} "
+                  f"(log: {node.log_path})", file=sys.stderr)
+            outcome = 1
+    if outcome:
+        return outcome
+    return _report(args, run_dir, record, progress.latest if progress else {}, model)
+
+
+def _follow(launch: Launch, progress: Progress, duration_s: float, lockstep: bool) -> int:
+    """Print progress until the robot finishes its run; 1 if a node dies first."""
+    started = time.monotonic()
+    wall_budget = STARTUP_TIMEOUT_S + duration_s * (10.0 if lockstep else 1.5)
+    robot = next(n for n in launch.nodes if n.name == "baxter_sim")
+    while True:
+        progress.spin(PROGRESS_PERIOD_S)
+        if robot.returncode() == 0:
+            print(progress.line(duration_s))
+            return 0
+        dead = launch.dead()
+        if dead:
+            for node in dead:
+                print(f"ptc demo: {node.name} died (exit code {node.returncode()}); "
+                      f"log: {node.log_path}", file=sys.stderr)
+                print("".join(node.log_path.read_text(errors="replace").splitlines(True)[-10:]),
+                      file=sys.stderr)
+            return 1
+        if time.monotonic() - started > wall_budget:
+            print(f"ptc demo: the run did not finish within {wall_budget:.0f} s", file=sys.stderr)
+            return 1
+        print(progress.line(duration_s), flush=True)
+
+
+def _report(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) -> int:
+    """Analyse the recording (or the live statuses) and print/write the summary."""
+    if record:
+        from ptc_msgs_util.bag_reader import BagReadError, read_run
+
+        try:
+            run_data = read_run(run_dir / "bag", label="ros demo")
+        except BagReadError as error:
+            print(f"ptc demo: error: {error}", file=sys.stderr)
+            return 1
+        statuses = {**statuses, **run_data.extra.get("loop", {})}
+        law = run_data.params["law"]
+        summary = summarize(run_data, law["terminal_time_s"],
+                            law["zeta"] * law["terminal_time_s"], args.settling_band_deg)
+        summary["bag"] = str(run_dir / "bag")
+        summary["lost_messages"] = lost_per_topic(run_data, statuses)
+    else:
+        tracking = json.loads(statuses.get("pt_controller: law", {}).get("tracking", "{}"))
+        summary = {"joints": list(baxter.RIGHT_ARM_JOINTS), **tracking,
+                   "torque_limit_nm": model.torque_limit.tolist(),
+                   "note": "no recording: figures from the controller's live status"}
+    summary["loop"] = loop_summary(statuses)
+    if record:
+        print(format_table(summary))
+    loop = summary["loop"]
+    print(f"loop: joint states at {loop['state_rate_hz']:.1f} Hz, fresh commands "
+          f"{loop['fresh_command_ratio']:.2%}, stale ticks {loop['stale_ticks']}, missed ticks "
+          f"{loop['missed_ticks']}, round trip p50 {loop['round_trip_ms']['p50']:.2f} / p99 "
+          f"{loop['round_trip_ms']['p99']:.2f} / max {loop['round_trip_ms']['max']:.2f} ms, "
+          f"timeouts {loop['timeouts']}")
+    if record:
+        lost = {k: v for k, v in summary["lost_messages"].items() if isinstance(v, int)}
+        print(f"recording: {summary['bag']}; lost messages (published - recorded): {lost}")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(summary, indent=2) + "\n"
+    (run_dir / "summary.json").write_text(text, encoding="utf-8")
+    if args.json:
+        Path(args.json).write_text(text, encoding="utf-8")
+    if record and not args.no_plots:
+        from ptc_msgs_util.plots import write_figures
+
+        law = run_data.params["law"]
+        write_figures([run_data], run_dir / "plots", model, law["terminal_time_s"],
+                      law["zeta"] * law["terminal_time_s"])
+        print(f"figures: {run_dir / 'plots'}")
+    print(f"summary: {run_dir / 'summary.json'}")
+    return 0

@@ -21,8 +21,10 @@ _PAPER = PrescribedTimeParams()
 _DISTURBANCE = Disturbance()
 
 
-def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
-    """Flags for every parameter of a run; defaults reproduce the paper's scenario."""
+def add_scenario_arguments(parser: argparse.ArgumentParser, offline: bool = True) -> None:
+    """Flags for every parameter of a run; defaults reproduce the paper's scenario.
+
+    ``offline``: also the offline loop's own flags (step, delay, URDF)."""
     law = parser.add_argument_group("law (eqs. 9-22, 46)")
     law.add_argument("--terminal-time", "-T", type=float, default=_PAPER.terminal_time_s,
                      metavar="S", help="prescribed time T, s (default %(default)s)")
@@ -50,18 +52,20 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
                        help="rotor inertia the plant has and the estimate lacks")
     plant.add_argument("--coulomb", type=float, default=0.0, metavar="NM",
                        help="Coulomb friction the plant has and the estimate lacks")
-    plant.add_argument("--urdf", default=None, help="Baxter URDF (default: example-robot-data)")
     run = parser.add_argument_group("run")
     run.add_argument("--waypoints", default=None, metavar="FILE",
                      help="reference from a waypoint YAML file (default: built-in pick-and-place)")
     run.add_argument("--offset-deg", type=float, default=20.0,
                      help="initial error on every joint, deg (default %(default)s)")
-    run.add_argument("--delay-ticks", type=int, default=1,
-                     help="ticks between a state and its command taking effect (default 1)")
-    run.add_argument("--dt", type=float, default=1e-3, metavar="S",
-                     help="control and plant period, s (default 0.001: Baxter's 1 kHz)")
     run.add_argument("--duration", type=float, default=None, metavar="S",
                      help="run length, s (default: the whole reference)")
+    if offline:
+        plant.add_argument("--urdf", default=None,
+                           help="Baxter URDF (default: example-robot-data)")
+        run.add_argument("--delay-ticks", type=int, default=1,
+                         help="ticks between a state and its command taking effect (default 1)")
+        run.add_argument("--dt", type=float, default=1e-3, metavar="S",
+                         help="control and plant period, s (default 0.001: Baxter's 1 kHz)")
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
@@ -74,8 +78,8 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         disturbance=Disturbance(args.amplitude, args.frequency, args.bias),
         mismatch=ModelMismatch(args.mass_scale, args.rotor_inertia, args.coulomb),
         initial_offset_deg=args.offset_deg,
-        dt_s=args.dt,
-        delay_ticks=args.delay_ticks,
+        dt_s=getattr(args, "dt", 1e-3),
+        delay_ticks=getattr(args, "delay_ticks", 1),
         duration_s=args.duration,
     )
 

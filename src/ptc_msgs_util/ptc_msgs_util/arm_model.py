@@ -182,6 +182,9 @@ class ArmModel:
         """End-effector positions for a (N, 7) array of configurations, (N, 3) m."""
         return np.array([self.end_effector_position(q) for q in q_samples])
 
+    def within_position_limits(self, q: np.ndarray) -> bool:
+        return bool(np.all(q >= self.position_lower) and np.all(q <= self.position_upper))
+
     def saturate(self, torque: np.ndarray) -> np.ndarray:
         """Torque clipped to the joint torque limits, Nm."""
         return np.minimum(np.maximum(torque, -self.torque_limit), self.torque_limit)

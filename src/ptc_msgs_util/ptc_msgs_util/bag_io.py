@@ -1,28 +1,36 @@
 """Writing runs as rosbag2 MCAP bags in the layout of :mod:`ptc_msgs_util.bag_format`.
 
-Messages are built and CDR-serialised with the ``rosbags`` type store (ROS 2 Jazzy
-definitions), so no ROS installation is needed to write or read a bag.  The recorder node
-writes already-serialised messages through the same :class:`BagWriter`.
+One writer for the ROS recorder (already-serialised messages, as received) and the offline
+loop (messages built and CDR-serialised with the ``rosbags`` type store, ROS 2 Jazzy
+definitions), so both produce the same bag: ``<bag>/metadata.yaml`` (rosbag2 version 9) and
+``<bag>/<bag>.mcap`` (profile ros2, ros2msg schemas, cdr).
+
+Crash safety: messages go into small compressed chunks (64 KiB by default, about 50 ms at the
+suite's 1 kHz rates); every finished chunk is flushed to disk and ``metadata.yaml`` is
+rewritten at most once a second, so a SIGKILL loses at most the open chunk plus what the
+last second changed in the counts (``ptc bag check --repair`` rebuilds both from the .mcap).
+``close`` writes the MCAP summary and the final metadata.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import time
 from pathlib import Path
 
 import numpy as np
-from rosbags.interfaces import (
-    Qos,
-    QosDurability,
-    QosHistory,
-    QosLiveliness,
-    QosReliability,
-    QosTime,
-)
-from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.typesys import Stores, get_typestore
+import yaml
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from ptc_msgs_util.bag_format import LATCHED_TOPICS, SUITE_TOPIC_TYPES
+from ptc_msgs_util.bag_format import (
+    BAXTER_JOINT_COMMAND_MSG,
+    BAXTER_JOINT_COMMAND_TYPE,
+    LATCHED_TOPICS,
+    SUITE_TOPIC_TYPES,
+)
 from ptc_msgs_util.baxter import (
     BAXTER_JOINT_STATE_ORDER,
     CONTROLLER_DIAGNOSTIC_CHANNELS,
@@ -38,22 +46,21 @@ from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.spline import PiecewiseQuintic
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
-_ZERO_TIME = QosTime(0, 0)
+TYPESTORE.register(get_types_from_msg(BAXTER_JOINT_COMMAND_MSG, BAXTER_JOINT_COMMAND_TYPE))
+DEFAULT_CHUNK_BYTES = 64 * 1024
+METADATA_REFRESH_NS = 1_000_000_000
 
 
-def offered_qos(latched: bool) -> Qos:
-    """The QoS a suite publisher offers: reliable, keep-all for streams; latched singles."""
-    return Qos(
-        history=QosHistory.KEEP_LAST if latched else QosHistory.KEEP_ALL,
-        depth=1 if latched else 0,
-        reliability=QosReliability.RELIABLE,
-        durability=QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
-        deadline=_ZERO_TIME,
-        lifespan=_ZERO_TIME,
-        liveliness=QosLiveliness.AUTOMATIC,
-        liveliness_lease_duration=_ZERO_TIME,
-        avoid_ros_namespace_conventions=False,
-    )
+def offered_qos(latched: bool) -> dict:
+    """The QoS a suite publisher offers (rosbag2 v9 metadata form): reliable, deep keep-last
+    for streams; transient-local depth 1 for latched topics."""
+    zero = {"sec": 0, "nsec": 0}
+    return {
+        "history": "keep_last", "depth": 1 if latched else 1000, "reliability": "reliable",
+        "durability": "transient_local" if latched else "volatile", "deadline": zero,
+        "lifespan": zero, "liveliness": "automatic", "liveliness_lease_duration": zero,
+        "avoid_ros_namespace_conventions": False,
+    }
 
 
 class BagWriter:
@@ -61,41 +68,108 @@ class BagWriter:
 
     Args:
         path: the bag directory to create (must not exist).
+        chunk_bytes: uncompressed size at which a chunk is closed, compressed and flushed.
+        compression: MCAP chunk compression ("lz4", "zstd" or "none").
     """
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, chunk_bytes: int = DEFAULT_CHUNK_BYTES,
+                 compression: str = "lz4") -> None:
         self.path = Path(path)
-        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
-        self._connections: dict[str, object] = {}
+        self.path.mkdir(parents=True, exist_ok=False)
+        self.mcap_path = self.path / f"{self.path.name}.mcap"
+        self._stream = open(self.mcap_path, "xb")
+        self._writer = McapWriter(self._stream, chunk_size=chunk_bytes,
+                                  compression=CompressionType[compression.upper()])
+        self._writer.start(profile="ros2", library="ptc_msgs_util")
+        self._channels: dict[str, int] = {}
+        self._topics: dict[str, dict] = {}
         self.counts: dict[str, int] = {}
+        self._first_ns: int | None = None
+        self._last_ns = 0
+        self._flushed_size = 0
+        self._next_metadata_ns = 0
+        self._closed = False
 
     def __enter__(self) -> BagWriter:
-        self._writer.open()
         return self
 
     def __exit__(self, *exc_info: object) -> None:
-        self._writer.close()
+        self.close()
 
     def add_topic(self, topic: str, msgtype: str, latched: bool = False,
                   msgdef: str | None = None, rihs01: str | None = None) -> None:
         """Declare a topic (once) with its type; definitions from the type store by default."""
-        if topic in self._connections:
+        if topic in self._channels:
             return
-        kwargs = {"msgdef": msgdef, "rihs01": rihs01} if msgdef else {"typestore": TYPESTORE}
-        self._connections[topic] = self._writer.add_connection(
-            topic, msgtype, offered_qos_profiles=[offered_qos(latched)], **kwargs
-        )
+        if msgdef is None:
+            msgdef, _ = TYPESTORE.generate_msgdef(msgtype, ros_version=2)
+            rihs01 = TYPESTORE.hash_rihs01(msgtype)
+        schema = self._writer.register_schema(msgtype, "ros2msg", msgdef.encode())
+        qos = offered_qos(latched)
+        self._channels[topic] = self._writer.register_channel(
+            topic, "cdr", schema, {"offered_qos_profiles": yaml.safe_dump([qos])})
+        self._topics[topic] = {"name": topic, "type": msgtype, "serialization_format": "cdr",
+                               "offered_qos_profiles": [qos],
+                               "type_description_hash": rihs01 or ""}
         self.counts[topic] = 0
 
     def write_serialized(self, topic: str, log_time_ns: int, data: bytes | memoryview) -> None:
         """Write CDR bytes as received (the recorder's path: no decoding)."""
-        self._writer.write(self._connections[topic], log_time_ns, data)
+        self._writer.add_message(self._channels[topic], log_time_ns, bytes(data), log_time_ns,
+                                 self.counts[topic])
         self.counts[topic] += 1
+        if self._first_ns is None or log_time_ns < self._first_ns:
+            self._first_ns = log_time_ns
+        self._last_ns = max(self._last_ns, log_time_ns)
+        size = self._stream.tell()
+        if size != self._flushed_size:  # a chunk was just written: push it to the disk
+            self._stream.flush()
+            self._flushed_size = size
+            now = time.monotonic_ns()
+            if now >= self._next_metadata_ns:
+                self._next_metadata_ns = now + METADATA_REFRESH_NS
+                self._write_metadata()
 
     def write(self, topic: str, log_time_ns: int, message: object) -> None:
         """Serialise a type-store message and write it."""
-        data = TYPESTORE.serialize_cdr(message, message.__msgtype__)
-        self.write_serialized(topic, log_time_ns, data)
+        self.write_serialized(topic, log_time_ns,
+                              TYPESTORE.serialize_cdr(message, message.__msgtype__))
+
+    def metadata(self) -> dict:
+        """The rosbag2 (version 9) description of what has been written."""
+        start = self._first_ns or 0
+        duration = self._last_ns - start if self._first_ns is not None else 0
+        total = sum(self.counts.values())
+        return {"rosbag2_bagfile_information": {
+            "version": 9, "storage_identifier": "mcap",
+            "duration": {"nanoseconds": duration},
+            "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": total,
+            "topics_with_message_count": [
+                {"topic_metadata": self._topics[topic], "message_count": count}
+                for topic, count in self.counts.items()],
+            "compression_format": "", "compression_mode": "",
+            "relative_file_paths": [self.mcap_path.name],
+            "files": [{"path": self.mcap_path.name, "starting_time":
+                       {"nanoseconds_since_epoch": start}, "duration": {"nanoseconds": duration},
+                       "message_count": total}],
+            "custom_data": {}, "ros_distro": "jazzy"}}
+
+    def _write_metadata(self) -> None:
+        temporary = self.path / "metadata.yaml.tmp"
+        temporary.write_text(yaml.safe_dump(self.metadata(), sort_keys=False), encoding="utf-8")
+        os.replace(temporary, self.path / "metadata.yaml")
+
+    def close(self) -> None:
+        """Finish the MCAP (summary, indexes) and write the final metadata.yaml."""
+        if self._closed:
+            return
+        self._closed = True
+        self._writer.finish()
+        self._stream.flush()
+        os.fsync(self._stream.fileno())
+        self._stream.close()
+        self._write_metadata()
 
 
 # --- type-store message builders ----------------------------------------------------------

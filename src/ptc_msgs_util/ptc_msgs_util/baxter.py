@@ -49,6 +49,10 @@ TORQUE_LIMITS_NM = np.array([50.0, 50.0, 50.0, 50.0, 15.0, 15.0, 15.0])
 #: Joint velocity limits, rad/s (Baxter URDF / Rethink hardware specification).
 VELOCITY_LIMITS_RAD_S = np.array([1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0])
 
+#: The suite's home pose of the right arm, rad: gripper at (0.50, -0.60, 0.22) m in the base
+#: frame, pointing down, shoulder gravity load 26 of 50 Nm.  Start and end of the pick-and-place.
+HOME_POSE_RAD = (0.092, -1.381, 0.038, 1.731, -0.008, 1.221, 0.132)
+
 # --- topics of the real robot (Rethink SDK) --------------------------------------------------
 TOPIC_JOINT_STATES = "/robot/joint_states"
 TOPIC_JOINT_STATE_PUBLISH_RATE = "/robot/joint_state_publish_rate"

@@ -104,3 +104,46 @@ def format_table(summary: dict) -> str:
     lines.append(f"errors in deg; settle = time after which |e| < {summary['settling_band_deg']} deg;"
                  " torques in Nm")
     return "\n".join(lines)
+
+
+class RunningSummary:
+    """The per-joint figures of :func:`summarize`, kept up to date one sample at a time
+    (for a controller's live status; a few numpy operations per sample)."""
+
+    def __init__(self, torque_limit_nm: np.ndarray, terminal_time_s: float,
+                 clip_time_s: float) -> None:
+        self._limit = np.asarray(torque_limit_nm, dtype=float)
+        self._terminal = terminal_time_s
+        self._clip = clip_time_s
+        joints = self._limit.size
+        self._after_clip = np.zeros(joints)
+        self._after_terminal = np.zeros(joints)
+        self._peak_torque = np.zeros(joints)
+        self._saturated = np.zeros(joints, dtype=np.int64)
+        self._samples = 0
+        self._window_error = 0.0
+
+    def update(self, t_s: float, error_rad: np.ndarray, torque_nm: np.ndarray) -> None:
+        magnitude = np.abs(error_rad)
+        if t_s >= self._clip:
+            np.maximum(self._after_clip, magnitude, out=self._after_clip)
+            if t_s >= self._terminal:
+                np.maximum(self._after_terminal, magnitude, out=self._after_terminal)
+        torque = np.abs(torque_nm)
+        np.maximum(self._peak_torque, torque, out=self._peak_torque)
+        self._saturated += torque >= self._limit * (1.0 - SATURATION_TOLERANCE)
+        self._samples += 1
+        self._window_error = max(self._window_error, float(magnitude.max()))
+
+    def snapshot(self) -> dict:
+        """The figures so far (errors in deg); resets the window's max |error|."""
+        window, self._window_error = self._window_error, 0.0
+        samples = max(self._samples, 1)
+        return {
+            "samples": self._samples,
+            "max_abs_error_deg": {"after_zeta_T": np.degrees(self._after_clip).tolist(),
+                                  "after_T": np.degrees(self._after_terminal).tolist()},
+            "peak_abs_torque_nm": self._peak_torque.tolist(),
+            "saturated_fraction": (self._saturated / samples).tolist(),
+            "window_max_abs_error_deg": math.degrees(window),
+        }

@@ -16,10 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ptc_msgs_util.arm_model import ArmModel
-from ptc_msgs_util.baxter import RIGHT_ARM_JOINTS
+from ptc_msgs_util.baxter import HOME_POSE_RAD, RIGHT_ARM_JOINTS
 from ptc_msgs_util.spline import PiecewiseQuintic
 
-_HOME = (0.092, -1.381, 0.038, 1.731, -0.008, 1.221, 0.132)  # gripper at (0.50, -0.60, 0.22)
+_HOME = HOME_POSE_RAD  # gripper at (0.50, -0.60, 0.22)
 _ABOVE_PICK = (0.307, -1.185, 0.055, 1.802, -0.025, 0.955, 0.372)  # (0.58, -0.50, 0.10)
 _PICK = (0.358, -0.895, -0.013, 1.815, 0.013, 0.650, 0.336)  # (0.58, -0.50, -0.05)
 _ABOVE_PLACE = (0.845, -1.269, 0.191, 1.946, -0.072, 0.900, 1.074)  # (0.58, -0.15, 0.10)

@@ -1,0 +1,387 @@
+"""``ros2 run ptc_baxter_sim baxter_sim``: a simulated Baxter right arm on the real topics.
+
+Steps the plant at 1 kHz in its own loop (wall clock; or lock-step, publishing /clock) and
+behaves like the robot: ``/robot/joint_states`` with all 17 joints in the robot's order,
+effort commands on ``/robot/limb/right/joint_command`` (``sensor_msgs/JointState`` or
+``baxter_core_msgs/JointCommand`` in TORQUE_MODE) applied with a zero-order hold, the command
+timeout, its own gravity compensation unless suppressed, enable/disable, limits.  Loop
+statistics (fresh/stale commands, round trip) go to ``/diagnostics`` at 1 Hz.
+"""
+
+from __future__ import annotations
+
+import gc
+import importlib
+import sys
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.duration import Duration
+from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, Empty, Float64, UInt16
+
+from ptc_baxter_sim.loop_stats import LoopStatistics
+from ptc_baxter_sim.plant import ArmPlant, Disturbance
+from ptc_baxter_sim.robot import RobotConfig, SimulatedRightArm
+from ptc_msgs_util import baxter, qos
+from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
+from ptc_msgs_util.joint_map import JointMapError, arm_command_map
+from ptc_msgs_util.node_main import StoppableNode, node_main
+from ptc_msgs_util.joint_state_cdr import JointStateCdrError, JointStateReader, JointStateWriter
+from ptc_msgs_util.ros_messages import set_stamp
+from ptc_msgs_util.ros_params import ParameterSpec, declare
+from ptc_msgs_util.wait_loop import HotSubscriptions
+
+PARAMETERS = (
+    ParameterSpec("joint_state_rate_hz", 1000.0, "rate of /robot/joint_states, Hz",
+                  100.0, 1000.0),
+    ParameterSpec("command_timeout_s", baxter.DEFAULT_COMMAND_TIMEOUT_S,
+                  "command timeout, s (also settable on the robot's timeout topic)", 1e-3, 60.0),
+    ParameterSpec("command_type", "joint_state",
+                  "message type on the command topic", choices=("joint_state", "baxter_core_msgs"),
+                  read_only=True),
+    ParameterSpec("clock_mode", "wall", "wall: real time at 1 kHz; lockstep: publish /clock "
+                  "and step only once the command answering the last state arrived",
+                  choices=("wall", "lockstep"), read_only=True),
+    ParameterSpec("lockstep_timeout_s", 0.1, "lock-step: wall time to wait for a command "
+                  "before stepping anyway (counted as missed)", 1e-3, 10.0, read_only=True),
+    ParameterSpec("initial_positions", list(baxter.HOME_POSE_RAD),
+                  "right-arm start configuration, rad, kinematic order", read_only=True),
+    ParameterSpec("enabled", True, "start with the motors enabled", read_only=True),
+    ParameterSpec("disturbance_amplitude_nm", 0.0, "D(t) = a sin(w t) + b on every joint: a, Nm",
+                  -100.0, 100.0, read_only=True),
+    ParameterSpec("disturbance_frequency_rad_s", 5.0, "w of D(t), rad/s", 0.0, 1e4,
+                  read_only=True),
+    ParameterSpec("disturbance_bias_nm", 0.0, "b of D(t), Nm", -100.0, 100.0, read_only=True),
+    ParameterSpec("mass_scale", 1.0, "plant links' mass and inertia x this", 0.1, 10.0,
+                  read_only=True),
+    ParameterSpec("rotor_inertia_kg_m2", 0.0, "rotor inertia added to every joint, kg m^2",
+                  0.0, 10.0, read_only=True),
+    ParameterSpec("coulomb_friction_nm", 0.0, "Coulomb friction on every joint, Nm", 0.0, 50.0,
+                  read_only=True),
+    ParameterSpec("urdf_path", "", "Baxter URDF (empty: example-robot-data's)", read_only=True),
+    ParameterSpec("duration_s", 0.0, "stop after this much simulated time, s (0: run until "
+                  "stopped)", 0.0, 1e7, read_only=True),
+    ParameterSpec("wait_for_subscribers", 0, "start the loop once /robot/joint_states has this "
+                  "many subscribers (e.g. controller and recorder: nothing goes unrecorded)",
+                  0, 100, read_only=True),
+)
+
+STEP_PERIOD_NS = 1_000_000  # Baxter's 1 kHz motor loop
+STATISTICS_PERIOD_NS = 1_000_000_000
+GRAVITY_TOPIC_PERIOD_NS = 10_000_000  # 100 Hz
+LOCKSTEP_EPOCH_NS = 1_000_000_000  # simulated time starts at 1 s (0 reads as "unset")
+RESEND_WHILE_WAITING_NS = 100_000_000  # lock-step, before the loop closes
+SERVICE_SLACK_NS = 700_000  # run the executor's other work (it takes up to ~0.6 ms) only with this much time left
+SENT_RING = 4096
+FINAL_ACK_TIMEOUT = Duration(seconds=2)  # at exit: let readers (the recorder) take the last  # ticks of state publish times kept for round-trip measurement
+
+
+def load_joint_command_type():
+    """``baxter_core_msgs.msg.JointCommand`` (from the user's workspace), or a clear error."""
+    try:
+        return importlib.import_module("baxter_core_msgs.msg").JointCommand
+    except ImportError as error:
+        raise ValueError("command_type 'baxter_core_msgs' needs the baxter_core_msgs package "
+                         f"(source its workspace first): {error}") from None
+
+
+class BaxterSimNode(StoppableNode):
+    """The simulated robot; :meth:`run` is its 1 kHz loop."""
+
+    def __init__(self) -> None:
+        super().__init__("baxter_sim")
+        self.values = values = declare(self, PARAMETERS)
+        initial = np.array(values["initial_positions"], dtype=float)
+        if initial.shape != (baxter.NUM_ARM_JOINTS,) or not np.all(np.isfinite(initial)):
+            raise ValueError("initial_positions must be 7 finite numbers (rad)")
+        mismatch = ModelMismatch(values["mass_scale"], values["rotor_inertia_kg_m2"],
+                                 values["coulomb_friction_nm"])
+        model = ArmModel(values["urdf_path"] or None, mismatch=mismatch)
+        disturbance = Disturbance(values["disturbance_amplitude_nm"],
+                                  values["disturbance_frequency_rad_s"],
+                                  values["disturbance_bias_nm"])
+        if not model.within_position_limits(initial):
+            raise ValueError("initial_positions are outside the joint ranges")
+        plant = ArmPlant(model, STEP_PERIOD_NS * 1e-9, disturbance, initial, np.zeros(7))
+        self.arm = SimulatedRightArm(
+            plant, RobotConfig(command_timeout_s=values["command_timeout_s"]), values["enabled"])
+        self.lockstep = values["clock_mode"] == "lockstep"
+        self.lockstep_timeout_ns = int(values["lockstep_timeout_s"] * 1e9)
+        self.publish_every = self._ticks_per_state(values["joint_state_rate_hz"])
+        self.stats = LoopStatistics()
+        self._command_map = arm_command_map()
+        self._pending: tuple[np.ndarray, int | None] | None = None
+        self._applied_answer: int | None = None  # stamp answered by the applied command
+        self._new_command_since_tick = False
+        self._last_state_stamp: int | None = None
+        # Wall publish time of recent states, by tick (a ring: no allocation per tick).
+        self._sent_stamp = np.full(SENT_RING, -1, dtype=np.int64)
+        self._sent_wall_ns = np.zeros(SENT_RING, dtype=np.int64)
+        self._epoch_ns = 0
+        self._rejections: dict[str, int] = {}
+
+        num_joints = len(baxter.BAXTER_JOINT_STATE_ORDER)
+        self._state_writer = JointStateWriter(baxter.BAXTER_JOINT_STATE_ORDER, num_joints,
+                                              num_joints, num_joints)
+        self._last_state_bytes = b""
+        self._command_reader = JointStateReader()
+        self._arm_index = np.array([baxter.BAXTER_JOINT_STATE_ORDER.index(n)
+                                    for n in baxter.RIGHT_ARM_JOINTS])
+        self._positions = np.zeros(len(baxter.BAXTER_JOINT_STATE_ORDER))
+        self._velocities = np.zeros_like(self._positions)
+        self._efforts = np.zeros_like(self._positions)
+        self._state_publisher = self.create_publisher(JointState, baxter.TOPIC_JOINT_STATES,
+                                                      qos.STREAM_PUBLISHER)
+        self._gravity_publisher = self.create_publisher(JointState, baxter.TOPIC_GRAVITY_TORQUES,
+                                                        qos.CONTROL)
+        self._diagnostics_publisher = self.create_publisher(DiagnosticArray,
+                                                            baxter.TOPIC_DIAGNOSTICS, qos.CONTROL)
+        self._clock_publisher = (self.create_publisher(Clock, "/clock", qos.CONTROL)
+                                 if self.lockstep else None)
+        if values["command_type"] == "baxter_core_msgs":
+            command_type, command_callback = load_joint_command_type(), self._on_joint_command
+        else:
+            command_type, command_callback = JointState, self._on_effort_command
+        self._command_subscription = self.create_subscription(
+            command_type, baxter.TOPIC_JOINT_COMMAND, command_callback, qos.LOOP_READER,
+            raw=command_type is JointState)  # JointState commands are read from their bytes
+        self.create_subscription(Empty, baxter.TOPIC_SUPPRESS_GRAVITY, self._on_suppress,
+                                 qos.CONTROL)
+        self.create_subscription(Float64, baxter.TOPIC_COMMAND_TIMEOUT, self._on_timeout,
+                                 qos.CONTROL)
+        self.create_subscription(Bool, baxter.TOPIC_SUPER_ENABLE, self._on_enable, qos.CONTROL)
+        self.create_subscription(UInt16, baxter.TOPIC_JOINT_STATE_PUBLISH_RATE, self._on_rate,
+                                 qos.CONTROL)
+        self.executor_for_others = SingleThreadedExecutor()
+        self.executor_for_others.add_node(self)
+        self._hot = HotSubscriptions(self, [self._command_subscription],
+                                     self.executor_for_others)
+        self.step_index = 0
+        self.get_logger().info(
+            f"simulated Baxter right arm: {values['clock_mode']} clock, 1 kHz steps, joint "
+            f"states at {1000.0 / self.publish_every:g} Hz, commands as "
+            f"{values['command_type']}, timeout {values['command_timeout_s']} s")
+
+    # --- inputs ------------------------------------------------------------------------------
+    def _reject(self, kind: str, reason: str) -> None:
+        """Count and log (at a bounded rate) a message that will not be applied."""
+        self._rejections[kind] = self._rejections.get(kind, 0) + 1
+        if kind == "command":
+            self.stats.rejected_commands += 1
+        self.get_logger().warn(f"rejected {kind} ({self._rejections[kind]} so far): {reason}",
+                               throttle_duration_sec=1.0)
+
+    def _sent_time_ns(self, stamp: int | None) -> int | None:
+        """Wall time the state with ``stamp`` was published, if it is a recent one."""
+        if stamp is None:
+            return None
+        slot = ((stamp - self._epoch_ns) // STEP_PERIOD_NS) % SENT_RING
+        return int(self._sent_wall_ns[slot]) if self._sent_stamp[slot] == stamp else None
+
+    def _accept_command(self, torque: np.ndarray, answered_stamp: int | None) -> None:
+        self._pending = (torque, answered_stamp)
+        self._new_command_since_tick = True
+        # An unstamped command (JointCommand) is taken to answer the newest state.
+        sent = self._sent_time_ns(answered_stamp if answered_stamp is not None
+                                  else self._last_state_stamp)
+        self.stats.command_received(time.monotonic_ns() - sent if sent is not None else None)
+
+    def _on_effort_command(self, data: bytes) -> None:
+        try:
+            message = self._command_reader.read(data)
+            torque = self._command_map.gather(message.names, message.effort, "effort")
+        except (JointMapError, JointStateCdrError) as error:
+            self._reject("command", str(error))
+            return
+        self._accept_command(torque, message.stamp_ns)
+
+    def _on_joint_command(self, message) -> None:
+        if message.mode != baxter.TORQUE_MODE:
+            self._reject("command", f"mode {message.mode} is not TORQUE_MODE (3)")
+            return
+        try:
+            torque = self._command_map.gather(message.names, message.command, "command")
+        except JointMapError as error:
+            self._reject("command", str(error))
+            return
+        self._accept_command(torque, None)
+
+    def _on_suppress(self, _message: Empty) -> None:
+        self.arm.suppress_gravity_compensation(self.plant_time_s)
+
+    def _on_timeout(self, message: Float64) -> None:
+        try:
+            self.arm.set_command_timeout(message.data)
+        except ValueError as error:
+            self._reject("timeout", str(error))
+
+    def _on_enable(self, message: Bool) -> None:
+        self.arm.set_enabled(bool(message.data))
+        self.get_logger().info("motors enabled" if message.data else "motors disabled")
+
+    @staticmethod
+    def _ticks_per_state(rate_hz: float) -> int:
+        if not (100.0 <= rate_hz <= 1000.0):
+            raise ValueError(f"joint state rate must be within [100, 1000] Hz, got {rate_hz}")
+        return max(1, int(round(1000.0 / rate_hz)))
+
+    def _on_rate(self, message: UInt16) -> None:
+        try:
+            self.publish_every = self._ticks_per_state(float(message.data))
+        except ValueError as error:
+            self._reject("rate", str(error))
+
+    # --- the loop ----------------------------------------------------------------------------
+    @property
+    def plant_time_s(self) -> float:
+        return self.step_index * STEP_PERIOD_NS * 1e-9
+
+    def _apply_newest_command(self) -> None:
+        if self._pending is not None:
+            torque, answered = self._pending
+            self._pending = None
+            self.arm.command_torque(self.plant_time_s, torque)
+            self._applied_answer = answered
+        if self._last_state_stamp is not None:
+            if self._command_subscription.msg_type is JointState:
+                fresh = self._applied_answer == self._last_state_stamp
+            else:  # unstamped commands: fresh when one arrived since the last tick
+                fresh = self._new_command_since_tick
+            self.stats.tick(fresh)
+        self._new_command_since_tick = False
+
+    def _publish_state(self, stamp: int, effort: np.ndarray) -> None:
+        arm = self.arm.plant
+        self._positions[self._arm_index] = arm.q
+        self._velocities[self._arm_index] = arm.dq
+        self._efforts[self._arm_index] = effort
+        data = self._state_writer.write(stamp, self._positions, self._velocities, self._efforts)
+        self._publish_clock(stamp)
+        self._state_publisher.publish(data)
+        self._last_state_bytes = data
+        now = time.monotonic_ns()
+        self.stats.state_published(now)
+        slot = self.step_index % SENT_RING
+        self._sent_stamp[slot] = stamp
+        self._sent_wall_ns[slot] = now
+        self._last_state_stamp = stamp
+
+    def _publish_clock(self, stamp: int) -> None:
+        if self._clock_publisher is not None:
+            clock = Clock()
+            set_stamp(clock.clock, stamp)
+            self._clock_publisher.publish(clock)
+
+    def _publish_gravity(self, stamp: int, gravity: np.ndarray) -> None:
+        message = JointState()
+        set_stamp(message.header.stamp, stamp)
+        message.name = list(baxter.RIGHT_ARM_JOINTS)
+        message.effort = gravity.tolist()
+        self._gravity_publisher.publish(message)
+
+    def statistics_status(self) -> DiagnosticStatus:
+        loop = self.stats.summary(self.arm.timeouts)
+        rtt = loop.pop("round_trip_ms")
+        values = {**loop, "round_trip_p50_ms": rtt["p50"], "round_trip_p99_ms": rtt["p99"],
+                  "round_trip_max_ms": rtt["max"], "mode": self.arm.mode.value,
+                  "gravity_compensation": "suppressed"
+                  if self.arm.gravity_compensation_suppressed(self.plant_time_s) else "active",
+                  "plant_time_s": self.plant_time_s, "limit_hits": self.arm.plant.limit_hits,
+                  **{f"rejected_{kind}": count for kind, count in self._rejections.items()}}
+        level = DiagnosticStatus.OK if loop["timeouts"] == 0 else DiagnosticStatus.WARN
+        return DiagnosticStatus(
+            level=level, name="baxter_sim: loop", hardware_id="simulated_baxter_right_arm",
+            message=f"{self.arm.mode.value}; fresh {loop['fresh_command_ratio']:.4f}",
+            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+
+    def finish(self) -> None:
+        """Final statistics, so a recording holds the run's complete counts."""
+        self._publish_statistics(self._last_state_stamp or 0)
+        self._diagnostics_publisher.wait_for_all_acked(FINAL_ACK_TIMEOUT)
+        self._state_publisher.wait_for_all_acked(FINAL_ACK_TIMEOUT)
+        self.get_logger().info(f"stopped at t = {self.plant_time_s:.3f} s: {self.stats.summary(self.arm.timeouts)}")
+
+    def close(self) -> None:
+        self.executor_for_others.shutdown()
+
+    def _publish_statistics(self, stamp: int) -> None:
+        message = DiagnosticArray(status=[self.statistics_status()])
+        set_stamp(message.header.stamp, stamp)
+        self._diagnostics_publisher.publish(message)
+
+    def _await_answer(self, stamp: int) -> None:
+        """Lock-step: dispatch commands until one answers ``stamp`` (or time out)."""
+        deadline = time.monotonic_ns() + self.lockstep_timeout_ns
+        while not self.stop_requested and self.context.ok():
+            answer = self._pending[1] if self._pending is not None else -1
+            if answer == stamp or answer is None:  # None: an unstamped (JointCommand) answer
+                return
+            now = time.monotonic_ns()
+            if now >= deadline:
+                if self.stats.loop_closed:
+                    self.stats.missed_ticks += 1
+                    return
+                deadline = now + RESEND_WHILE_WAITING_NS  # nobody answers yet: ask again
+                self._publish_clock(stamp)
+                self._state_publisher.publish(self._last_state_bytes)
+            self._hot.wait(min(deadline - now, 1_000_000))
+            self._hot.service_others(now)
+
+    def _wait_for_subscribers(self) -> None:
+        wanted = self.values["wait_for_subscribers"]
+        if wanted:
+            self.get_logger().info(f"waiting for {wanted} subscribers of joint states")
+        while not self.stop_requested and \
+                self._state_publisher.get_subscription_count() < wanted:
+            self.executor_for_others.spin_once(timeout_sec=0.05)
+
+    def run(self) -> None:
+        """The 1 kHz loop: apply the newest command, publish the state, step, wait."""
+        self._wait_for_subscribers()
+        start_wall_ns = time.time_ns()
+        next_tick = time.monotonic_ns()
+        next_statistics = next_tick + STATISTICS_PERIOD_NS
+        next_gravity = next_tick
+        epoch = LOCKSTEP_EPOCH_NS if self.lockstep else start_wall_ns
+        self._epoch_ns = epoch
+        gc.freeze()  # start-up objects leave the collector's scans: no long pauses in the loop
+        end_step = int(round(self.values["duration_s"] * 1e9 / STEP_PERIOD_NS)) or None
+        while not self.stop_requested and self.context.ok() and self.step_index != end_step:
+            self._hot.wait(0)  # a command that arrived at the last moment
+            self._apply_newest_command()
+            stamp = epoch + self.step_index * STEP_PERIOD_NS
+            decision = self.arm.decide(self.plant_time_s)
+            publish = self.step_index % self.publish_every == 0
+            if publish:
+                self._publish_state(stamp, decision.applied_torque)
+            self.arm.plant.step(decision.motor_torque)
+            self.step_index += 1
+            now = time.monotonic_ns()
+            if now >= next_gravity:
+                next_gravity = now + GRAVITY_TOPIC_PERIOD_NS
+                self._publish_gravity(stamp, decision.gravity_torque)
+            if now >= next_statistics:
+                next_statistics = now + STATISTICS_PERIOD_NS
+                self._publish_statistics(stamp)
+            if self.lockstep:
+                if publish:
+                    self._await_answer(stamp)
+                continue
+            next_tick += STEP_PERIOD_NS
+            if now - next_tick > STEP_PERIOD_NS:  # more than a period late: count, catch up
+                self.stats.missed_ticks += 1
+            if next_tick - now > SERVICE_SLACK_NS:
+                self._hot.service_others(now)
+            self._hot.wait_until(next_tick)
+
+
+def main(argv: list[str] | None = None) -> int:
+    return node_main(BaxterSimNode, "baxter_sim", argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

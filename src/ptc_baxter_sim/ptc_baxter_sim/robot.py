@@ -1,0 +1,164 @@
+"""Baxter's right-arm behaviours around the plant, as the real robot shows them (pure).
+
+What the real robot does with a torque command (Rethink SDK; DESIGN.md section 1):
+- TORQUE mode: the newest command is applied (zero-order hold) *plus the robot's own
+  gravity compensation*, unless ``suppress_gravity_compensation`` messages arrive at more
+  than 5 Hz (i.e. the last one is less than 0.2 s old).
+- Command timeout (default 0.2 s): with no new command in time the arm leaves torque mode
+  and holds the position it has at that moment (a stiff position servo with its own
+  gravity compensation, here computed-torque on the robot's model).
+- Disabled (``set_super_enable`` false): no motor torque at all; the arm sags onto its stops.
+- Torque limits (50/15 Nm) and joint stops: in the plant.
+Time is an argument (seconds of plant time); nothing here reads a clock.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ptc_baxter_sim.plant import ArmPlant
+from ptc_msgs_util.baxter import DEFAULT_COMMAND_TIMEOUT_S, GRAVITY_SUPPRESSION_MIN_RATE_HZ
+
+
+class ArmMode(enum.Enum):
+    DISABLED = "disabled"  #: motors off
+    HOLD = "hold"  #: position hold (start-up, and after a command timeout)
+    TORQUE = "torque"  #: applying torque commands
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Behaviour parameters.
+
+    Attributes:
+        command_timeout_s: a torque command older than this is dropped for position hold.
+        hold_frequency_rad_s: natural frequency of the hold servo (critically damped).
+        gravity_suppression_window_s: suppression lasts this long after each message
+            (1 / 5 Hz on the real robot).
+    """
+
+    command_timeout_s: float = DEFAULT_COMMAND_TIMEOUT_S
+    hold_frequency_rad_s: float = 80.0
+    gravity_suppression_window_s: float = 1.0 / GRAVITY_SUPPRESSION_MIN_RATE_HZ
+
+    def __post_init__(self) -> None:
+        validate_timeout(self.command_timeout_s)
+        if not (math.isfinite(self.hold_frequency_rad_s) and self.hold_frequency_rad_s > 0):
+            raise ValueError(f"hold_frequency_rad_s must be > 0, got {self.hold_frequency_rad_s}")
+
+
+def validate_timeout(value: float) -> float:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+        raise ValueError(f"command timeout must be a finite number of seconds > 0, got {value}")
+    return float(value)
+
+
+@dataclass
+class TickResult:
+    """What the arm did over one step.
+
+    Attributes:
+        motor_torque: torque the motors were asked for (command + gravity, or hold), Nm.
+        applied_torque: after saturation, the measured effort, Nm.
+        gravity_torque: the gravity compensation the robot added itself (zeros if none).
+        mode: the mode of the step.
+        timed_out: this step is the one at which a command timeout happened.
+    """
+
+    motor_torque: np.ndarray
+    applied_torque: np.ndarray
+    gravity_torque: np.ndarray
+    mode: ArmMode
+    timed_out: bool
+
+
+class SimulatedRightArm:
+    """The right arm: plant + Baxter's command behaviours.
+
+    Args:
+        plant: the simulated dynamics (owns the state and the step).
+        config: behaviour parameters.
+        enabled: start enabled (the real robot starts disabled until ``enable``).
+    """
+
+    def __init__(self, plant: ArmPlant, config: RobotConfig = RobotConfig(),
+                 enabled: bool = True) -> None:
+        self.plant = plant
+        self.model = plant.model
+        self.config = config
+        self.command_timeout_s = config.command_timeout_s
+        self.mode = ArmMode.HOLD if enabled else ArmMode.DISABLED
+        self._hold_position = plant.q.copy()
+        self._command = np.zeros(self.model.nv)
+        self._command_time_s = -math.inf
+        self._suppressed_until_s = -math.inf
+        self._zero = np.zeros(self.model.nv)
+        #: Number of command timeouts so far.
+        self.timeouts = 0
+
+    # --- inputs ------------------------------------------------------------------------
+    def command_torque(self, t_s: float, torque: np.ndarray) -> None:
+        """A validated torque command (7 finite values, kinematic order) received at t_s."""
+        if self.mode is ArmMode.DISABLED:
+            return
+        self._command = torque
+        self._command_time_s = t_s
+        self.mode = ArmMode.TORQUE
+
+    def suppress_gravity_compensation(self, t_s: float) -> None:
+        self._suppressed_until_s = t_s + self.config.gravity_suppression_window_s
+
+    def set_command_timeout(self, timeout_s: float) -> None:
+        self.command_timeout_s = validate_timeout(timeout_s)
+
+    def set_enabled(self, enabled: bool) -> None:
+        if enabled and self.mode is ArmMode.DISABLED:
+            self._enter_hold()
+        elif not enabled:
+            self.mode = ArmMode.DISABLED
+
+    def gravity_compensation_suppressed(self, t_s: float) -> bool:
+        return t_s < self._suppressed_until_s
+
+    # --- one step ------------------------------------------------------------------------
+    def _enter_hold(self) -> None:
+        self.mode = ArmMode.HOLD
+        self._hold_position = self.plant.q.copy()
+
+    def _hold_torque(self) -> np.ndarray:
+        """Critically damped computed-torque servo to the hold position, on the robot's model."""
+        omega = self.config.hold_frequency_rad_s
+        q, dq = self.plant.q, self.plant.dq
+        acceleration = omega * omega * (self._hold_position - q) - 2.0 * omega * dq
+        return self.model.inverse_dynamics(q, np.zeros_like(dq), acceleration) + \
+            self.model.friction(dq)
+
+    def decide(self, t_s: float) -> TickResult:
+        """The motor torque for the step starting at ``t_s`` (mode logic, timeout, gravity
+        compensation), before the plant moves: what the robot reports as its effort."""
+        timed_out = False
+        gravity = self._zero
+        if self.mode is ArmMode.TORQUE and t_s - self._command_time_s > self.command_timeout_s:
+            self.timeouts += 1
+            timed_out = True
+            self._enter_hold()
+        if self.mode is ArmMode.TORQUE:
+            motor = self._command
+            if not self.gravity_compensation_suppressed(t_s):
+                gravity = self.model.gravity(self.plant.q)
+                motor = motor + gravity
+        elif self.mode is ArmMode.HOLD:
+            motor = self._hold_torque()
+        else:
+            motor = self._zero
+        return TickResult(motor, self.model.saturate(motor), gravity, self.mode, timed_out)
+
+    def step(self, t_s: float) -> TickResult:
+        """Decide the motor torque for the step starting at ``t_s`` and advance the plant."""
+        result = self.decide(t_s)
+        self.plant.step(result.motor_torque)
+        return result

@@ -1,0 +1,158 @@
+"""``ptc analyze``: the summary, figures and series of recorded runs (bags), without ROS.
+
+Reads rosbag2 (MCAP, sqlite3) bags and ROS 1 ``.bag`` files (a real Baxter's: joints by
+name, ``baxter_core_msgs/JointCommand`` torques); see ``ptc_msgs_util.bag_reader``.  A bag
+without a reference (a real robot's) needs ``--waypoints FILE`` and ``--task-start S``.
+
+``--json`` writes, for one bag, the same object as ``ptc simulate --json`` (less the loop's
+real-time factor and plant limit hits, which only a simulation knows) plus ``bag``, ``label``,
+``loop`` (the last /diagnostics key/values), ``lost_messages`` (per topic) and ``notes``; for
+several bags, a list of those objects in the order given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from ptc_msgs_util.bag_reader import BagReadError, read_run
+from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, summarize
+from ptc_msgs_util.run_data import RunData
+from ptc_trajectory.waypoints import WaypointFileError, load_waypoints
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("bags", nargs="+", metavar="BAG",
+                        help="rosbag2 directory (or its .mcap/.db3), or ROS 1 .bag file")
+    source = parser.add_argument_group("reference (for bags that record none)")
+    source.add_argument("--waypoints", metavar="FILE",
+                        help="the task's waypoint YAML (see ptc simulate --waypoints)")
+    source.add_argument("--task-start", type=float, metavar="S",
+                        help="task start, s after the first joint state (overrides the bag's)")
+    out = parser.add_argument_group("output")
+    out.add_argument("--json", metavar="FILE", help="write the summary as JSON")
+    out.add_argument("--plots", metavar="DIR",
+                     help="write the paper's figures as PNG (several bags overlay)")
+    out.add_argument("--csv", metavar="DIR", help="write each bag's aligned series as CSV")
+    out.add_argument("--settling-band-deg", type=float, default=DEFAULT_SETTLING_BAND_DEG,
+                     help="band of the settling time, deg (default %(default)s)")
+
+
+def law_times(run: RunData) -> tuple[float, float]:
+    """T and zeta*T of the run's law, s."""
+    law = run.params["law"]
+    return law["terminal_time_s"], law["zeta"] * law["terminal_time_s"]
+
+
+def run_summary(run: RunData, settling_band_deg: float) -> dict:
+    """The ``--json`` document of one recorded run."""
+    summary = summarize(run, *law_times(run), settling_band_deg)
+    summary.update({
+        "bag": run.extra["bag"],
+        "label": run.label,
+        "loop": run.extra["loop"],
+        "lost_messages": run.extra["lost_messages"],
+        "notes": run.extra["notes"],
+    })
+    return summary
+
+
+def csv_columns(run: RunData) -> tuple[list[str], np.ndarray]:
+    """Header and (N, columns) values of the aligned series: t, q, dq, q_r, ..., channels."""
+    blocks = [
+        ("q", run.position), ("dq", run.velocity), ("q_r", run.reference_position),
+        ("dq_r", run.reference_velocity), ("ddq_r", run.reference_acceleration),
+        ("error", run.error), ("tau_cmd", run.command_torque),
+        ("tau_measured", run.applied_torque),
+    ]
+    header = ["time_s"] + [f"{prefix}_{joint}" for prefix, _ in blocks
+                           for joint in run.joint_names]
+    header += list(run.diagnostics)
+    values = np.column_stack([run.time_s] + [values for _, values in blocks]
+                             + list(run.diagnostics.values()))
+    return header, values
+
+
+def write_csv(run: RunData, path: Path) -> Path:
+    """Write the aligned series (rad, rad/s, rad/s^2, Nm; NaN where unknown) to ``path``."""
+    header, values = csv_columns(run)
+    np.savetxt(path, values, fmt="%.10g", delimiter=",", header=",".join(header), comments="")
+    return path
+
+
+def _labels(bags: list[str]) -> list[str]:
+    """Legend names: the bags' names, or their paths where names repeat."""
+    names = [Path(bag).stem if Path(bag).is_file() else Path(bag.rstrip("/")).name
+             for bag in bags]
+    return [name if names.count(name) == 1 else bag for name, bag in zip(names, bags)]
+
+
+def _csv_name(label: str, taken: set[str]) -> str:
+    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", label).strip("_") or "run"
+    name, index = f"{stem}.csv", 1
+    while name in taken:
+        index += 1
+        name = f"{stem}-{index}.csv"
+    taken.add(name)
+    return name
+
+
+def _print_run(run: RunData, summary: dict, read_time_s: float) -> None:
+    terminal, clip = law_times(run)
+    print(f"{run.label} ({run.extra['bag']}): {summary['samples']} samples over "
+          f"{summary['duration_s']:.3f} s, read in {read_time_s:.2f} s; T = {terminal:g} s, "
+          f"zeta T = {clip:g} s")
+    print(f"  reference: {run.extra['reference_source']}; task start: "
+          f"{run.extra['task_start_source']}; commands: {run.extra['command_type']}")
+    for note in run.extra["notes"]:
+        print(f"  note: {note}")
+    lost = ", ".join(f"{topic} {count}" for topic, count in run.extra["lost_messages"].items())
+    print(f"  lost messages: {lost}")
+    for status, values in run.extra["loop"].items():
+        pairs = ", ".join(f"{key} = {value}" for key, value in values.items())
+        print(f"  loop ({status}): {pairs}")
+    print(format_table(summary))
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        waypoints = load_waypoints(args.waypoints) if args.waypoints else None
+        runs, read_times = [], []
+        for bag, label in zip(args.bags, _labels(args.bags)):
+            started = time.perf_counter()
+            runs.append(read_run(bag, waypoints, args.task_start, label))
+            read_times.append(time.perf_counter() - started)
+    except (BagReadError, WaypointFileError) as error:
+        print(f"ptc analyze: error: {error}", file=sys.stderr)
+        return 2
+    summaries = [run_summary(recorded, args.settling_band_deg) for recorded in runs]
+    for recorded, summary, read_time in zip(runs, summaries, read_times):
+        _print_run(recorded, summary, read_time)
+    try:
+        if args.json:
+            document = summaries[0] if len(summaries) == 1 else summaries
+            Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.json).write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
+            print(f"summary: {args.json}")
+        if args.csv:
+            out = Path(args.csv)
+            out.mkdir(parents=True, exist_ok=True)
+            taken: set[str] = set()
+            files = [write_csv(recorded, out / _csv_name(recorded.label, taken))
+                     for recorded in runs]
+            print(f"series: {', '.join(str(f) for f in files)}")
+        if args.plots:
+            from ptc_msgs_util.plots import write_figures  # matplotlib only when asked for
+
+            files = write_figures(runs, args.plots, None, *law_times(runs[0]))
+            print(f"figures: {', '.join(str(f) for f in files)}")
+    except OSError as error:
+        print(f"ptc analyze: error: cannot write {error.filename}: {error.strerror}",
+              file=sys.stderr)
+        return 2
+    return 0

@@ -1,0 +1,151 @@
+"""Starting the suite's nodes as separate processes, the way a launch file would.
+
+Each node runs in its own session (so a Ctrl-C in the terminal reaches only the launcher,
+which then stops the nodes in a chosen order) with its output in a log file.  Executables
+are found like ``ros2 run`` finds them (``<prefix>/lib/<package>/<name>`` for each prefix of
+``AMENT_PREFIX_PATH``), else next to this Python (the venv's console scripts).  Stopping is
+SIGINT, then SIGKILL by PID after a grace period: nothing is left behind.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+#: Default SCHED_FIFO priority of the loop's two processes (robot and controller).
+LOOP_PRIORITY = 50
+
+
+def find_executable(package: str, name: str) -> str:
+    """Path of a node's executable, as ``ros2 run package name`` would find it."""
+    for prefix in filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)):
+        candidate = Path(prefix) / "lib" / package / name
+        if candidate.is_file() and os.access(candidate, os.X_OK):
+            return str(candidate)
+    beside = Path(sys.executable).parent / name
+    if beside.is_file():
+        return str(beside)
+    found = shutil.which(name)
+    if found is None:
+        raise FileNotFoundError(f"no executable '{name}' of package '{package}' "
+                                "(build the workspace, or run from the venv)")
+    return found
+
+
+def ros_environment(domain_id: int, localhost_only: bool) -> dict[str, str]:
+    """The environment of the nodes: an explicit domain, and discovery kept on this
+    machine unless asked otherwise (a demo must never reach a real robot by accident)."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED="1")
+    if localhost_only:
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    return env
+
+
+@dataclass
+class NodeProcess:
+    """One node: its command line, log file and, once started, its process."""
+
+    name: str
+    command: list[str]
+    log_path: Path
+    realtime_priority: int = 0
+    process: subprocess.Popen | None = None
+    realtime_applied: bool = False
+    stopped_by_us: bool = False
+
+    @property
+    def pid(self) -> int | None:
+        return self.process.pid if self.process is not None else None
+
+    def returncode(self) -> int | None:
+        return self.process.poll() if self.process is not None else None
+
+
+def _priority_setter(priority: int):
+    def set_priority() -> None:  # runs in the child before exec; errors leave it normal
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except OSError:
+            pass
+    return set_priority
+
+
+@dataclass
+class Launch:
+    """The running set of nodes."""
+
+    env: dict[str, str]
+    nodes: list[NodeProcess] = field(default_factory=list)
+
+    def start(self, node: NodeProcess) -> NodeProcess:
+        node.log_path.parent.mkdir(parents=True, exist_ok=True)
+        log = open(node.log_path, "wb")
+        try:
+            node.process = subprocess.Popen(
+                node.command, env=self.env, stdout=log, stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL, start_new_session=True,
+                preexec_fn=_priority_setter(node.realtime_priority)
+                if node.realtime_priority else None)
+        finally:
+            log.close()
+        if node.realtime_priority:
+            try:
+                node.realtime_applied = os.sched_getscheduler(node.pid) == os.SCHED_FIFO
+            except OSError:
+                node.realtime_applied = False
+        self.nodes.append(node)
+        return node
+
+    def dead(self) -> list[NodeProcess]:
+        """Nodes that exited without being asked to."""
+        return [n for n in self.nodes if not n.stopped_by_us and n.returncode() is not None]
+
+    def stop(self, names: list[str] | None = None, grace_s: float = 5.0) -> None:
+        """SIGINT the named nodes (all, in reverse start order, by default) one after the
+        other, each given ``grace_s`` to exit; SIGKILL whatever is still alive."""
+        order = [n for n in reversed(self.nodes)] if names is None else \
+            [n for name in names for n in self.nodes if n.name == name]
+        for node in order:
+            node.stopped_by_us = True
+            if node.returncode() is None:
+                _signal(node, signal.SIGINT)
+                try:
+                    node.process.wait(timeout=grace_s)
+                except subprocess.TimeoutExpired:
+                    _signal(node, signal.SIGKILL)
+                    node.process.wait(timeout=grace_s)
+
+    def kill_all(self) -> None:
+        """Last resort: SIGKILL every node still alive (by PID and process group)."""
+        for node in self.nodes:
+            node.stopped_by_us = True
+            if node.returncode() is None:
+                _signal(node, signal.SIGKILL)
+                try:
+                    node.process.wait(timeout=5.0)
+                except subprocess.TimeoutExpired:
+                    pass
+
+
+def _signal(node: NodeProcess, signum: int) -> None:
+    try:
+        os.killpg(node.pid, signum)  # the node's session: it and anything it started
+    except ProcessLookupError:
+        return
+    except PermissionError:
+        os.kill(node.pid, signum)
+
+
+def wait_for(predicate, timeout_s: float, poll_s: float = 0.05) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(poll_s)
+    return predicate()

@@ -1,0 +1,312 @@
+"""``ros2 run ptc_controller pt_controller``: the clipped prescribed-time law on Baxter's topics.
+
+On every ``/robot/joint_states`` message: map the right arm by name, evaluate the reference
+(``/ptc/reference_trajectory``, knots of C2 quintics) at the state's own stamp, run the law
+with Pinocchio (M_hat, G_hat, F_hat from the URDF) and publish the torque on
+``/robot/limb/right/joint_command`` stamped with the state it answers.  Task time t = 0 at
+the first state once a reference is present (``auto_start``) or after ``~/start``;
+``~/stop`` stops commanding (the robot's timeout then holds the arm), ``~/rearm`` restarts
+the task at the next state.  The law carries G_hat, so the robot's own gravity compensation
+is suppressed (``suppress_gravity_compensation`` at 10 Hz while commanding).
+
+Published alongside, per answered state: ``/ptc/reference`` (the reference sample used) and
+``/ptc/controller/diagnostics`` (named channels: t, mu1, |z|, |w|, psi, compute time, errors).
+"""
+
+from __future__ import annotations
+
+import gc
+import importlib
+import json
+import math
+import sys
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.executors import SingleThreadedExecutor
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Empty
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from ptc_controller.law import (
+    GainSchedule,
+    PrescribedTimeExpired,
+    PrescribedTimeLaw,
+    PrescribedTimeParams,
+)
+from ptc_msgs_util import baxter, qos
+from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_state_map
+from ptc_msgs_util.metrics import RunningSummary
+from ptc_msgs_util.node_main import StoppableNode, node_main
+from ptc_msgs_util.joint_state_cdr import JointStateCdrError, JointStateReader, JointStateWriter
+from ptc_msgs_util.ros_messages import reference_sample_message, spline_from_trajectory
+from ptc_msgs_util.ros_params import ParameterSpec, declare, validating_callback
+from ptc_msgs_util.wait_loop import HotSubscriptions
+
+_PAPER = PrescribedTimeParams()
+LAW_PARAMETERS = (
+    ParameterSpec("terminal_time_s", _PAPER.terminal_time_s, "prescribed time T, s",
+                  1e-3, 1e5),
+    ParameterSpec("k_plus_theta", _PAPER.k_plus_theta, "scaled PD gain k + theta", 1e-9, 1e9),
+    ParameterSpec("eta", _PAPER.eta, "nonlinear damping gain eta", 1e-12, 1e9),
+    ParameterSpec("alpha", _PAPER.alpha, "alpha of z = dw/dt + alpha w", 1e-9, 1e9),
+    ParameterSpec("zeta", _PAPER.zeta, "gain clipping point: mu1 <= 1/(1 - zeta), 0 < zeta < 1",
+                  1e-9, 1.0 - 1e-9),
+    ParameterSpec("gain_schedule", _PAPER.schedule.value, "mu1(t): clipped (46), unclipped (9) "
+                  "or fixed mu1 = 1 (a PD baseline)", choices=tuple(s.value for s in GainSchedule)),
+)
+PARAMETERS = LAW_PARAMETERS + (
+    ParameterSpec("command_type", "joint_state", "message type of the torque command",
+                  choices=("joint_state", "baxter_core_msgs"), read_only=True),
+    ParameterSpec("auto_start", True, "start the task at the first state once a reference is "
+                  "present (else wait for ~/start)"),
+    ParameterSpec("state_period_s", 1e-3, "expected period of /robot/joint_states, s",
+                  1e-4, 1.0),
+    ParameterSpec("stale_after_periods", 5, "a state older than this many periods is not "
+                  "answered (the robot's timeout takes over)", 1, 10000),
+    ParameterSpec("urdf_path", "", "URDF of the estimate model (empty: example-robot-data's)",
+                  read_only=True),
+)
+SUPPRESSION_PERIOD_NS = 100_000_000  # 10 Hz, twice the robot's 5 Hz threshold
+STATUS_PERIOD_S = 1.0
+
+
+def law_params(values: dict) -> PrescribedTimeParams:
+    """Validated law parameters from parameter values (ValueError names the bad one)."""
+    return PrescribedTimeParams(
+        terminal_time_s=values["terminal_time_s"], k_plus_theta=values["k_plus_theta"],
+        eta=values["eta"], alpha=values["alpha"], zeta=values["zeta"],
+        schedule=GainSchedule(values["gain_schedule"]))
+
+
+class PrescribedTimeControllerNode(StoppableNode):
+    """The controller; :meth:`run` serves the state input with a lean wait."""
+
+    def __init__(self) -> None:
+        super().__init__("pt_controller")
+        self.values = declare(self, PARAMETERS)
+        self.estimate = ArmModel(self.values["urdf_path"] or None)
+        self.law = PrescribedTimeLaw(law_params(self.values), self.estimate)
+        self.add_on_set_parameters_callback(validating_callback(
+            PARAMETERS, lambda: self.values, law_params, self._apply_parameters))
+        self._state_map = arm_state_map()
+        self._reference_map = JointMap(baxter.RIGHT_ARM_JOINTS)
+        self.reference = None
+        self.task_start_ns: int | None = None
+        self.commanding = True
+        self._last_suppression_ns: int | None = None
+        self.counts = {"answered": 0, "rejected_states": 0, "stale_states": 0,
+                       "rejected_references": 0, "non_finite_torques": 0, "expired": 0}
+        self._compute_ns_max = 0
+        self._compute_ns_sum = 0
+        self.tracking = self._new_tracking_summary()
+        self._arm_names = list(baxter.RIGHT_ARM_JOINTS)
+
+        baxter_command = self.values["command_type"] == "baxter_core_msgs"
+        if baxter_command:
+            command_type = importlib.import_module("baxter_core_msgs.msg").JointCommand
+        else:
+            command_type = JointState
+        self._command_publisher = self.create_publisher(command_type, baxter.TOPIC_JOINT_COMMAND,
+                                                        qos.STREAM_PUBLISHER)
+        if baxter_command:
+            self._joint_command = command_type(mode=baxter.TORQUE_MODE, names=self._arm_names)
+        self._command_writer = JointStateWriter(self._arm_names, effort_size=len(self._arm_names))
+        self._baxter_command = baxter_command
+        self._suppress_publisher = self.create_publisher(Empty, baxter.TOPIC_SUPPRESS_GRAVITY,
+                                                         qos.CONTROL)
+        self._reference_publisher = self.create_publisher(
+            JointTrajectory, baxter.TOPIC_REFERENCE_SAMPLE, qos.STREAM_PUBLISHER)
+        self._diagnostics_publisher = self.create_publisher(
+            JointState, baxter.TOPIC_CONTROLLER_DIAGNOSTICS, qos.STREAM_PUBLISHER)
+        self._status_publisher = self.create_publisher(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS,
+                                                       qos.CONTROL)
+        self._diagnostics_writer = JointStateWriter(
+            baxter.CONTROLLER_DIAGNOSTIC_CHANNELS, len(baxter.CONTROLLER_DIAGNOSTIC_CHANNELS))
+        self._state_reader = JointStateReader()
+        self._state_subscription = self.create_subscription(
+            JointState, baxter.TOPIC_JOINT_STATES, self._on_state, qos.LOOP_READER, raw=True)
+        self.create_subscription(JointTrajectory, baxter.TOPIC_REFERENCE_TRAJECTORY,
+                                 self._on_reference, qos.LATCHED)
+        self.create_service(Trigger, "~/start", self._on_start)
+        self.create_service(Trigger, "~/stop", self._on_stop)
+        self.create_service(Trigger, "~/rearm", self._on_rearm)
+        self.create_timer(STATUS_PERIOD_S, self._publish_status,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.executor_for_others = SingleThreadedExecutor()
+        self.executor_for_others.add_node(self)
+        self._hot = HotSubscriptions(self, [self._state_subscription], self.executor_for_others)
+        self.get_logger().info(
+            f"prescribed-time controller: {self.law.params}, commands as "
+            f"{self.values['command_type']}, auto_start={self.values['auto_start']}")
+
+    # --- parameters and services -------------------------------------------------------------
+    def _new_tracking_summary(self) -> RunningSummary:
+        params = self.law.params
+        return RunningSummary(self.estimate.torque_limit, params.terminal_time_s,
+                              params.clip_time_s)
+
+    def _apply_parameters(self, values: dict) -> None:
+        self.values = values
+        self.law = PrescribedTimeLaw(law_params(values), self.estimate)
+        self.tracking = self._new_tracking_summary()
+        self.get_logger().info(f"parameters set: {self.law.params}")
+
+    def _on_start(self, _request, response):
+        if self.reference is None:
+            response.success, response.message = False, "no reference on " \
+                f"{baxter.TOPIC_REFERENCE_TRAJECTORY} yet"
+        elif self.commanding and self.task_start_ns is not None:
+            response.success, response.message = False, "the task is already running"
+        else:
+            self.commanding, self._start_requested = True, True
+            response.success, response.message = True, "the task starts at the next state"
+        return response
+
+    def _on_stop(self, _request, response):
+        self.commanding = False
+        response.success, response.message = True, "stopped commanding; the robot times out"
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_rearm(self, _request, response):
+        self.task_start_ns = None
+        self.tracking = self._new_tracking_summary()
+        self.commanding = True
+        self._start_requested = self.values["auto_start"]
+        response.success = True
+        response.message = "re-armed: the task restarts at t = 0 " + (
+            "at the next state" if self._start_requested else "on ~/start")
+        self.get_logger().info(response.message)
+        return response
+
+    _start_requested = False
+
+    # --- inputs ------------------------------------------------------------------------------
+    def _reject(self, kind: str, reason: str) -> None:
+        self.counts[kind] += 1
+        self.get_logger().warn(f"{kind.replace('_', ' ')} ({self.counts[kind]} so far): {reason}",
+                               throttle_duration_sec=1.0)
+
+    def _on_reference(self, message: JointTrajectory) -> None:
+        try:
+            self.reference = spline_from_trajectory(message, self._reference_map)
+        except ValueError as error:
+            self._reject("rejected_references", str(error))
+            return
+        self.get_logger().info(
+            f"reference: {len(message.points)} knots over {self.reference.end_time_s:.2f} s")
+
+    def _task_time_s(self, stamp: int) -> float | None:
+        """Task time of a state, starting the task if it may start now."""
+        if self.task_start_ns is None:
+            if not (self.values["auto_start"] or self._start_requested):
+                return None
+            self.task_start_ns = stamp
+            self._start_requested = False
+            self.get_logger().info("task started (t = 0)")
+        return (stamp - self.task_start_ns) * 1e-9
+
+    def _on_state(self, data: bytes) -> None:
+        """Answer one joint state (raw CDR bytes): the hot path."""
+        started = time.perf_counter_ns()
+        try:
+            message = self._state_reader.read(data)
+            q = self._state_map.gather(message.names, message.position, "position")
+            dq = self._state_map.gather(message.names, message.velocity, "velocity")
+        except (JointMapError, JointStateCdrError) as error:
+            self._reject("rejected_states", str(error))
+            return
+        if not self.commanding or self.reference is None:
+            return
+        stamp = message.stamp_ns
+        age = self.get_clock().now().nanoseconds - stamp
+        if age > self.values["stale_after_periods"] * self.values["state_period_s"] * 1e9:
+            self._reject("stale_states", f"state is {age * 1e-6:.1f} ms old; not answered")
+            return
+        t = self._task_time_s(stamp)
+        if t is None or t < 0.0:
+            return
+        sample = self.reference.sample(t)
+        try:
+            out = self.law.compute(t, q, dq, sample.position, sample.velocity,
+                                   sample.acceleration)
+        except PrescribedTimeExpired as error:
+            self.commanding = False
+            self._reject("expired", f"{error}; stopped commanding")
+            return
+        torque = self.estimate.saturate(out.torque)
+        if not np.all(np.isfinite(torque)):
+            self._reject("non_finite_torques", f"law gave {torque}; not sent")
+            return
+        if self._last_suppression_ns is None or \
+                stamp - self._last_suppression_ns >= SUPPRESSION_PERIOD_NS:
+            self._suppress_publisher.publish(Empty())
+            self._last_suppression_ns = stamp
+        if self._baxter_command:
+            self._joint_command.command = torque.tolist()
+            self._command_publisher.publish(self._joint_command)
+        else:
+            self._command_publisher.publish(self._command_writer.write(stamp, effort=torque))
+        self._publish_diagnostics(stamp, t, q, sample, out, torque, started)
+
+    def _publish_diagnostics(self, stamp: int, t: float, q: np.ndarray, sample, out,
+                             torque: np.ndarray, started_ns: int) -> None:
+        self._reference_publisher.publish(reference_sample_message(
+            stamp, self._arm_names, t, sample.position, sample.velocity, sample.acceleration))
+        compute_ns = time.perf_counter_ns() - started_ns
+        self.counts["answered"] += 1
+        self._compute_ns_sum += compute_ns
+        self._compute_ns_max = max(self._compute_ns_max, compute_ns)
+        error = q - sample.position
+        self.tracking.update(t, error, torque)
+        channels = [t, out.mu1, math.sqrt(out.z @ out.z), math.sqrt(out.w @ out.w), out.psi,
+                    compute_ns * 1e-9, *error.tolist()]
+        self._diagnostics_publisher.publish(self._diagnostics_writer.write(stamp, channels))
+
+    def _publish_status(self) -> None:
+        answered = self.counts["answered"]
+        values = {**self.counts,
+                  "state": "commanding" if self.commanding and self.task_start_ns is not None
+                  else ("stopped" if not self.commanding else "waiting"),
+                  "task_start_stamp_ns": self.task_start_ns,
+                  "compute_mean_ms": self._compute_ns_sum / answered * 1e-6 if answered else None,
+                  "compute_max_ms": self._compute_ns_max * 1e-6,
+                  "tracking": json.dumps(self.tracking.snapshot())}
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.OK, name="pt_controller: law", hardware_id="pt_controller",
+            message=values["state"],
+            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+        message = DiagnosticArray(status=[status])
+        message.header.stamp = self.get_clock().now().to_msg()
+        self._status_publisher.publish(message)
+
+    def run(self) -> None:
+        gc.freeze()  # start-up objects leave the collector's scans: no long pauses
+        while not self.stop_requested and self.context.ok():
+            self._hot.wait(10_000_000)
+            self._hot.service_others(time.monotonic_ns())
+
+
+    def finish(self) -> None:
+        """Final counts, so a recording holds the run's complete numbers."""
+        self._publish_status()
+        for publisher in (self._status_publisher, self._command_publisher,
+                          self._reference_publisher, self._diagnostics_publisher):
+            publisher.wait_for_all_acked(Duration(seconds=2))
+
+    def close(self) -> None:
+        self.executor_for_others.shutdown()
+
+
+def main(argv: list[str] | None = None) -> int:
+    return node_main(PrescribedTimeControllerNode, "pt_controller", argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,790 @@
+"""Reading a recorded run back into :class:`RunData`: rosbag2 (MCAP, sqlite3) and ROS 1 bags.
+
+The layout is the one of :mod:`ptc_msgs_util.bag_format`; a real Baxter's ROS 1 recording
+(``/robot/joint_states`` and ``baxter_core_msgs/JointCommand`` only) reads too.  Message
+definitions come from the bag itself (``rosbags.highlevel.AnyReader``), joints are mapped by
+name, never by index.
+
+Rows are the joint-state samples, sorted by header stamp.  Onto them go:
+
+* the command torque: a ``sensor_msgs/JointState`` command carries the stamp of the state it
+  answers (matched exactly); a ``baxter_core_msgs/JointCommand`` has no header, so it answers
+  the latest state received (log time) at or before it, and only ``TORQUE_MODE`` counts;
+* the reference: the ``/ptc/reference`` sample with the state's stamp, else the reference
+  spline (``waypoints``, else the bag's ``/ptc/reference_trajectory`` knots) at the task time;
+  states with neither are dropped (counted in ``extra["states_without_reference"]``);
+* the controller's channels (mu1, ...) of ``/ptc/controller/diagnostics``, by stamp.
+
+Task time is ``(stamp - task_start) / 1e9`` s.  The task start is, in this order: the
+``task_start_s`` argument (s after the first joint state), ``task_start_stamp_ns`` of
+``/ptc/run_info``, the stamp of the first ``/ptc/reference`` sample at ``time_from_start`` 0.
+
+Speed: decoding a quarter of a million messages one by one costs ~13 us each.  Instead the
+messages of a topic that share a layout (same length, same bytes outside the numeric fields:
+same names, same array sizes) are decoded at once: one message is walked field by field to
+find where each number lies, and every other message of its group is read at those offsets
+with numpy.  A 60 s bag at 1 kHz (240 k messages) reads in about a second.
+
+Every problem raises :class:`BagReadError` with the bag and what is missing in the message.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.interfaces import Nodetype
+from rosbags.rosbag1 import ReaderError as Rosbag1ReaderError
+from rosbags.rosbag2 import ReaderError as Rosbag2ReaderError
+from rosbags.serde import SerdeError
+from rosbags.typesys import Stores, get_typestore
+
+from ptc_msgs_util.bag_format import (
+    BAXTER_JOINT_COMMAND_TYPE,
+    DIAGNOSTIC_ARRAY_TYPE,
+    JOINT_STATE_TYPE,
+    JOINT_TRAJECTORY_TYPE,
+    STRING_TYPE,
+)
+from ptc_msgs_util.baxter import (
+    CONTROLLER_SCALAR_CHANNELS,
+    RIGHT_ARM_JOINTS,
+    TOPIC_CONTROLLER_DIAGNOSTICS,
+    TOPIC_DIAGNOSTICS,
+    TOPIC_JOINT_COMMAND,
+    TOPIC_JOINT_STATES,
+    TOPIC_REFERENCE_SAMPLE,
+    TOPIC_REFERENCE_TRAJECTORY,
+    TOPIC_RUN_INFO,
+    TORQUE_LIMITS_NM,
+    TORQUE_MODE,
+)
+from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_command_map, arm_state_map
+from ptc_msgs_util.run_data import RunData
+from ptc_msgs_util.spline import PiecewiseQuintic
+
+#: The paper's law parameters (Sec. 6), assumed when a bag does not record them.
+DEFAULT_TERMINAL_TIME_S = 6.0
+DEFAULT_ZETA = 0.4
+
+#: Message types this reader accepts on each topic it reads.
+ACCEPTED_TYPES: dict[str, tuple[str, ...]] = {
+    TOPIC_JOINT_STATES: (JOINT_STATE_TYPE,),
+    TOPIC_JOINT_COMMAND: (JOINT_STATE_TYPE, BAXTER_JOINT_COMMAND_TYPE),
+    TOPIC_REFERENCE_SAMPLE: (JOINT_TRAJECTORY_TYPE,),
+    TOPIC_CONTROLLER_DIAGNOSTICS: (JOINT_STATE_TYPE,),
+    TOPIC_REFERENCE_TRAJECTORY: (JOINT_TRAJECTORY_TYPE,),
+    TOPIC_RUN_INFO: (STRING_TYPE,),
+    TOPIC_DIAGNOSTICS: (DIAGNOSTIC_ARRAY_TYPE,),
+}
+#: Topics without which no run can be analysed.
+REQUIRED_TOPICS = (TOPIC_JOINT_STATES, TOPIC_JOINT_COMMAND)
+#: The advice given whenever a rosbag2 bag needs repairing first.
+REPAIR_HINT = "`ptc bag check --repair {bag}` recovers what was written"
+
+_NS_PER_S = 1_000_000_000
+#: Distinct layouts decoded in bulk per message length; beyond, messages go one by one.
+_MAX_LAYOUTS_PER_LENGTH = 16
+
+
+class BagReadError(ValueError):
+    """A bag that cannot be analysed; the message names the bag and what is missing."""
+
+
+def lost_messages(stamps_ns: np.ndarray) -> int:
+    """Messages missing from a periodic stamp sequence.
+
+    The period is the median step between distinct stamps; a step of n periods means
+    n - 1 messages were lost.
+
+    Args:
+        stamps_ns: the stamps (or log times) of one topic, ns, in any order.
+    """
+    stamps = np.unique(np.asarray(stamps_ns, dtype=np.int64))
+    if stamps.size < 3:
+        return 0
+    steps = np.diff(stamps)
+    periods = np.rint(steps / np.median(steps)).astype(np.int64)
+    return int(np.maximum(periods - 1, 0).sum())
+
+
+# --- opening a bag -----------------------------------------------------------------------------
+@dataclass
+class _Topic:
+    """The raw messages of one topic, in log-time order."""
+
+    msgtype: str
+    log_time_ns: list[int] = field(default_factory=list)
+    raw: list[bytes] = field(default_factory=list)
+
+
+@dataclass
+class _RawBag:
+    """Every message of the topics this reader knows, undecoded."""
+
+    name: str
+    topics: dict[str, _Topic]
+    fielddefs: dict
+    deserialize: Callable[[bytes, str], object]
+    cdr: bool
+    notes: list[str]
+
+    def messages(self, topic: str) -> _Topic | None:
+        """The topic's messages, or None if the bag has none."""
+        found = self.topics.get(topic)
+        return found if found is not None and found.raw else None
+
+
+def _reader_paths(path: Path) -> tuple[list[Path], list[str]]:
+    """What to hand to AnyReader for ``path``, and notes about it."""
+    if not path.exists():
+        raise BagReadError(f"{path}: no such bag (file or directory)")
+    if path.is_file():
+        if path.stat().st_size == 0:
+            raise BagReadError(f"{path}: the file is empty (0 bytes)")
+        return [path], []
+    if (path / "metadata.yaml").exists():
+        return [path], []
+    storage = sorted(path.glob("*.mcap")) + sorted(path.glob("*.db3"))
+    if len(storage) == 1:
+        return storage, [f"metadata.yaml is missing; read {storage[0].name} directly "
+                         f"(`ptc bag check --repair {path}` rebuilds it)"]
+    if not storage:
+        raise BagReadError(f"{path}: not a bag: no metadata.yaml and no .mcap or .db3 file")
+    raise BagReadError(f"{path}: metadata.yaml is missing and there are {len(storage)} storage "
+                       f"files; {REPAIR_HINT.format(bag=path)}")
+
+
+def _explain(path: Path, error: Exception) -> str:
+    """A reader's error as a message that says what is wrong with the bag."""
+    text = " ".join(str(arg) for arg in error.args) or type(error).__name__
+    if any(sign in text for sign in ("end magic", "Invalid MCAP footer", "Truncated record",
+                                     "summary offset")):
+        return (f"{path}: the .mcap file is truncated (no footer/summary: the recording was "
+                f"not closed, e.g. killed); {REPAIR_HINT.format(bag=path)}")
+    if "not indexed" in text:
+        return (f"{path}: the ROS 1 bag is not indexed (the recording was not closed); "
+                "run `rosbag reindex` on it")
+    if "seems to be empty" in text:
+        return f"{path}: a storage file of the bag is empty (0 bytes)"
+    if "database files are missing" in text:
+        return f"{path}: {text} (metadata.yaml lists files that are not there)"
+    if "metadata" in text.lower():
+        return f"{path}: metadata.yaml is unusable ({text}); {REPAIR_HINT.format(bag=path)}"
+    return f"{path}: cannot read the bag: {text}"
+
+
+def _load(path: Path) -> _RawBag:
+    """Open ``path`` and collect the raw messages of the topics in :data:`ACCEPTED_TYPES`."""
+    paths, notes = _reader_paths(path)
+    is_ros1 = paths[0].suffix == ".bag"
+    default = get_typestore(Stores.ROS1_NOETIC if is_ros1 else Stores.ROS2_JAZZY)
+    reader_errors = (AnyReaderError, Rosbag1ReaderError, Rosbag2ReaderError, SerdeError,
+                     struct.error, ValueError, OSError)
+    try:
+        with AnyReader(paths, default_typestore=default) as reader:
+            wanted = [c for c in reader.connections if c.topic in ACCEPTED_TYPES]
+            types = {topic: sorted({c.msgtype for c in wanted if c.topic == topic})
+                     for topic in {c.topic for c in wanted}}
+            topics = {topic: _Topic(msgtypes[0]) for topic, msgtypes in types.items()}
+            sinks = {id(c): (topics[c.topic].log_time_ns.append, topics[c.topic].raw.append)
+                     for c in wanted}
+            for connection, log_time_ns, raw in reader.messages(connections=wanted):
+                add_time, add_raw = sinks[id(connection)]
+                add_time(log_time_ns)
+                add_raw(raw)
+            typestore = reader.typestore
+            total = reader.message_count
+    except reader_errors as error:
+        raise BagReadError(_explain(path, error)) from None
+    if total == 0:
+        raise BagReadError(f"{path}: the bag is empty (no messages)")
+    for topic, msgtypes in types.items():
+        if len(msgtypes) > 1:
+            raise BagReadError(f"{path}: {topic} is recorded with several types {msgtypes}")
+        if msgtypes[0] not in ACCEPTED_TYPES[topic]:
+            raise BagReadError(f"{path}: {topic} has type {msgtypes[0]}, expected "
+                               f"{' or '.join(ACCEPTED_TYPES[topic])}")
+
+    def deserialize(raw: bytes, msgtype: str) -> object:
+        if is_ros1:
+            return typestore.deserialize_ros1(raw, msgtype)
+        return typestore.deserialize_cdr(raw, msgtype)
+
+    return _RawBag(name=str(path), topics=topics, fielddefs=typestore.fielddefs,
+                   deserialize=deserialize, cdr=not is_ros1, notes=notes)
+
+
+# --- bulk decoding ----------------------------------------------------------------------------
+_PRIMITIVES: dict[str, str] = {
+    "bool": "u1", "byte": "u1", "char": "u1", "int8": "i1", "uint8": "u1",
+    "int16": "i2", "uint16": "u2", "int32": "i4", "uint32": "u4",
+    "int64": "i8", "uint64": "u8", "float32": "f4", "float64": "f8",
+}
+
+
+@dataclass(frozen=True)
+class _Leaf:
+    """Where one numeric field lies in a serialized message."""
+
+    offset: int
+    dtype: np.dtype
+    count: int
+    scalar: bool
+
+    @property
+    def end(self) -> int:
+        return self.offset + self.dtype.itemsize * self.count
+
+
+class _Layout:
+    """The numeric fields of one serialized message (CDR or ROS 1), by path.
+
+    Paths join field names with '.', elements of message arrays as ``points[0]``:
+    ``header.stamp.sec``, ``position``, ``points[0].time_from_start.nanosec``.
+    Another message of the same length has the same layout if its ``structure`` bytes (the
+    encapsulation, every length prefix and string) are the same; padding may differ.
+
+    Raises:
+        ValueError: the bytes do not hold a message of this type.
+    """
+
+    def __init__(self, fielddefs: dict, msgtype: str, raw: bytes, cdr: bool) -> None:
+        self._fielddefs = fielddefs
+        self._raw = raw
+        self._cdr = cdr
+        self._origin = 4 if cdr else 0  # CDR: 4-byte encapsulation header; alignment after it
+        self._order = ">" if cdr and raw[1] == 0 else "<"
+        self._pos = self._origin
+        self.leaves: dict[str, _Leaf] = {}
+        self._structure_spans: list[tuple[int, int]] = [(0, self._origin)]
+        try:
+            self._message(msgtype, "")
+        except (struct.error, KeyError) as error:
+            raise ValueError(f"not a {msgtype}: {error}") from None
+        if self._pos > len(raw):
+            raise ValueError(f"not a {msgtype}: {len(raw)} bytes, its fields need {self._pos}")
+
+    def structure(self) -> np.ndarray:
+        """Offsets of the bytes that fix the layout: encapsulation, lengths, strings."""
+        return np.concatenate([np.arange(start, end) for start, end in self._structure_spans])
+
+    def _align(self, size: int) -> None:
+        if self._cdr:
+            self._pos = self._origin + -(-(self._pos - self._origin) // size) * size
+
+    def _uint32(self) -> int:
+        self._align(4)
+        (value,) = struct.unpack_from(self._order + "I", self._raw, self._pos)
+        self._structure_spans.append((self._pos, self._pos + 4))
+        self._pos += 4
+        return value
+
+    def _message(self, msgtype: str, prefix: str) -> None:
+        for name, desc in self._fielddefs[msgtype][1]:
+            self._field(desc, prefix + name)
+
+    def _field(self, desc: tuple, path: str) -> None:
+        kind, argument = desc
+        if kind == Nodetype.NAME:
+            self._message(argument, path + ".")
+        elif kind == Nodetype.BASE:
+            self._primitive(argument[0], path, 1, scalar=True)
+        elif kind == Nodetype.ARRAY:
+            self._elements(argument[0], argument[1], path)
+        else:
+            self._elements(argument[0], self._uint32(), path)
+
+    def _elements(self, desc: tuple, count: int, path: str) -> None:
+        kind, argument = desc
+        if kind == Nodetype.BASE and argument[0] in _PRIMITIVES:
+            self._primitive(argument[0], path, count, scalar=False)
+        else:
+            for index in range(count):
+                self._field(desc, f"{path}[{index}]")
+
+    def _primitive(self, typename: str, path: str, count: int, scalar: bool) -> None:
+        if typename == "string":
+            length = self._uint32()  # (CDR counts the terminating NUL, ROS 1 does not)
+            self._structure_spans.append((self._pos, self._pos + length))
+            self._pos += length
+            return
+        dtype = np.dtype(self._order + _PRIMITIVES[typename])
+        if count:
+            self._align(dtype.itemsize)
+        self.leaves[path] = _Leaf(self._pos, dtype, count, scalar)
+        self._pos += dtype.itemsize * count
+
+
+@dataclass
+class _Group:
+    """Messages of one topic sharing a layout.
+
+    Attributes:
+        rows: their indices in the topic's log-time order.
+        message: the first of them, deserialized; its strings (names) hold for all.
+        fields: numeric field path -> values, (n,) for scalars, (n, count) for arrays.
+    """
+
+    rows: np.ndarray
+    message: object
+    fields: dict[str, np.ndarray]
+
+
+def _group(rows: np.ndarray, block: np.ndarray, layout: _Layout, message: object) -> _Group:
+    fields = {}
+    for path, leaf in layout.leaves.items():
+        values = np.ascontiguousarray(block[:, leaf.offset:leaf.end]).view(leaf.dtype)
+        fields[path] = values[:, 0] if leaf.scalar else values
+    return _Group(rows, message, fields)
+
+
+def _first_of(bag: _RawBag, topic: str, row: int) -> tuple[_Layout, object]:
+    """Layout and decoded message of message ``row`` of ``topic``."""
+    recorded = bag.topics[topic]
+    raw = recorded.raw[row]
+    try:
+        return (_Layout(bag.fielddefs, recorded.msgtype, raw, bag.cdr),
+                bag.deserialize(raw, recorded.msgtype))
+    except (ValueError, KeyError, struct.error, SerdeError) as error:
+        raise BagReadError(f"{bag.name}: {topic}: message {row} cannot be decoded "
+                           f"({error})") from None
+
+
+def _decode(bag: _RawBag, topic: str) -> list[_Group]:
+    """Decode every message of ``topic`` in bulk, layout by layout."""
+    raws = bag.topics[topic].raw
+    lengths = np.fromiter(map(len, raws), dtype=np.int64, count=len(raws))
+    groups: list[_Group] = []
+    for length in np.unique(lengths).tolist():
+        pending = np.flatnonzero(lengths == length)
+        block = np.frombuffer(b"".join([raws[i] for i in pending]),
+                              dtype=np.uint8).reshape(pending.size, length)
+        for _ in range(_MAX_LAYOUTS_PER_LENGTH):
+            if not pending.size:
+                break
+            layout, message = _first_of(bag, topic, int(pending[0]))
+            structure = layout.structure()
+            same = (block[:, structure] == block[0, structure]).all(axis=1)
+            groups.append(_group(pending[same], block[same], layout, message))
+            pending, block = pending[~same], block[~same]
+        for index, row in enumerate(pending.tolist()):  # too many layouts: one by one
+            layout, message = _first_of(bag, topic, row)
+            groups.append(_group(pending[index:index + 1], block[index:index + 1], layout,
+                                 message))
+    return groups
+
+
+# --- from groups to per-message arrays ----------------------------------------------------------
+def _stamps(groups: list[_Group], count: int, prefix: str = "header.stamp") -> np.ndarray:
+    """Header stamps, ns, (count,)."""
+    stamps = np.zeros(count, dtype=np.int64)
+    for group in groups:
+        stamps[group.rows] = (group.fields[prefix + ".sec"].astype(np.int64) * _NS_PER_S
+                              + group.fields[prefix + ".nanosec"])
+    return stamps
+
+
+def _by_name(bag: _RawBag, topic: str, values: np.ndarray, index: np.ndarray, what: str,
+             num_names: int) -> np.ndarray:
+    """Columns ``index`` of ``values`` (n, num_names) as float; NaN if the field is empty."""
+    if values.shape[1] == num_names:
+        return values[:, index].astype(float)
+    if values.shape[1] == 0:
+        return np.full((values.shape[0], index.size), np.nan)
+    raise BagReadError(f"{bag.name}: {topic}: {what} has {values.shape[1]} values for "
+                       f"{num_names} names")
+
+
+def _joint_map_indices(bag: _RawBag, topic: str, joint_map: JointMap,
+                       names: list[str]) -> np.ndarray:
+    try:
+        return joint_map.indices(names)
+    except JointMapError as error:
+        raise BagReadError(f"{bag.name}: {topic}: {error}") from None
+
+
+@dataclass
+class _Samples:
+    """Per-message arrays of a topic whose messages name joints or channels."""
+
+    rows: np.ndarray  # which messages of the topic these are (log-time order)
+    stamp_ns: np.ndarray
+    values: dict[str, np.ndarray]  # field -> (n, J)
+
+
+def _joint_samples(bag: _RawBag, topic: str, groups: list[_Group], joint_map: JointMap,
+                   names_field: str, value_fields: dict[str, str],
+                   skip_foreign: bool = False) -> _Samples:
+    """Stamps and named values of a JointState- or JointTrajectory-like topic.
+
+    Args:
+        groups: the topic's messages, decoded.
+        names_field: attribute of the message holding the names.
+        value_fields: output name -> numeric field path (in the order of the names).
+        skip_foreign: drop messages naming none of the wanted joints (another device's).
+    """
+    count = len(bag.topics[topic].raw)
+    stamps = _stamps(groups, count)
+    keep = np.zeros(count, dtype=bool)
+    values = {name: np.full((count, len(joint_map.joint_names)), np.nan) for name in value_fields}
+    for group in groups:
+        names = list(getattr(group.message, names_field))
+        if skip_foreign and not set(names) & set(joint_map.joint_names):
+            continue
+        if not all(path in group.fields for path in value_fields.values()):
+            continue  # e.g. a trajectory without points
+        index = _joint_map_indices(bag, topic, joint_map, names)
+        for name, path in value_fields.items():
+            values[name][group.rows] = _by_name(bag, topic, group.fields[path], index, path,
+                                                len(names))
+        keep[group.rows] = True
+    rows = np.flatnonzero(keep)
+    return _Samples(rows, stamps[rows], {name: v[rows] for name, v in values.items()})
+
+
+def _last_per_row(rows: np.ndarray) -> np.ndarray:
+    """Indices into ``rows`` of the last occurrence of each distinct row."""
+    _, first_of_reversed = np.unique(rows[::-1], return_index=True)
+    return rows.size - 1 - first_of_reversed
+
+
+def _scatter(num_rows: int, rows: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """``values[i]`` into row ``rows[i]`` of a NaN array; of several on one row, the last."""
+    out = np.full((num_rows, *values.shape[1:]), np.nan)
+    last = _last_per_row(rows)
+    out[rows[last]] = values[last]
+    return out
+
+
+def _match_stamps(state_stamps: np.ndarray, stamps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(row, sample) pairs where a sample's stamp equals a state's (``state_stamps`` sorted)."""
+    position = np.searchsorted(state_stamps, stamps)
+    inside = position < state_stamps.size
+    matched = np.zeros(stamps.size, dtype=bool)
+    matched[inside] = state_stamps[position[inside]] == stamps[inside]
+    return position[matched], np.flatnonzero(matched)
+
+
+# --- the pieces of a run -----------------------------------------------------------------------
+@dataclass
+class _States:
+    stamp_ns: np.ndarray  # sorted
+    log_time_ns: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+
+
+def _states(bag: _RawBag) -> _States:
+    recorded = bag.messages(TOPIC_JOINT_STATES)
+    samples = _joint_samples(bag, TOPIC_JOINT_STATES, _decode(bag, TOPIC_JOINT_STATES),
+                             arm_state_map(), "name",
+                             {"position": "position", "velocity": "velocity",
+                              "effort": "effort"}, skip_foreign=True)
+    if not samples.rows.size:
+        names = list(bag.deserialize(recorded.raw[0], recorded.msgtype).name)
+        raise BagReadError(f"{bag.name}: {TOPIC_JOINT_STATES} names none of the right arm's "
+                           f"joints {list(RIGHT_ARM_JOINTS)} (it names {names}): not a "
+                           "recording of Baxter's right arm")
+    order = np.argsort(samples.stamp_ns, kind="stable")
+    log_time = np.asarray(recorded.log_time_ns, dtype=np.int64)[samples.rows]
+    if np.isnan(samples.values["position"]).all():
+        raise BagReadError(f"{bag.name}: {TOPIC_JOINT_STATES} has no positions")
+    return _States(samples.stamp_ns[order], log_time[order],
+                   *(samples.values[name][order] for name in ("position", "velocity", "effort")))
+
+
+def _command_torque(bag: _RawBag, states: _States, notes: list[str]) -> tuple[np.ndarray,
+                                                                              np.ndarray]:
+    """Torque commands onto the state rows, and the stamps (or log times) they came with."""
+    recorded = bag.messages(TOPIC_JOINT_COMMAND)
+    num_rows = states.stamp_ns.size
+    if recorded.msgtype == JOINT_STATE_TYPE:
+        samples = _joint_samples(bag, TOPIC_JOINT_COMMAND, _decode(bag, TOPIC_JOINT_COMMAND),
+                                 arm_command_map(), "name", {"effort": "effort"})
+        rows, which = _match_stamps(states.stamp_ns, samples.stamp_ns)
+        return _scatter(num_rows, rows, samples.values["effort"][which]), samples.stamp_ns
+    groups = _decode(bag, TOPIC_JOINT_COMMAND)
+    count = len(recorded.raw)
+    mode = np.zeros(count, dtype=np.int64)
+    torque = np.full((count, len(RIGHT_ARM_JOINTS)), np.nan)
+    joint_map = arm_command_map()
+    for group in groups:
+        mode[group.rows] = group.fields["mode"]
+        if (group.fields["mode"] == TORQUE_MODE).any():
+            names = list(group.message.names)
+            index = _joint_map_indices(bag, TOPIC_JOINT_COMMAND, joint_map, names)
+            torque[group.rows] = _by_name(bag, TOPIC_JOINT_COMMAND, group.fields["command"],
+                                          index, "command", len(names))
+    log_time = np.asarray(recorded.log_time_ns, dtype=np.int64)
+    is_torque = mode == TORQUE_MODE
+    if not is_torque.any():
+        notes.append(f"{TOPIC_JOINT_COMMAND} has no TORQUE_MODE command (modes "
+                     f"{sorted(set(mode.tolist()))}): no torques")
+    by_log = np.argsort(states.log_time_ns, kind="stable")
+    latest = np.searchsorted(states.log_time_ns[by_log], log_time[is_torque], side="right") - 1
+    answered = latest >= 0
+    rows = by_log[latest[answered]]
+    return _scatter(num_rows, rows, torque[is_torque][answered]), log_time
+
+
+def _run_info(bag: _RawBag, notes: list[str]) -> dict:
+    recorded = bag.messages(TOPIC_RUN_INFO)
+    if recorded is None:
+        return {}
+    text = bag.deserialize(recorded.raw[-1], recorded.msgtype).data
+    try:
+        info = json.loads(text)
+    except json.JSONDecodeError as error:
+        notes.append(f"{TOPIC_RUN_INFO} is not JSON ({error}); ignored")
+        return {}
+    return info if isinstance(info, dict) else {}
+
+
+def _law_params(info: dict, notes: list[str]) -> dict:
+    """The recorded scenario, with T and zeta defaulted (and said so) if absent."""
+    params = dict(info.get("scenario") or {})
+    law = dict(params.get("law") or {})
+    for key, default in (("terminal_time_s", DEFAULT_TERMINAL_TIME_S), ("zeta", DEFAULT_ZETA)):
+        if not isinstance(law.get(key), (int, float)):
+            law[key] = default
+            notes.append(f"the bag does not record the law's {key}; assumed the paper's {default}")
+    params["law"] = law
+    return params
+
+
+def _reference_spline(bag: _RawBag) -> PiecewiseQuintic | None:
+    """The reference knots of ``/ptc/reference_trajectory``, as the spline the controller used."""
+    recorded = bag.messages(TOPIC_REFERENCE_TRAJECTORY)
+    if recorded is None:
+        return None
+    message = bag.deserialize(recorded.raw[-1], recorded.msgtype)
+    index = _joint_map_indices(bag, TOPIC_REFERENCE_TRAJECTORY, arm_command_map(),
+                               list(message.joint_names))
+    points = message.points
+    times = np.array([p.time_from_start.sec + p.time_from_start.nanosec / _NS_PER_S
+                      for p in points])
+
+    def knots(attribute: str) -> np.ndarray | None:
+        rows = [np.asarray(getattr(p, attribute), dtype=float) for p in points]
+        if any(row.size == 0 for row in rows):
+            return None
+        return np.array([row[index] for row in rows])
+
+    try:
+        return PiecewiseQuintic(RIGHT_ARM_JOINTS, times, knots("positions"),
+                                knots("velocities"), knots("accelerations"))
+    except (ValueError, TypeError) as error:
+        raise BagReadError(f"{bag.name}: {TOPIC_REFERENCE_TRAJECTORY}: not a usable reference "
+                           f"({error})") from None
+
+
+def _loop_statistics(bag: _RawBag) -> dict:
+    """The last status of each reporter on ``/diagnostics`` (the robot's loop statistics,
+    the controller's counts, the recorder's): status name -> level, message, key/values."""
+    recorded = bag.messages(TOPIC_DIAGNOSTICS)
+    if recorded is None:
+        return {}
+    latest: dict = {}
+    for raw in recorded.raw:
+        for status in bag.deserialize(raw, recorded.msgtype).status:
+            latest[status.name] = {"level": int(status.level), "message": status.message,
+                                   **{pair.key: pair.value for pair in status.values}}
+    return latest
+
+
+def _controller_channels(bag: _RawBag, states: _States) -> tuple[dict[str, np.ndarray],
+                                                                 np.ndarray | None]:
+    """mu1 and the other scalar channels onto the state rows, and the topic's stamps."""
+    if bag.messages(TOPIC_CONTROLLER_DIAGNOSTICS) is None:
+        return {}, None
+    groups = _decode(bag, TOPIC_CONTROLLER_DIAGNOSTICS)
+    count = len(bag.topics[TOPIC_CONTROLLER_DIAGNOSTICS].raw)
+    stamps = _stamps(groups, count)
+    wanted = [name for name in CONTROLLER_SCALAR_CHANNELS if name != "task_time_s"]
+    values = {name: np.full(count, np.nan) for name in wanted}
+    for group in groups:
+        names = list(group.message.name)
+        positions = group.fields["position"]
+        if positions.shape[1] != len(names):
+            raise BagReadError(f"{bag.name}: {TOPIC_CONTROLLER_DIAGNOSTICS}: position has "
+                               f"{positions.shape[1]} values for {len(names)} channel names")
+        for name in wanted:
+            if name in names:
+                values[name][group.rows] = positions[:, names.index(name)]
+    present = [name for name in wanted if not np.isnan(values[name]).all()]
+    rows, which = _match_stamps(states.stamp_ns, stamps)
+    num_rows = states.stamp_ns.size
+    return {name: _scatter(num_rows, rows, values[name][which]) for name in present}, stamps
+
+
+@dataclass
+class _ReferenceSamples:
+    """The ``/ptc/reference`` samples: q_r, dq_r, ddq_r by stamp, and their task times."""
+
+    samples: _Samples
+    time_from_start_s: np.ndarray
+
+
+def _reference_samples(bag: _RawBag) -> _ReferenceSamples | None:
+    if bag.messages(TOPIC_REFERENCE_SAMPLE) is None:
+        return None
+    groups = _decode(bag, TOPIC_REFERENCE_SAMPLE)
+    samples = _joint_samples(bag, TOPIC_REFERENCE_SAMPLE, groups, arm_command_map(),
+                             "joint_names", {"position": "points[0].positions",
+                                             "velocity": "points[0].velocities",
+                                             "acceleration": "points[0].accelerations"})
+    with_point = [g for g in groups if "points[0].time_from_start.sec" in g.fields]
+    count = len(bag.topics[TOPIC_REFERENCE_SAMPLE].raw)
+    time_from_start = _stamps(with_point, count, "points[0].time_from_start")[samples.rows]
+    return _ReferenceSamples(samples, time_from_start / _NS_PER_S)
+
+
+def _task_start(states: _States, info: dict, recorded: _ReferenceSamples | None,
+                task_start_s: float | None) -> tuple[int, str] | None:
+    """The task start stamp, ns, and where it came from (None if nothing says)."""
+    if task_start_s is not None:
+        return (int(states.stamp_ns[0]) + int(round(task_start_s * _NS_PER_S)),
+                f"--task-start {task_start_s:g} s after the first joint state")
+    if isinstance(info.get("task_start_stamp_ns"), int):
+        return info["task_start_stamp_ns"], f"{TOPIC_RUN_INFO} task_start_stamp_ns"
+    if recorded is not None:
+        at_zero = np.flatnonzero(recorded.time_from_start_s == 0.0)
+        if at_zero.size:
+            return (int(recorded.samples.stamp_ns[at_zero].min()),
+                    f"the {TOPIC_REFERENCE_SAMPLE} sample at time_from_start 0")
+    return None
+
+
+@dataclass
+class _Reference:
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    known: np.ndarray  # (N,) bool: the state has a reference
+    source: str
+
+
+def _reference(states: _States, time_s: np.ndarray, recorded: _ReferenceSamples | None,
+               spline: PiecewiseQuintic | None, spline_source: str) -> _Reference:
+    """q_r, dq_r, ddq_r per state row: the sample with its stamp, else the spline at t."""
+    num_rows = states.stamp_ns.size
+    shape = (num_rows, len(RIGHT_ARM_JOINTS))
+    position, velocity, acceleration = (np.full(shape, np.nan) for _ in range(3))
+    known = np.zeros(num_rows, dtype=bool)
+    sources = []
+    if recorded is not None:
+        rows, which = _match_stamps(states.stamp_ns, recorded.samples.stamp_ns)
+        position, velocity, acceleration = (
+            _scatter(num_rows, rows, recorded.samples.values[name][which])
+            for name in ("position", "velocity", "acceleration"))
+        known[rows] = True
+        sources.append(f"{TOPIC_REFERENCE_SAMPLE} samples")
+    if spline is not None and not known.all():
+        missing = ~known
+        position[missing], velocity[missing], acceleration[missing] = spline.sample_many(
+            time_s[missing])
+        known[:] = True
+        sources.append(f"{spline_source} at {int(missing.sum())} states" if sources
+                       else spline_source)
+    return _Reference(position, velocity, acceleration, known, ", ".join(sources))
+
+
+def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
+             task_start_s: float | None = None, label: str | None = None) -> RunData:
+    """Read a recorded run (rosbag2 directory or file, or ROS 1 ``.bag``) as aligned series.
+
+    Args:
+        path: the bag directory (rosbag2), its .mcap/.db3 file, or a ROS 1 .bag file.
+        waypoints: the reference, for bags that record none (a real robot's); evaluated at
+            task time where a state has no ``/ptc/reference`` sample.  Takes precedence over
+            the bag's ``/ptc/reference_trajectory``.
+        task_start_s: the task start, s after the first joint-state stamp; takes precedence
+            over what the bag says.
+        label: the run's name in legends; the bag's name by default.
+
+    Returns:
+        The run.  ``extra`` holds ``bag``, ``loop`` (the last status of each reporter on ``/diagnostics``), ``lost_messages``
+        (per topic), ``states_without_reference``, ``reference_source``,
+        ``task_start_source``, ``command_type`` and ``notes`` (what was assumed, for people).
+
+    Raises:
+        BagReadError: the bag cannot be read or lacks what the analysis needs.
+    """
+    path = Path(path)
+    bag = _load(path)
+    for topic in REQUIRED_TOPICS:
+        if bag.messages(topic) is None:
+            where = "has no messages on" if topic in bag.topics else "has no topic"
+            raise BagReadError(f"{path}: the bag {where} {topic} (it records "
+                               f"{sorted(t for t, r in bag.topics.items() if r.raw) or 'none'})")
+    notes = list(bag.notes)
+    states = _states(bag)
+    torque, command_stamps = _command_torque(bag, states, notes)
+    info = _run_info(bag, notes)
+    params = _law_params(info, notes)
+
+    recorded = _reference_samples(bag)
+    if waypoints is not None:
+        spline, spline_source = waypoints, "the waypoints"
+    else:
+        spline, spline_source = _reference_spline(bag), f"{TOPIC_REFERENCE_TRAJECTORY} knots"
+    if recorded is None and spline is None:
+        raise BagReadError(f"{path}: no reference: the bag has no {TOPIC_REFERENCE_SAMPLE} and no "
+                           f"{TOPIC_REFERENCE_TRAJECTORY}; pass the task's waypoints "
+                           "(--waypoints FILE) and its start (--task-start S)")
+    start = _task_start(states, info, recorded, task_start_s)
+    if start is None:
+        raise BagReadError(f"{path}: no task start: the bag has no {TOPIC_RUN_INFO} "
+                           f"task_start_stamp_ns and no {TOPIC_REFERENCE_SAMPLE} sample at "
+                           "time_from_start 0; pass --task-start S (s after the first joint "
+                           "state)")
+    task_start_ns, task_start_source = start
+    time_s = (states.stamp_ns - task_start_ns) / _NS_PER_S
+    reference = _reference(states, time_s, recorded, spline, spline_source)
+    channels, channel_stamps = _controller_channels(bag, states)
+
+    keep = reference.known
+    dropped = int((~keep).sum())
+    if dropped:
+        notes.append(f"{dropped} joint states have no {TOPIC_REFERENCE_SAMPLE} sample and "
+                     "there is no spline to evaluate: left out")
+    if not keep.any():
+        raise BagReadError(f"{path}: no joint state has a {TOPIC_REFERENCE_SAMPLE} sample with "
+                           "its stamp; pass --waypoints FILE to evaluate the reference")
+    stamped = {TOPIC_JOINT_STATES: states.stamp_ns, TOPIC_JOINT_COMMAND: command_stamps}
+    if recorded is not None:
+        stamped[TOPIC_REFERENCE_SAMPLE] = recorded.samples.stamp_ns
+    if channel_stamps is not None:
+        stamped[TOPIC_CONTROLLER_DIAGNOSTICS] = channel_stamps
+    return RunData(
+        label=label or (path.stem if path.is_file() else path.name),
+        joint_names=RIGHT_ARM_JOINTS,
+        time_s=time_s[keep],
+        position=states.position[keep],
+        velocity=states.velocity[keep],
+        reference_position=reference.position[keep],
+        reference_velocity=reference.velocity[keep],
+        reference_acceleration=reference.acceleration[keep],
+        command_torque=torque[keep],
+        applied_torque=states.effort[keep],
+        diagnostics={name: values[keep] for name, values in channels.items()},
+        torque_limit_nm=TORQUE_LIMITS_NM.copy(),
+        params=params,
+        extra={
+            "bag": str(path),
+            "loop": _loop_statistics(bag),
+            "lost_messages": {topic: lost_messages(stamps) for topic, stamps in stamped.items()},
+            "states_without_reference": dropped,
+            "reference_source": reference.source,
+            "task_start_source": task_start_source,
+            "command_type": bag.topics[TOPIC_JOINT_COMMAND].msgtype,
+            "notes": notes,
+        },
+    )

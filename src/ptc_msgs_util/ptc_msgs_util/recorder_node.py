@@ -1,0 +1,133 @@
+"""``ros2 run ptc_msgs_util recorder``: the suite's topics into a rosbag2 MCAP bag, losslessly.
+
+Subscribes to each topic with raw (serialised) delivery and writes the bytes as received, with
+the DDS receive time as log time; nothing is decoded.  Readers are RELIABLE with a 1000-deep
+history (streams) or TRANSIENT_LOCAL (latched topics, so what was published before the
+recorder started still arrives).  On SIGINT/SIGTERM the recorder drains what has arrived,
+then writes the MCAP summary and metadata.yaml; after a SIGKILL the bag is readable up to its
+last flushed chunk (see :mod:`ptc_msgs_util.bag_io`).  It publishes its counts per topic on
+``/diagnostics`` at 1 Hz.
+"""
+
+from __future__ import annotations
+
+import gc
+import importlib
+import sys
+import time
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.serialization import serialize_message
+from std_msgs.msg import String
+
+from ptc_msgs_util import baxter, qos
+from ptc_msgs_util.bag_format import BAXTER_JOINT_COMMAND_TYPE, LATCHED_TOPICS, SUITE_TOPIC_TYPES
+from ptc_msgs_util.bag_io import BagWriter
+from ptc_msgs_util.node_main import StoppableNode, node_main
+from ptc_msgs_util.ros_params import ParameterSpec, declare
+from ptc_msgs_util.wait_loop import HotSubscriptions
+
+PARAMETERS = (
+    ParameterSpec("output_dir", "", "bag directory to create (default bags/run-<time>)",
+                  read_only=True),
+    ParameterSpec("topics", list(SUITE_TOPIC_TYPES), "topics to record", read_only=True),
+    ParameterSpec("command_type", "joint_state", "type of the command topic",
+                  choices=("joint_state", "baxter_core_msgs"), read_only=True),
+    ParameterSpec("run_info", "", "JSON description of the run, written to /ptc/run_info",
+                  read_only=True),
+    ParameterSpec("chunk_kib", 64, "MCAP chunk size, KiB (what a SIGKILL can lose at most)",
+                  4, 65536, read_only=True),
+    ParameterSpec("compression", "lz4", "MCAP chunk compression",
+                  choices=("lz4", "zstd", "none"), read_only=True),
+)
+DRAIN_ON_STOP_S = 0.3
+STATUS_PERIOD_NS = 1_000_000_000
+
+
+def message_class(type_name: str):
+    """The rclpy message class of 'pkg/msg/Name' (rosidl_runtime_py is not on PyPI)."""
+    package, _, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+class RecorderNode(StoppableNode):
+    def __init__(self) -> None:
+        super().__init__("recorder")
+        values = declare(self, PARAMETERS)
+        output = Path(values["output_dir"] or f"bags/run-{time.strftime('%Y%m%d-%H%M%S')}")
+        if output.exists():
+            raise ValueError(f"{output} exists; a recording never overwrites one")
+        output.parent.mkdir(parents=True, exist_ok=True)
+        types = dict(SUITE_TOPIC_TYPES)
+        if values["command_type"] == "baxter_core_msgs":
+            types[baxter.TOPIC_JOINT_COMMAND] = BAXTER_JOINT_COMMAND_TYPE
+        unknown = [topic for topic in values["topics"] if topic not in types]
+        if unknown:
+            raise ValueError(f"no known type for topics {unknown}; known: {sorted(types)}")
+        self.bag = BagWriter(output, values["chunk_kib"] * 1024, values["compression"])
+        subscriptions = []
+        for topic in values["topics"]:
+            latched = topic in LATCHED_TOPICS
+            self.bag.add_topic(topic, types[topic], latched=latched)
+            subscriptions.append(self.create_subscription(
+                message_class(types[topic]), topic, self._writer_for(topic),
+                qos.LATCHED if latched else qos.RECORDER_READER, raw=True))
+        if values["run_info"]:
+            self.bag.add_topic(baxter.TOPIC_RUN_INFO, SUITE_TOPIC_TYPES[baxter.TOPIC_RUN_INFO],
+                               latched=True)
+            self.bag.write_serialized(baxter.TOPIC_RUN_INFO, time.time_ns(),
+                                      serialize_message(String(data=values["run_info"])))
+        self._status_publisher = self.create_publisher(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS,
+                                                       qos.CONTROL)
+        self.executor_for_others = SingleThreadedExecutor()
+        self.executor_for_others.add_node(self)
+        self._hot = HotSubscriptions(self, subscriptions, self.executor_for_others)
+        self.get_logger().info(f"recording {len(subscriptions)} topics into {output}")
+
+    def _writer_for(self, topic: str):
+        write = self.bag.write_serialized
+
+        def record(data: bytes, info: dict) -> None:
+            write(topic, info.get("received_timestamp") or time.time_ns(), data)
+
+        return record
+
+    def status(self) -> DiagnosticStatus:
+        return DiagnosticStatus(
+            level=DiagnosticStatus.OK, name="recorder", hardware_id=str(self.bag.path),
+            message=f"{sum(self.bag.counts.values())} messages",
+            values=[KeyValue(key=topic, value=str(count))
+                    for topic, count in self.bag.counts.items()])
+
+    def run(self) -> None:
+        """Record until asked to stop, then drain briefly and close the bag."""
+        gc.freeze()
+        next_status = time.monotonic_ns()
+        while not self.stop_requested and self.context.ok():
+            self._hot.wait(50_000_000)
+            now = time.monotonic_ns()
+            self._hot.service_others(now)
+            if now >= next_status:
+                next_status = now + STATUS_PERIOD_NS
+                self._status_publisher.publish(DiagnosticArray(status=[self.status()]))
+        drain_until = time.monotonic_ns() + int(DRAIN_ON_STOP_S * 1e9)
+        while self.context.ok() and time.monotonic_ns() < drain_until:
+            if not self._hot.wait(20_000_000):
+                break
+        self.bag.close()
+        self.get_logger().info(
+            f"closed {self.bag.path}: {sum(self.bag.counts.values())} messages")
+
+    def close(self) -> None:
+        self.bag.close()
+        self.executor_for_others.shutdown()
+
+
+def main(argv: list[str] | None = None) -> int:
+    return node_main(RecorderNode, "recorder", argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

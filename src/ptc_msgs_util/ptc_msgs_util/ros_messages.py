@@ -1,0 +1,96 @@
+"""Conversions between rclpy messages and the cores' arrays, strictly by joint name.
+
+The node layer's only contact with message types.  Stamps are integer nanoseconds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from builtin_interfaces.msg import Duration, Time
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from ptc_msgs_util.joint_map import JointMap, JointMapError
+from ptc_msgs_util.spline import PiecewiseQuintic
+
+NANOSECONDS = 1_000_000_000
+
+
+def stamp_ns(stamp: Time) -> int:
+    """A ``builtin_interfaces/Time`` as integer nanoseconds."""
+    return stamp.sec * NANOSECONDS + stamp.nanosec
+
+
+def set_stamp(stamp: Time, nanoseconds: int) -> None:
+    """Write integer nanoseconds into a ``builtin_interfaces/Time`` in place."""
+    stamp.sec, stamp.nanosec = divmod(int(nanoseconds), NANOSECONDS)
+
+
+def _duration(seconds: float) -> Duration:
+    sec, nanosec = divmod(int(round(seconds * 1e9)), NANOSECONDS)
+    return Duration(sec=sec, nanosec=nanosec)
+
+
+def duration_s(duration: Duration) -> float:
+    return duration.sec + duration.nanosec * 1e-9
+
+
+def arm_state(message: JointState, mapping: JointMap) -> tuple[np.ndarray, np.ndarray]:
+    """(q, dq) of the mapped joints from a JointState; both fields are required.
+
+    Raises:
+        JointMapError: bad names, lengths or values.
+    """
+    position = mapping.gather(message.name, message.position, "position")
+    velocity = mapping.gather(message.name, message.velocity, "velocity")
+    return position, velocity
+
+
+def trajectory_from_spline(reference: PiecewiseQuintic) -> JointTrajectory:
+    """The knots as a JointTrajectory (positions, velocities, accelerations per point).
+
+    ``header.stamp`` is zero: times are relative to the start of the task.
+    """
+    message = JointTrajectory()
+    message.joint_names = list(reference.joint_names)
+    for t, q, dq, ddq in zip(reference.times_s, reference.positions, reference.velocities,
+                             reference.accelerations):
+        message.points.append(JointTrajectoryPoint(
+            positions=q.tolist(), velocities=dq.tolist(), accelerations=ddq.tolist(),
+            time_from_start=_duration(float(t))))
+    return message
+
+
+def spline_from_trajectory(message: JointTrajectory, mapping: JointMap) -> PiecewiseQuintic:
+    """The reference a JointTrajectory describes, columns mapped to ``mapping``'s joints.
+
+    Every point must carry positions, velocities and accelerations (the knots of C2
+    quintic segments); anything else raises ValueError with the reason.
+    """
+    if len(message.points) < 2:
+        raise ValueError(f"a reference needs at least two points, got {len(message.points)}")
+    names = list(message.joint_names)
+    columns = {field: [] for field in ("positions", "velocities", "accelerations")}
+    times = []
+    for index, point in enumerate(message.points):
+        for field, values in columns.items():
+            try:
+                values.append(mapping.gather(names, getattr(point, field), field))
+            except JointMapError as error:
+                raise ValueError(f"point {index}: {error}") from None
+        times.append(duration_s(point.time_from_start))
+    return PiecewiseQuintic(mapping.joint_names, np.array(times), np.array(columns["positions"]),
+                            np.array(columns["velocities"]), np.array(columns["accelerations"]))
+
+
+def reference_sample_message(stamp: int, joint_names: list[str], task_time_s: float,
+                             position: np.ndarray, velocity: np.ndarray,
+                             acceleration: np.ndarray) -> JointTrajectory:
+    """The /ptc/reference message: one point, stamped with the state it was evaluated for."""
+    message = JointTrajectory()
+    set_stamp(message.header.stamp, stamp)
+    message.joint_names = joint_names
+    message.points = [JointTrajectoryPoint(
+        positions=position.tolist(), velocities=velocity.tolist(),
+        accelerations=acceleration.tolist(), time_from_start=_duration(task_time_s))]
+    return message

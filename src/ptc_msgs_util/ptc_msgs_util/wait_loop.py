@@ -1,0 +1,94 @@
+"""A lean wait on a few hot subscriptions, for loops that must answer within 1 ms.
+
+rclpy's executors rebuild a wait set over every entity of the node (the six parameter
+services included) and go through a task for each callback on every ``spin_once``: measured
+here at ~150 us per call, most of a 1 kHz budget.  :class:`HotSubscriptions` keeps one rcl
+wait set for the loop's own subscriptions and calls their callbacks directly; everything
+else of the node (services, parameters, timers, low-rate topics) still goes through a
+normal executor, spun when the loop has slack (:meth:`HotSubscriptions.service_others`).
+
+This uses rclpy's C extension (``rclpy.impl.implementation_singleton``) the way
+``rclpy.executors`` does; it is pinned with rclpy 7.1.x (Jazzy) in requirements.lock.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+from rclpy.executors import Executor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.subscription import Subscription
+
+
+class HotSubscriptions:
+    """Wait on ``subscriptions`` with a timeout and dispatch every message they hold.
+
+    Args:
+        node: the node owning the subscriptions.
+        subscriptions: the loop's inputs; their callbacks run in the caller's thread.
+        executor: the executor that services the node's other entities.
+        service_period_s: how often :meth:`service_others` lets that executor run.
+    """
+
+    def __init__(self, node: Node, subscriptions: Sequence[Subscription], executor: Executor,
+                 service_period_s: float = 0.01) -> None:
+        self._context = node.context
+        self._subscriptions = list(subscriptions)
+        self._pointers = [subscription.handle.pointer for subscription in self._subscriptions]
+        self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0,
+                                        self._context.handle)
+        self._executor = executor
+        self._service_period_ns = int(service_period_s * 1e9)
+        self._next_service_ns = 0
+
+    def wait(self, timeout_ns: int) -> int:
+        """Block up to ``timeout_ns`` (0: poll) for messages, dispatch them; returns how many."""
+        wait_set = self._wait_set
+        wait_set.clear_entities()
+        for subscription in self._subscriptions:
+            wait_set.add_subscription(subscription.handle)
+        wait_set.wait(max(0, int(timeout_ns)))
+        ready = wait_set.get_ready_entities("subscription")
+        dispatched = 0
+        if ready:
+            for subscription, pointer in zip(self._subscriptions, self._pointers):
+                if pointer in ready:
+                    dispatched += self._drain(subscription)
+        return dispatched
+
+    @staticmethod
+    def _drain(subscription: Subscription) -> int:
+        """Take and dispatch every message the subscription holds (callbacks that take two
+        arguments also get the message info: source and receive timestamps)."""
+        taken = 0
+        with_info = subscription._callback_type is Subscription.CallbackType.WithMessageInfo
+        with subscription.handle:
+            while True:
+                result = subscription.handle.take_message(subscription.msg_type,
+                                                          subscription.raw)
+                if result is None:
+                    return taken
+                if with_info:
+                    subscription.callback(*result)
+                else:
+                    subscription.callback(result[0])
+                taken += 1
+
+    def wait_until(self, deadline_ns: int) -> None:
+        """Dispatch hot messages until the monotonic clock reaches ``deadline_ns``."""
+        while True:
+            remaining = deadline_ns - time.monotonic_ns()
+            if remaining <= 0 or not self._context.ok():
+                return
+            self.wait(remaining)
+
+    def service_others(self, now_ns: int) -> bool:
+        """Let the executor run ready work (services, parameters, timers) at most every
+        ``service_period_s``; call it when the loop has slack.  Returns whether it ran."""
+        if now_ns < self._next_service_ns:
+            return False
+        self._next_service_ns = now_ns + self._service_period_ns
+        self._executor.spin_once(timeout_sec=0.0)
+        return True

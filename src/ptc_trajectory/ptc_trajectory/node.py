@@ -1,0 +1,83 @@
+"""``ros2 run ptc_trajectory pick_and_place``: publishes the pick-and-place reference.
+
+The reference goes out once, latched (transient local), on ``/ptc/reference_trajectory`` as a
+``trajectory_msgs/JointTrajectory`` whose points are the knots of C2 quintic segments: each
+carries q_r, dq_r, ddq_r by joint name and its ``time_from_start``.  A consumer evaluates
+q_r(t), dq_r(t), ddq_r(t) exactly at the instant it needs (the controller: at each state's
+stamp), so no sample is ever stale.  The reference is the built-in pick-and-place or a
+waypoint YAML file (parameter ``waypoints_file``, settable at run time; a bad file is
+rejected with its line and the old reference stays).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from rclpy.executors import SingleThreadedExecutor
+from trajectory_msgs.msg import JointTrajectory
+
+from ptc_msgs_util import baxter, qos
+from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.node_main import StoppableNode, node_main
+from ptc_msgs_util.ros_messages import trajectory_from_spline
+from ptc_msgs_util.ros_params import ParameterSpec, declare, validating_callback
+from ptc_msgs_util.spline import PiecewiseQuintic
+from ptc_trajectory.pick_and_place import check_admissible, pick_and_place_reference
+from ptc_trajectory.waypoints import load_waypoints
+
+PARAMETERS = (
+    ParameterSpec("waypoints_file", "", "waypoint YAML file (empty: the built-in pick-and-place)"),
+    ParameterSpec("torque_margin", 0.8, "warn when the reference needs more than this fraction "
+                  "of a joint's torque limit", 0.0, 1.0),
+)
+
+
+class PickAndPlaceNode(StoppableNode):
+    def __init__(self) -> None:
+        super().__init__("pick_and_place")
+        self.values = declare(self, PARAMETERS)
+        self.model = ArmModel()
+        self._publisher = self.create_publisher(JointTrajectory,
+                                                baxter.TOPIC_REFERENCE_TRAJECTORY, qos.LATCHED)
+        self.reference = self._load(self.values)
+        self.add_on_set_parameters_callback(validating_callback(
+            PARAMETERS, lambda: self.values, self._load, self._apply))
+        self._publish()
+
+    def _load(self, values: dict) -> PiecewiseQuintic:
+        """The reference the values describe (raises ValueError naming the file's line)."""
+        path = values["waypoints_file"]
+        return load_waypoints(path, self.model) if path else pick_and_place_reference()
+
+    def _apply(self, values: dict) -> None:
+        self.values = values
+        self.reference = self._load(values)
+        self._publish()
+
+    def _publish(self) -> None:
+        for problem in check_admissible(self.reference, self.model).problems(
+                self.values["torque_margin"]):
+            self.get_logger().warn(f"reference: {problem}")
+        self._publisher.publish(trajectory_from_spline(self.reference))
+        source = self.values["waypoints_file"] or "built-in pick-and-place"
+        self.get_logger().info(
+            f"published {len(self.reference.times_s)} knots over "
+            f"{self.reference.end_time_s:.2f} s ({source}) on {baxter.TOPIC_REFERENCE_TRAJECTORY}")
+
+
+    def run(self) -> None:
+        executor = SingleThreadedExecutor()
+        executor.add_node(self)
+        try:
+            while not self.stop_requested and self.context.ok():
+                executor.spin_once(timeout_sec=0.1)
+        finally:
+            executor.shutdown()
+
+
+def main(argv: list[str] | None = None) -> int:
+    return node_main(PickAndPlaceNode, "pick_and_place", argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
