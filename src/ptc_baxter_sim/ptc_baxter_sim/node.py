@@ -25,7 +25,7 @@ from std_msgs.msg import Bool, Empty, Float64, UInt16
 
 from ptc_baxter_sim.loop_stats import LoopStatistics
 from ptc_baxter_sim.plant import ArmPlant, Disturbance
-from ptc_baxter_sim.robot import RobotConfig, SimulatedRightArm
+from ptc_baxter_sim.robot import ArmMode, RobotConfig, SimulatedRightArm
 from ptc_msgs_util import baxter, qos
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
 from ptc_msgs_util.joint_map import JointMapError, arm_command_map
@@ -36,10 +36,12 @@ from ptc_msgs_util.ros_params import ParameterSpec, declare
 from ptc_msgs_util.wait_loop import HotSubscriptions
 
 PARAMETERS = (
-    ParameterSpec("joint_state_rate_hz", 1000.0, "rate of /robot/joint_states, Hz",
-                  100.0, 1000.0),
+    ParameterSpec("joint_state_rate_hz", 1000.0, "rate of /robot/joint_states at start, Hz "
+                  "(at run time: the robot's joint_state_publish_rate topic)", 100.0, 1000.0,
+                  read_only=True),
     ParameterSpec("command_timeout_s", baxter.DEFAULT_COMMAND_TIMEOUT_S,
-                  "command timeout, s (also settable on the robot's timeout topic)", 1e-3, 60.0),
+                  "command timeout at start, s (at run time: the robot's "
+                  "joint_command_timeout topic)", 1e-3, 60.0, read_only=True),
     ParameterSpec("command_type", "joint_state",
                   "message type on the command topic", choices=("joint_state", "baxter_core_msgs"),
                   read_only=True),
@@ -76,6 +78,7 @@ GRAVITY_TOPIC_PERIOD_NS = 10_000_000  # 100 Hz
 LOCKSTEP_EPOCH_NS = 1_000_000_000  # simulated time starts at 1 s (0 reads as "unset")
 RESEND_WHILE_WAITING_NS = 100_000_000  # lock-step, before the loop closes
 SERVICE_SLACK_NS = 700_000  # run the executor's other work (it takes up to ~0.6 ms) only with this much time left
+DISCOVERY_SETTLE_S = 0.5
 SENT_RING = 4096
 FINAL_ACK_TIMEOUT = Duration(seconds=2)  # at exit: let readers (the recorder) take the last  # ticks of state publish times kept for round-trip measurement
 
@@ -149,8 +152,10 @@ class BaxterSimNode(StoppableNode):
         self._command_subscription = self.create_subscription(
             command_type, baxter.TOPIC_JOINT_COMMAND, command_callback, qos.LOOP_READER,
             raw=command_type is JointState)  # JointState commands are read from their bytes
-        self.create_subscription(Empty, baxter.TOPIC_SUPPRESS_GRAVITY, self._on_suppress,
-                                 qos.CONTROL)
+        # Suppression is served with the commands, and before them: a controller sends it
+        # ahead of its first torque, which must never meet the robot's own gravity as well.
+        suppression = self.create_subscription(Empty, baxter.TOPIC_SUPPRESS_GRAVITY,
+                                               self._on_suppress, qos.CONTROL)
         self.create_subscription(Float64, baxter.TOPIC_COMMAND_TIMEOUT, self._on_timeout,
                                  qos.CONTROL)
         self.create_subscription(Bool, baxter.TOPIC_SUPER_ENABLE, self._on_enable, qos.CONTROL)
@@ -158,8 +163,8 @@ class BaxterSimNode(StoppableNode):
                                  qos.CONTROL)
         self.executor_for_others = SingleThreadedExecutor()
         self.executor_for_others.add_node(self)
-        self._hot = HotSubscriptions(self, [self._command_subscription],
-                                     self.executor_for_others)
+        self._hot = HotSubscriptions(self, [suppression, self._command_subscription],
+                                     self.executor_for_others, service_period_s=0.05)
         self.step_index = 0
         self.get_logger().info(
             f"simulated Baxter right arm: {values['clock_mode']} clock, 1 kHz steps, joint "
@@ -246,7 +251,7 @@ class BaxterSimNode(StoppableNode):
             self._pending = None
             self.arm.command_torque(self.plant_time_s, torque)
             self._applied_answer = answered
-        if self._last_state_stamp is not None:
+        if self._last_state_stamp is not None and self.arm.mode is ArmMode.TORQUE:
             if self._command_subscription.msg_type is JointState:
                 fresh = self._applied_answer == self._last_state_stamp
             else:  # unstamped commands: fresh when one arrived since the last tick
@@ -328,6 +333,7 @@ class BaxterSimNode(StoppableNode):
                 deadline = now + RESEND_WHILE_WAITING_NS  # nobody answers yet: ask again
                 self._publish_clock(stamp)
                 self._state_publisher.publish(self._last_state_bytes)
+                self.stats.state_published(time.monotonic_ns())  # a publication like any other
             self._hot.wait(min(deadline - now, 1_000_000))
             self._hot.service_others(now)
 
@@ -338,6 +344,10 @@ class BaxterSimNode(StoppableNode):
         while not self.stop_requested and \
                 self._state_publisher.get_subscription_count() < wanted:
             self.executor_for_others.spin_once(timeout_sec=0.05)
+        if wanted:  # let discovery settle: matching can stall a publisher for ~0.3 s
+            settle = time.monotonic() + DISCOVERY_SETTLE_S
+            while not self.stop_requested and time.monotonic() < settle:
+                self.executor_for_others.spin_once(timeout_sec=0.05)
 
     def run(self) -> None:
         """The 1 kHz loop: apply the newest command, publish the state, step, wait."""
@@ -364,18 +374,24 @@ class BaxterSimNode(StoppableNode):
             if now >= next_gravity:
                 next_gravity = now + GRAVITY_TOPIC_PERIOD_NS
                 self._publish_gravity(stamp, decision.gravity_torque)
-            if now >= next_statistics:
-                next_statistics = now + STATISTICS_PERIOD_NS
-                self._publish_statistics(stamp)
             if self.lockstep:
+                if now >= next_statistics:
+                    next_statistics = now + STATISTICS_PERIOD_NS
+                    self._publish_statistics(stamp)
                 if publish:
                     self._await_answer(stamp)
                 continue
             next_tick += STEP_PERIOD_NS
             if now - next_tick > STEP_PERIOD_NS:  # more than a period late: count, catch up
                 self.stats.missed_ticks += 1
+            # The slow, non-urgent work (statistics, the executor's services and parameters)
+            # only where the tick leaves room for it.
             if next_tick - now > SERVICE_SLACK_NS:
-                self._hot.service_others(now)
+                if now >= next_statistics:
+                    next_statistics = now + STATISTICS_PERIOD_NS
+                    self._publish_statistics(stamp)
+                else:
+                    self._hot.service_others(now)
             self._hot.wait_until(next_tick)
 
 

@@ -36,13 +36,14 @@ class RobotConfig:
 
     Attributes:
         command_timeout_s: a torque command older than this is dropped for position hold.
-        hold_frequency_rad_s: natural frequency of the hold servo (critically damped).
+        hold_frequency_rad_s: natural frequency of the hold servo per joint (each joint's PD
+            gains scale with its own inertia, critically damped if it were alone).
         gravity_suppression_window_s: suppression lasts this long after each message
             (1 / 5 Hz on the real robot).
     """
 
     command_timeout_s: float = DEFAULT_COMMAND_TIMEOUT_S
-    hold_frequency_rad_s: float = 80.0
+    hold_frequency_rad_s: float = 40.0
     gravity_suppression_window_s: float = 1.0 / GRAVITY_SUPPRESSION_MIN_RATE_HZ
 
     def __post_init__(self) -> None:
@@ -93,6 +94,7 @@ class SimulatedRightArm:
         self.command_timeout_s = config.command_timeout_s
         self.mode = ArmMode.HOLD if enabled else ArmMode.DISABLED
         self._hold_position = plant.q.copy()
+        self._hold_inertia = np.diag(self.model.mass_matrix(plant.q))
         self._command = np.zeros(self.model.nv)
         self._command_time_s = -math.inf
         self._suppressed_until_s = -math.inf
@@ -128,14 +130,16 @@ class SimulatedRightArm:
     def _enter_hold(self) -> None:
         self.mode = ArmMode.HOLD
         self._hold_position = self.plant.q.copy()
+        self._hold_inertia = np.diag(self.model.mass_matrix(self._hold_position))
 
     def _hold_torque(self) -> np.ndarray:
-        """Critically damped computed-torque servo to the hold position, on the robot's model."""
+        """PD + gravity servo to the hold position: tau = G(q) + F(dq) + m_i (w^2 e - 2 w dq)
+        per joint, m_i the joint's own inertia M_ii at the hold position.  Unlike computed
+        torque it stays stable when the motors saturate (PD + G is passive)."""
         omega = self.config.hold_frequency_rad_s
         q, dq = self.plant.q, self.plant.dq
-        acceleration = omega * omega * (self._hold_position - q) - 2.0 * omega * dq
-        return self.model.inverse_dynamics(q, np.zeros_like(dq), acceleration) + \
-            self.model.friction(dq)
+        servo = self._hold_inertia * (omega * omega * (self._hold_position - q) - 2.0 * omega * dq)
+        return self.model.gravity(q) + self.model.friction(dq) + servo
 
     def decide(self, t_s: float) -> TickResult:
         """The motor torque for the step starting at ``t_s`` (mode logic, timeout, gravity

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import random
 import sys
 import time
@@ -29,6 +30,7 @@ from ptc_controller import default_config_path
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, summarize
+from ptc_msgs_util.node_main import use_suite_dds_profile
 
 #: Wall-clock allowance for start-up (discovery, model loading) before the loop must run.
 STARTUP_TIMEOUT_S = 60.0
@@ -54,6 +56,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     ros.add_argument("--realtime-priority", type=int, default=launcher.LOOP_PRIORITY,
                      help="SCHED_FIFO priority of the robot and the controller (0: off; "
                           "default %(default)s)")
+    ros.add_argument("--no-pin-cpus", dest="pin_cpus", action="store_false",
+                     help="do not give the robot and the controller a core each")
     out = parser.add_argument_group("output")
     out.add_argument("--no-record", action="store_true", help="do not record a bag")
     out.add_argument("--output", metavar="DIR", default=None,
@@ -81,6 +85,8 @@ def _nodes(args, scenario, q0: np.ndarray, run_dir: Path, duration_s: float,
            record: bool) -> list[NodeProcess]:
     """The four nodes, in start order (the robot last: it waits for its readers)."""
     logs = run_dir / "logs"
+    # With two cores or more, the robot and the controller each get one of their own.
+    cpus = sorted(os.sched_getaffinity(0)) if args.pin_cpus else []
     disturbance = scenario.disturbance
     mismatch = scenario.mismatch
     run_info = json.dumps({"source": "ptc demo", "scenario": scenario.describe(),
@@ -101,7 +107,8 @@ def _nodes(args, scenario, q0: np.ndarray, run_dir: Path, duration_s: float,
         find_executable("ptc_controller", "pt_controller"), "--ros-args",
         "--params-file", str(args.params or default_config_path()), *_law_overrides(scenario),
         "-p", f"command_type:={args.command_type}", *sim_time],
-        logs / "pt_controller.log", realtime_priority=args.realtime_priority))
+        logs / "pt_controller.log", realtime_priority=args.realtime_priority,
+        cpu=cpus[1] if len(cpus) > 1 else None))
     nodes.append(NodeProcess("baxter_sim", [
         find_executable("ptc_baxter_sim", "baxter_sim"), "--ros-args",
         "-p", f"initial_positions:={[round(float(x), 9) for x in q0]}",
@@ -115,7 +122,8 @@ def _nodes(args, scenario, q0: np.ndarray, run_dir: Path, duration_s: float,
         "-p", f"command_type:={args.command_type}",
         "-p", f"duration_s:={duration_s}",
         "-p", f"wait_for_subscribers:={2 if record else 1}"],
-        logs / "baxter_sim.log", realtime_priority=args.realtime_priority))
+        logs / "baxter_sim.log", realtime_priority=args.realtime_priority,
+        cpu=cpus[0] if len(cpus) > 1 else None))
     return nodes
 
 
@@ -130,6 +138,7 @@ class Progress:
         from ptc_msgs_util import qos
 
         self._rclpy = rclpy
+        use_suite_dds_profile()  # this process too: its readers answer heartbeats at once
         self._context = rclpy.Context()
         rclpy.init(context=self._context, domain_id=int(env["ROS_DOMAIN_ID"]))
         self.node = Node("ptc_demo", context=self._context)

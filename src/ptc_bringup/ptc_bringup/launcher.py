@@ -18,6 +18,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ptc_msgs_util.node_main import use_suite_dds_profile
+
 #: Default SCHED_FIFO priority of the loop's two processes (robot and controller).
 LOOP_PRIORITY = 50
 
@@ -42,6 +44,7 @@ def ros_environment(domain_id: int, localhost_only: bool) -> dict[str, str]:
     """The environment of the nodes: an explicit domain, and discovery kept on this
     machine unless asked otherwise (a demo must never reach a real robot by accident)."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED="1")
+    use_suite_dds_profile(env)
     if localhost_only:
         env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     return env
@@ -55,6 +58,7 @@ class NodeProcess:
     command: list[str]
     log_path: Path
     realtime_priority: int = 0
+    cpu: int | None = None
     process: subprocess.Popen | None = None
     realtime_applied: bool = False
     stopped_by_us: bool = False
@@ -67,13 +71,16 @@ class NodeProcess:
         return self.process.poll() if self.process is not None else None
 
 
-def _priority_setter(priority: int):
-    def set_priority() -> None:  # runs in the child before exec; errors leave it normal
+def _scheduling(priority: int, cpu: int | None):
+    def apply() -> None:  # runs in the child before exec; errors leave it as it was
         try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            if priority:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            if cpu is not None:
+                os.sched_setaffinity(0, {cpu})
         except OSError:
             pass
-    return set_priority
+    return apply
 
 
 @dataclass
@@ -90,8 +97,8 @@ class Launch:
             node.process = subprocess.Popen(
                 node.command, env=self.env, stdout=log, stderr=subprocess.STDOUT,
                 stdin=subprocess.DEVNULL, start_new_session=True,
-                preexec_fn=_priority_setter(node.realtime_priority)
-                if node.realtime_priority else None)
+                preexec_fn=_scheduling(node.realtime_priority, node.cpu)
+                if node.realtime_priority or node.cpu is not None else None)
         finally:
             log.close()
         if node.realtime_priority:

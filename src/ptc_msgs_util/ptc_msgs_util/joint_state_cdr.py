@@ -147,8 +147,9 @@ class JointStateReader:
 
     def read(self, data: bytes) -> DecodedJointState:
         layout = self._layout
-        if layout is None or data[_HEADER + 8:_HEADER + 8 + len(layout.section)] \
-                != layout.section or not self._counts_match(data, layout):
+        if layout is None or data[:2] != ENCAPSULATION_CDR_LE[:2] or \
+                data[_HEADER + 8:_HEADER + 8 + len(layout.section)] != layout.section or \
+                not self._counts_match(data, layout):
             layout = self._layout = _parse_layout(data)
         sec, nanosec = _STAMP.unpack_from(data, _HEADER)
         arrays = [np.frombuffer(data, "<f8", n, offset)
@@ -186,5 +187,8 @@ class JointStateWriter:
         for values, n, offset in zip((position, velocity, effort), self._layout.counts,
                                      self._layout.data_offsets):
             if n:
+                if values is None or len(values) != n:
+                    raise ValueError(f"expected {n} values, got "
+                                     f"{'none' if values is None else len(values)}")
                 np.frombuffer(buffer, "<f8", n, offset)[:] = values
         return bytes(buffer)

@@ -7,6 +7,7 @@ rules are checked by the node's own validator through :func:`validating_callback
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -38,17 +39,17 @@ class ParameterSpec:
         if self.choices:
             text += f" (one of: {', '.join(self.choices)})"
         descriptor = ParameterDescriptor(description=text, read_only=self.read_only)
-        if self.minimum is not None or self.maximum is not None:
-            low = self.minimum if self.minimum is not None else -1e300
-            high = self.maximum if self.maximum is not None else 1e300
-            if isinstance(self.default, bool):
-                pass
-            elif isinstance(self.default, int):
-                descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high),
-                                                         step=0)]
-            elif isinstance(self.default, float):
-                descriptor.floating_point_range = [FloatingPointRange(
-                    from_value=float(low), to_value=float(high), step=0.0)]
+        if self.minimum is None and self.maximum is None or isinstance(self.default, bool):
+            return descriptor
+        if isinstance(self.default, int):
+            low = int(self.minimum) if self.minimum is not None else -(2**63)
+            high = int(self.maximum) if self.maximum is not None else 2**63 - 1
+            descriptor.integer_range = [IntegerRange(from_value=low, to_value=high, step=0)]
+        elif isinstance(self.default, float):
+            low = float(self.minimum) if self.minimum is not None else -sys.float_info.max
+            high = float(self.maximum) if self.maximum is not None else sys.float_info.max
+            descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high,
+                                                                  step=0.0)]
         return descriptor
 
 
