@@ -164,8 +164,8 @@ def test_ros_loop_reproduces_the_offline_loop(tmp_path, mode):
     np.testing.assert_allclose(ros_summary["max_abs_error_deg"]["after_zeta_T"],
                                offline["max_abs_error_deg"]["after_zeta_T"], atol=tolerance)
     assert ros_summary["loop"]["timeouts"] == 0
-    lost = {k: v for k, v in ros_summary["lost_messages"].items() if isinstance(v, int)}
-    assert lost and all(v == 0 for v in lost.values()), lost
+    lost = ros_summary["lost_messages"]
+    assert len(lost) == 4 and all(v == 0 for v in lost.values()), lost
 
 
 def _recorded_states(bag: Path) -> list[bytes]:

@@ -201,33 +201,6 @@ def loop_summary(statuses: dict) -> dict:
     }
 
 
-def recorded_counts(bag: Path) -> dict[str, int]:
-    """Messages per topic in a closed bag, from its metadata.yaml."""
-    import yaml
-
-    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    return {entry["topic_metadata"]["name"]: entry["message_count"]
-            for entry in info["topics_with_message_count"]}
-
-
-def lost_per_topic(run, statuses: dict) -> dict:
-    """Published minus recorded, per topic, from the publishers' own final counts; the
-    stamp-gap counts of the analysis are kept under ``stamp_gaps``."""
-    robot = statuses.get("baxter_sim: loop", {})
-    controller = statuses.get("pt_controller: law", {})
-    published = {baxter.TOPIC_JOINT_STATES: _number(robot.get("states_published")),
-                 baxter.TOPIC_JOINT_COMMAND: _number(controller.get("answered")),
-                 baxter.TOPIC_REFERENCE_SAMPLE: _number(controller.get("answered")),
-                 baxter.TOPIC_CONTROLLER_DIAGNOSTICS: _number(controller.get("answered"))}
-    counts = recorded_counts(Path(run.extra["bag"]))
-    lost = {}
-    for topic, count in published.items():
-        if count is not None and topic in counts:
-            lost[topic] = int(count) - int(counts[topic])
-    lost["stamp_gaps"] = run.extra.get("lost_messages", {})
-    return lost
-
-
 def run(args: argparse.Namespace) -> int:
     try:
         scenario = scenario_from_args(args)
@@ -324,7 +297,8 @@ def _report(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) 
         summary = summarize(run_data, law["terminal_time_s"],
                             law["zeta"] * law["terminal_time_s"], args.settling_band_deg)
         summary["bag"] = str(run_dir / "bag")
-        summary["lost_messages"] = lost_per_topic(run_data, statuses)
+        summary["lost_messages"] = run_data.extra["lost_messages"]
+        summary["unanswered_states"] = run_data.extra["unanswered_states"]
     else:
         tracking = json.loads(statuses.get("pt_controller: law", {}).get("tracking", "{}"))
         summary = {"joints": list(baxter.RIGHT_ARM_JOINTS), **tracking,
@@ -340,8 +314,8 @@ def _report(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) 
           f"{loop['round_trip_ms']['p99']:.2f} / max {loop['round_trip_ms']['max']:.2f} ms, "
           f"timeouts {loop['timeouts']}")
     if record:
-        lost = {k: v for k, v in summary["lost_messages"].items() if isinstance(v, int)}
-        print(f"recording: {summary['bag']}; lost messages (published - recorded): {lost}")
+        print(f"recording: {summary['bag']}; lost messages (published - recorded): "
+              f"{summary['lost_messages']}")
     run_dir.mkdir(parents=True, exist_ok=True)
     text = json.dumps(summary, indent=2) + "\n"
     (run_dir / "summary.json").write_text(text, encoding="utf-8")

@@ -253,13 +253,14 @@ class PrescribedTimeControllerNode(StoppableNode):
             self._command_publisher.publish(self._joint_command)
         else:
             self._command_publisher.publish(self._command_writer.write(stamp, effort=torque))
-        self._publish_diagnostics(stamp, t, q, sample, out, torque, started)
+        # State in to command out: conversion, reference, law, publication.
+        self._publish_diagnostics(stamp, t, q, sample, out, torque,
+                                  time.perf_counter_ns() - started)
 
     def _publish_diagnostics(self, stamp: int, t: float, q: np.ndarray, sample, out,
-                             torque: np.ndarray, started_ns: int) -> None:
+                             torque: np.ndarray, compute_ns: int) -> None:
         self._reference_publisher.publish(reference_sample_message(
             stamp, self._arm_names, t, sample.position, sample.velocity, sample.acceleration))
-        compute_ns = time.perf_counter_ns() - started_ns
         self.counts["answered"] += 1
         self._compute_ns_sum += compute_ns
         self._compute_ns_max = max(self._compute_ns_max, compute_ns)

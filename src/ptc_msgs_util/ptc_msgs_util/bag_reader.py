@@ -585,6 +585,31 @@ def _reference_spline(bag: _RawBag) -> PiecewiseQuintic | None:
                            f"({error})") from None
 
 
+#: Which publisher's final count (status name, key) tells how many messages a topic got.
+_PUBLISHED_COUNTS = {
+    TOPIC_JOINT_STATES: ("baxter_sim: loop", "states_published"),
+    TOPIC_JOINT_COMMAND: ("pt_controller: law", "answered"),
+    TOPIC_REFERENCE_SAMPLE: ("pt_controller: law", "answered"),
+    TOPIC_CONTROLLER_DIAGNOSTICS: ("pt_controller: law", "answered"),
+}
+
+
+def _lost_per_topic(stamped: dict[str, np.ndarray], loop: dict) -> dict[str, int]:
+    """Per topic: published minus recorded when the publisher's final count is in the bag
+    (the suite's nodes report theirs on /diagnostics); else the gaps in the stamp sequence.
+    A controller answers only the newest state, so gaps in its stamps are states it skipped
+    (``unanswered_states``), not losses, once its own count says how many it sent."""
+    lost = {}
+    for topic, stamps in stamped.items():
+        reporter, key = _PUBLISHED_COUNTS.get(topic, ("", ""))
+        published = loop.get(reporter, {}).get(key)
+        if published is not None and str(published).isdigit():
+            lost[topic] = int(published) - int(stamps.size)
+        else:
+            lost[topic] = lost_messages(stamps)
+    return lost
+
+
 def _loop_statistics(bag: _RawBag) -> dict:
     """The last status of each reporter on ``/diagnostics`` (the robot's loop statistics,
     the controller's counts, the recorder's): status name -> level, message, key/values."""
@@ -710,8 +735,9 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
         label: the run's name in legends; the bag's name by default.
 
     Returns:
-        The run.  ``extra`` holds ``bag``, ``loop`` (the last status of each reporter on ``/diagnostics``), ``lost_messages``
-        (per topic), ``states_without_reference``, ``reference_source``,
+        The run.  ``extra`` holds ``bag``, ``loop`` (the last status of each reporter on
+        ``/diagnostics``), ``lost_messages`` (per topic), ``unanswered_states``,
+        ``states_without_reference``, ``reference_source``,
         ``task_start_source``, ``command_type`` and ``notes`` (what was assumed, for people).
 
     Raises:
@@ -763,6 +789,8 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
         stamped[TOPIC_REFERENCE_SAMPLE] = recorded.samples.stamp_ns
     if channel_stamps is not None:
         stamped[TOPIC_CONTROLLER_DIAGNOSTICS] = channel_stamps
+    loop = _loop_statistics(bag)
+    lost = _lost_per_topic(stamped, loop)
     return RunData(
         label=label or (path.stem if path.is_file() else path.name),
         joint_names=RIGHT_ARM_JOINTS,
@@ -779,8 +807,9 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
         params=params,
         extra={
             "bag": str(path),
-            "loop": _loop_statistics(bag),
-            "lost_messages": {topic: lost_messages(stamps) for topic, stamps in stamped.items()},
+            "loop": loop,
+            "lost_messages": lost,
+            "unanswered_states": lost_messages(command_stamps),
             "states_without_reference": dropped,
             "reference_source": reference.source,
             "task_start_source": task_start_source,
