@@ -20,6 +20,7 @@ test: $(READY)
 
 bench: $(READY)
 	$(BIN)/ptc bench offline
+	$(BIN)/ptc bench loop
 
 setup: $(READY)
 

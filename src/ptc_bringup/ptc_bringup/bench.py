@@ -1,15 +1,23 @@
-"""``ptc bench offline``: real-time factor of the paper scenario and what a tick costs.
+"""``ptc bench offline|loop``: numbers, not tests.
 
-Pinned to one core.  Machine-relative numbers are also given as ratios against baselines
-measured in the same run (one Pinocchio ABA call; one numpy operation on 7 values), so
-results compare across machines.
+- ``offline``: real-time factor of the paper scenario and what a tick costs, pinned to one
+  core; also as ratios against baselines measured in the same run (one Pinocchio ABA call,
+  one numpy operation on 7 values), so results compare across machines.
+- ``loop``: the ROS 1 kHz loop in real time (``ptc demo`` runs, with and without the
+  recorder) next to the naive rclpy echo loop measured in the same run (timer + executors).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import random
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -19,6 +27,7 @@ from ptc_controller.law import PrescribedTimeLaw, PrescribedTimeParams
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_trajectory.pick_and_place import pick_and_place_reference
 
+from ptc_bringup import launcher
 from ptc_bringup.offline_loop import Scenario, run_offline
 
 
@@ -33,13 +42,71 @@ def _per_call_us(function, calls: int) -> float:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("target", choices=["offline"], help="what to benchmark")
-    parser.add_argument("--repeat", type=int, default=3, help="runs of the scenario (best kept)")
+    parser.add_argument("target", choices=["offline", "loop"], help="what to benchmark")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each case")
     parser.add_argument("--cpu", type=int, default=None,
-                        help="core to pin to (default: the first allowed one)")
+                        help="offline: core to pin to (default: the first allowed one)")
+    parser.add_argument("--duration", type=float, default=10.0,
+                        help="loop: seconds of each run (default %(default)s)")
 
 
 def run(args: argparse.Namespace) -> int:
+    return bench_loop(args) if args.target == "loop" else bench_offline(args)
+
+
+def _naive_loop(seconds: float) -> dict:
+    env = launcher.ros_environment(random.randint(1, 101), localhost_only=True)
+    command = [sys.executable, "-m", "ptc_bringup.naive_echo"]
+    echo = subprocess.Popen([*command, "echo", str(seconds + 15)], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        result = subprocess.run([*command, "robot", str(seconds)], env=env, capture_output=True,
+                                text=True, timeout=seconds + 60, check=True)
+    finally:
+        echo.kill()
+        echo.wait()
+    return json.loads(result.stdout)
+
+
+def _suite_loop(seconds: float, record: bool) -> dict:
+    with tempfile.TemporaryDirectory() as directory:
+        summary = Path(directory) / "summary.json"
+        command = [sys.executable, "-m", "ptc_bringup.cli", "demo", "--duration", str(seconds),
+                   "--no-plots", "--output", str(Path(directory) / "run"), "--json",
+                   str(summary)]
+        if not record:
+            command.append("--no-record")
+        subprocess.run(command, capture_output=True, timeout=seconds + 120, check=True)
+        return json.loads(summary.read_text())["loop"]
+
+
+def bench_loop(args: argparse.Namespace) -> int:
+    cases = {"naive rclpy echo (baseline)": lambda: _naive_loop(args.duration),
+             "suite, no recorder": lambda: _suite_loop(args.duration, record=False),
+             "suite + recorder": lambda: _suite_loop(args.duration, record=True)}
+    results: dict[str, list[dict]] = {name: [] for name in cases}
+    for _ in range(max(1, args.repeat)):  # interleaved, so drifts of the machine are shared
+        for name, case in cases.items():
+            results[name].append(case())
+    print(f"1 kHz loop, real time, {args.duration:g} s per run, {args.repeat} runs each "
+          f"(interleaved); cores: {os.cpu_count()}")
+    print(f"{'case':<28} {'state Hz':>9} {'fresh %':>16} {'stale':>6} {'p50 ms':>7} "
+          f"{'p99 ms':>7} {'max ms':>7}")
+    baseline_p99 = np.median([r["round_trip_ms"]["p99"] for r in results[next(iter(cases))]])
+    for name, runs in results.items():
+        fresh = [100 * r["fresh_command_ratio"] for r in runs]
+        p99 = float(np.median([r["round_trip_ms"]["p99"] for r in runs]))
+        print(f"{name:<28} {np.median([r['state_rate_hz'] for r in runs]):>9.1f} "
+              f"{np.median(fresh):>7.2f} ({min(fresh):.2f}) "
+              f"{int(np.median([r['stale_ticks'] for r in runs])):>6} "
+              f"{np.median([r['round_trip_ms']['p50'] for r in runs]):>7.2f} {p99:>7.2f} "
+              f"{max(r['round_trip_ms']['max'] for r in runs):>7.2f}   "
+              f"p99 = {p99 / baseline_p99:.2f} x baseline")
+    print("medians over runs; fresh % in brackets: the worst run")
+    return 0
+
+
+def bench_offline(args: argparse.Namespace) -> int:
     allowed = sorted(os.sched_getaffinity(0))
     cpu = args.cpu if args.cpu is not None else allowed[0]
     os.sched_setaffinity(0, {cpu})
