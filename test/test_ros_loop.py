@@ -27,13 +27,15 @@ ARM = list(baxter.RIGHT_ARM_JOINTS)
 PTC = str(Path(sys.executable).parent / "ptc")
 
 
-def _start_loop(ros, **sim_parameters):
-    """Start the loop.  The probe's readers must exist before: a reader that joins a running
-    loop can stall the robot's publisher while DDS matches it (see README, known limits)."""
+def _start_loop(ros, readers: int = 1, **sim_parameters):
+    """Start the loop.  The robot starts once its joint states have the controller and the
+    probe's ``readers`` as subscribers, as ``ptc demo`` does: a reader still being matched
+    when samples flow can be left without them for seconds (see README, known limits)."""
     statuses = Statuses(ros.probe)
     ros.nodes.start("pick_and_place", "pick_and_place")
     ros.nodes.start("pt_controller", "pt_controller")
-    ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(**sim_parameters))
+    ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(
+        wait_for_subscribers=1 + readers, **sim_parameters))
     ros.probe.wait_for(lambda: statuses.controller("state", "") == "commanding",
                        what="the controller to command")
     return statuses
@@ -44,7 +46,7 @@ def test_command_timeout_holds_the_arm_and_rearm_resumes_tracking(ros):
     states = ArmStates(probe)
     for name in ("stop", "rearm"):
         probe.client(Trigger, f"/pt_controller/{name}")
-    statuses = _start_loop(ros, disturbance_amplitude_nm=0.1)
+    statuses = _start_loop(ros, readers=1, disturbance_amplitude_nm=0.1)
     probe.spin(3.0)  # past zeta T: tracking
     assert statuses.robot("mode") == "torque", (list(statuses.latest), len(states.stamps))
     assert probe.call(Trigger, "/pt_controller/stop").success
@@ -95,7 +97,8 @@ def test_robot_adds_gravity_compensation_unless_suppressed(ros):
         lambda data: gravity.append(np.array(reader.read(data).effort)), qos.CONTROL, raw=True)
     talker = FakeRobotTalker(probe, baxter.TOPIC_JOINT_COMMAND)
     suppress = suppress_publisher(probe)
-    ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(disturbance_amplitude_nm=0.0))
+    ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(disturbance_amplitude_nm=0.0,
+                                                         wait_for_subscribers=1))
     talker.wait_for_reader()
     probe.wait_for(lambda: len(states.stamps) > 100, what="joint states")
     # Zero torque, no suppression: the robot compensates gravity itself; the arm stays.
@@ -122,7 +125,7 @@ def test_with_the_controller_gravity_is_compensated_once(ros):
     probe.node.create_subscription(
         JointState, baxter.TOPIC_GRAVITY_TORQUES,
         lambda data: gravity.append(np.array(reader.read(data).effort)), qos.CONTROL, raw=True)
-    statuses = _start_loop(ros, disturbance_amplitude_nm=0.0)
+    statuses = _start_loop(ros, readers=0, disturbance_amplitude_nm=0.0)
     probe.spin(3.0)
     assert statuses.robot("gravity_compensation") == "suppressed"
     assert len(gravity) > 100
@@ -192,7 +195,8 @@ def test_loop_over_baxter_core_msgs_joint_command(ros, baxter_msgs_env, tmp_path
     ros.nodes.start("pick_and_place", "pick_and_place")
     ros.nodes.start("pt_controller", "pt_controller", *ros_args(command_type="baxter_core_msgs"))
     ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(command_type="baxter_core_msgs",
-                                                         disturbance_amplitude_nm=0.1))
+                                                         disturbance_amplitude_nm=0.1,
+                                                         wait_for_subscribers=1))
     ros.probe.wait_for(lambda: statuses.robot("mode") == "torque", what="torque mode")
     ros.probe.spin(3.0)
     assert statuses.robot("gravity_compensation") == "suppressed"

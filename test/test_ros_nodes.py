@@ -37,10 +37,11 @@ def _subscribers(probe, topic):
 
 
 def test_nodes_talk_on_the_documented_topics_with_the_documented_types(ros):
+    probe = ros.probe
+    states = ArmStates(probe)
     ros.nodes.start("pick_and_place", "pick_and_place")
     ros.nodes.start("pt_controller", "pt_controller")
-    ros.nodes.start("baxter_sim", "baxter_sim")
-    probe = ros.probe
+    ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(wait_for_subscribers=2))
     expected_publishers = {
         baxter.TOPIC_JOINT_STATES: ("baxter_sim", "sensor_msgs/msg/JointState"),
         baxter.TOPIC_JOINT_COMMAND: ("pt_controller", "sensor_msgs/msg/JointState"),
@@ -69,7 +70,6 @@ def test_nodes_talk_on_the_documented_topics_with_the_documented_types(ros):
     services = dict(probe.node.get_service_names_and_types())
     for name in ("start", "stop", "rearm"):
         assert services[f"/pt_controller/{name}"] == ["std_srvs/srv/Trigger"]
-    states = ArmStates(probe)
     probe.wait_for(lambda: len(states.stamps) > 10, what="joint states")
     assert states.names == baxter.BAXTER_JOINT_STATE_ORDER  # every joint, the robot's order
 
@@ -207,10 +207,11 @@ def test_controller_rejects_and_counts_bad_states_and_never_answers_them(ros):
 def test_robot_rejects_bad_commands_and_never_applies_them(ros):
     from ptc_msgs_util.joint_state_cdr import encode_joint_state
 
-    ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(disturbance_amplitude_nm=0.0))
     probe = ros.probe
     statuses = Statuses(probe)
     states = ArmStates(probe)
+    ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(disturbance_amplitude_nm=0.0,
+                                                         wait_for_subscribers=1))
     talker = FakeRobotTalker(probe, baxter.TOPIC_JOINT_COMMAND)
     talker.wait_for_reader()
     probe.wait_for(lambda: len(states.stamps) > 100, what="joint states")

@@ -6,8 +6,9 @@ without a reference (a real robot's) needs ``--waypoints FILE`` and ``--task-sta
 
 ``--json`` writes, for one bag, the same object as ``ptc simulate --json`` (less the loop's
 real-time factor and plant limit hits, which only a simulation knows) plus ``bag``, ``label``,
-``loop`` (the last /diagnostics key/values), ``lost_messages`` (per topic) and ``notes``; for
-several bags, a list of those objects in the order given.
+``loop`` (as ``ptc demo --json``), ``statuses`` (the last /diagnostics status of each node),
+``lost_messages`` (per topic), ``unanswered_states`` and ``notes``; for several bags, a list
+of those objects in the order given.
 """
 
 from __future__ import annotations
@@ -21,7 +22,13 @@ from pathlib import Path
 
 import numpy as np
 from ptc_msgs_util.bag_reader import BagReadError, read_run
-from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, summarize
+from ptc_msgs_util.metrics import (
+    DEFAULT_SETTLING_BAND_DEG,
+    format_loop,
+    format_table,
+    loop_summary,
+    summarize,
+)
 from ptc_msgs_util.run_data import RunData
 from ptc_trajectory.waypoints import WaypointFileError, load_waypoints
 
@@ -55,8 +62,10 @@ def run_summary(run: RunData, settling_band_deg: float) -> dict:
     summary.update({
         "bag": run.extra["bag"],
         "label": run.label,
-        "loop": run.extra["loop"],
+        "loop": loop_summary(run.extra["loop"]),
+        "statuses": run.extra["loop"],
         "lost_messages": run.extra["lost_messages"],
+        "unanswered_states": run.extra["unanswered_states"],
         "notes": run.extra["notes"],
     })
     return summary
@@ -113,9 +122,7 @@ def _print_run(run: RunData, summary: dict, read_time_s: float) -> None:
         print(f"  note: {note}")
     lost = ", ".join(f"{topic} {count}" for topic, count in run.extra["lost_messages"].items())
     print(f"  lost messages: {lost}")
-    for status, values in run.extra["loop"].items():
-        pairs = ", ".join(f"{key} = {value}" for key, value in values.items())
-        print(f"  loop ({status}): {pairs}")
+    print(f"  {format_loop(summary['loop'])}")
     print(format_table(summary))
 
 

@@ -29,7 +29,13 @@ from ptc_bringup.scenario_args import add_scenario_arguments, reference_from_arg
 from ptc_controller import default_config_path
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
-from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, summarize
+from ptc_msgs_util.metrics import (
+    DEFAULT_SETTLING_BAND_DEG,
+    format_loop,
+    format_table,
+    loop_summary,
+    summarize,
+)
 from ptc_msgs_util.node_main import use_suite_dds_profile
 
 #: Wall-clock allowance for start-up (discovery, model loading) before the loop must run.
@@ -176,31 +182,6 @@ class Progress:
         self._rclpy.shutdown(context=self._context)
 
 
-def _number(value: str | None) -> float | int | None:
-    if value is None or value == "None":
-        return None
-    number = float(value)
-    return int(number) if number.is_integer() and "." not in value else number
-
-
-def loop_summary(statuses: dict) -> dict:
-    """The ``loop`` object from the robot's final statistics."""
-    robot = statuses.get("baxter_sim: loop", {})
-    get = robot.get
-    return {
-        "state_rate_hz": _number(get("state_rate_hz")),
-        "fresh_command_ratio": _number(get("fresh_command_ratio")),
-        "stale_ticks": _number(get("stale_ticks")),
-        "missed_ticks": _number(get("missed_ticks")),
-        "round_trip_ms": {"p50": _number(get("round_trip_p50_ms")),
-                          "p99": _number(get("round_trip_p99_ms")),
-                          "max": _number(get("round_trip_max_ms"))},
-        "timeouts": _number(get("timeouts")),
-        "rejected_commands": _number(get("rejected_commands")),
-        "states_published": _number(get("states_published")),
-    }
-
-
 def run(args: argparse.Namespace) -> int:
     try:
         scenario = scenario_from_args(args)
@@ -307,12 +288,7 @@ def _report(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) 
     summary["loop"] = loop_summary(statuses)
     if record:
         print(format_table(summary))
-    loop = summary["loop"]
-    print(f"loop: joint states at {loop['state_rate_hz']:.1f} Hz, fresh commands "
-          f"{loop['fresh_command_ratio']:.2%}, stale ticks {loop['stale_ticks']}, missed ticks "
-          f"{loop['missed_ticks']}, round trip p50 {loop['round_trip_ms']['p50']:.2f} / p99 "
-          f"{loop['round_trip_ms']['p99']:.2f} / max {loop['round_trip_ms']['max']:.2f} ms, "
-          f"timeouts {loop['timeouts']}")
+    print(format_loop(summary["loop"]))
     if record:
         print(f"recording: {summary['bag']}; lost messages (published - recorded): "
               f"{summary['lost_messages']}")

@@ -46,10 +46,8 @@ from rosbags.typesys import Stores, get_typestore
 
 from ptc_msgs_util.bag_format import (
     BAXTER_JOINT_COMMAND_TYPE,
-    DIAGNOSTIC_ARRAY_TYPE,
     JOINT_STATE_TYPE,
-    JOINT_TRAJECTORY_TYPE,
-    STRING_TYPE,
+    SUITE_TOPIC_TYPES,
 )
 from ptc_msgs_util.baxter import (
     CONTROLLER_SCALAR_CHANNELS,
@@ -74,13 +72,8 @@ DEFAULT_ZETA = 0.4
 
 #: Message types this reader accepts on each topic it reads.
 ACCEPTED_TYPES: dict[str, tuple[str, ...]] = {
-    TOPIC_JOINT_STATES: (JOINT_STATE_TYPE,),
+    **{topic: (msgtype,) for topic, msgtype in SUITE_TOPIC_TYPES.items()},
     TOPIC_JOINT_COMMAND: (JOINT_STATE_TYPE, BAXTER_JOINT_COMMAND_TYPE),
-    TOPIC_REFERENCE_SAMPLE: (JOINT_TRAJECTORY_TYPE,),
-    TOPIC_CONTROLLER_DIAGNOSTICS: (JOINT_STATE_TYPE,),
-    TOPIC_REFERENCE_TRAJECTORY: (JOINT_TRAJECTORY_TYPE,),
-    TOPIC_RUN_INFO: (STRING_TYPE,),
-    TOPIC_DIAGNOSTICS: (DIAGNOSTIC_ARRAY_TYPE,),
 }
 #: Topics without which no run can be analysed.
 REQUIRED_TOPICS = (TOPIC_JOINT_STATES, TOPIC_JOINT_COMMAND)

@@ -147,3 +147,45 @@ class RunningSummary:
             "saturated_fraction": (self._saturated / samples).tolist(),
             "window_max_abs_error_deg": math.degrees(window),
         }
+
+
+def _number(value) -> float | int | None:
+    """A status value (a string on /diagnostics) as a number, None if absent."""
+    if value is None or value == "None":
+        return None
+    number = float(value)
+    return int(number) if number.is_integer() and "." not in str(value) else number
+
+
+def loop_summary(statuses: dict) -> dict:
+    """The ``loop`` object of the summaries, from the robot's last ``/diagnostics`` status
+    (``statuses``: status name -> key -> value, as recorded)."""
+    robot = statuses.get("baxter_sim: loop", {})
+    get = robot.get
+    return {
+        "state_rate_hz": _number(get("state_rate_hz")),
+        "fresh_command_ratio": _number(get("fresh_command_ratio")),
+        "stale_ticks": _number(get("stale_ticks")),
+        "missed_ticks": _number(get("missed_ticks")),
+        "round_trip_ms": {"p50": _number(get("round_trip_p50_ms")),
+                          "p99": _number(get("round_trip_p99_ms")),
+                          "max": _number(get("round_trip_max_ms"))},
+        "timeouts": _number(get("timeouts")),
+        "rejected_commands": _number(get("rejected_commands")),
+        "states_published": _number(get("states_published")),
+    }
+
+
+def format_loop(loop: dict) -> str:
+    """One line of loop statistics (or why there are none)."""
+    if loop.get("state_rate_hz") is None:
+        return "loop: no statistics of the simulated robot in this run"
+    rtt = loop["round_trip_ms"]
+
+    def ms(value) -> str:
+        return "n/a" if value is None or math.isnan(value) else f"{value:.2f}"
+
+    return (f"loop: joint states at {loop['state_rate_hz']:.1f} Hz, fresh commands "
+            f"{100 * loop['fresh_command_ratio']:.2f}%, stale ticks {loop['stale_ticks']}, "
+            f"missed ticks {loop['missed_ticks']}, round trip p50 {ms(rtt['p50'])} / p99 "
+            f"{ms(rtt['p99'])} / max {ms(rtt['max'])} ms, timeouts {loop['timeouts']}")

@@ -6,6 +6,8 @@ here at ~150 us per call, most of a 1 kHz budget.  :class:`HotSubscriptions` kee
 wait set for the loop's own subscriptions and calls their callbacks directly; everything
 else of the node (services, parameters, timers, low-rate topics) still goes through a
 normal executor, spun when the loop has slack (:meth:`HotSubscriptions.service_others`).
+The hot subscriptions move to a callback group no executor may run, so that only this loop
+ever takes their messages.
 
 This uses rclpy's C extension (``rclpy.impl.implementation_singleton``) the way
 ``rclpy.executors`` does; it is pinned with rclpy 7.1.x (Jazzy) in requirements.lock.
@@ -16,10 +18,21 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 
+from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import Executor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.subscription import Subscription
+
+
+class _LoopOnly(CallbackGroup):
+    """A callback group executors never run: its entities are served by a loop itself."""
+
+    def can_execute(self, entity) -> bool:
+        return False
+
+    def beginning_execution(self, entity) -> bool:
+        return False
 
 
 class HotSubscriptions:
@@ -36,6 +49,10 @@ class HotSubscriptions:
                  service_period_s: float = 0.01) -> None:
         self._context = node.context
         self._subscriptions = list(subscriptions)
+        loop_only = _LoopOnly()
+        for subscription in self._subscriptions:
+            subscription.callback_group = loop_only
+            loop_only.add_entity(subscription)
         self._pointers = [subscription.handle.pointer for subscription in self._subscriptions]
         self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0,
                                         self._context.handle)
