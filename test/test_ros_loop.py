@@ -128,8 +128,8 @@ def test_with_the_controller_gravity_is_compensated_once(ros):
     statuses = _start_loop(ros, readers=0, disturbance_amplitude_nm=0.0)
     probe.spin(3.0)
     assert statuses.robot("gravity_compensation") == "suppressed"
-    assert len(gravity) > 100
-    np.testing.assert_array_equal(np.array(gravity[-100:]), 0.0)
+    assert len(gravity) > 20  # 100 Hz; a reader matched late misses the first ones
+    np.testing.assert_array_equal(np.array(gravity), 0.0)  # never any gravity of its own
     # Had gravity been added twice, the arm would be ~20 deg off; it tracks.
     assert statuses.tracking()["window_max_abs_error_deg"] < 3.0
 
