@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import configparser
 import os
+import signal
 import subprocess
 import sys
+import time
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
@@ -15,6 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("ptc_msgs_util", "ptc_controller", "ptc_baxter_sim", "ptc_trajectory", "ptc_bringup")
 #: Executables each package installs under install/<pkg>/lib/<pkg>/ (what `ros2 run` finds).
 EXECUTABLES = {
+    "ptc_msgs_util": ["recorder"],
     "ptc_controller": ["pt_controller"],
     "ptc_baxter_sim": ["baxter_sim"],
     "ptc_trajectory": ["pick_and_place"],
@@ -83,3 +86,43 @@ def test_colcon_build_installs_every_executable(tmp_path):
         capture_output=True, text=True, timeout=120)
     assert started.returncode == 0, started.stderr
     assert "simulate" in started.stdout
+    _installed_nodes_start_and_stop(tmp_path)
+
+
+def _installed_nodes_start_and_stop(workspace: Path) -> None:
+    """Each node, run from install/ as `ros2 run` would, comes up and exits 0 on SIGINT."""
+    from ros_harness import isolated_env
+
+    env = isolated_env()
+    extra = {"recorder": f"--ros-args -p output_dir:={workspace / 'bag'}"}
+    processes = {}
+    for package, names in EXECUTABLES.items():
+        for name in names:
+            if name == "ptc":
+                continue
+            executable = workspace / "install" / package / "lib" / package / name
+            log = open(workspace / f"{name}.log", "wb")
+            processes[name] = subprocess.Popen(
+                ["bash", "-c", f". {workspace}/install/setup.bash && exec {executable} "
+                 f"{extra.get(name, '')}"], env=env, stdout=log, stderr=subprocess.STDOUT,
+                start_new_session=True)
+            log.close()
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not all(
+                "]: " in (workspace / f"{name}.log").read_text() for name in processes):
+            time.sleep(0.2)  # each node logs a line once it is up
+        for name, process in processes.items():
+            assert process.poll() is None, (workspace / f"{name}.log").read_text()
+    finally:
+        for process in processes.values():
+            if process.poll() is None:
+                os.kill(process.pid, signal.SIGINT)
+        codes = {}
+        for name, process in processes.items():
+            try:
+                codes[name] = process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                os.kill(process.pid, signal.SIGKILL)
+                codes[name] = process.wait()
+    assert all(code == 0 for code in codes.values()), codes

@@ -140,13 +140,16 @@ class Progress:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.node import Node
+        from rclpy.signals import SignalHandlerOptions
 
         from ptc_msgs_util import qos
 
         self._rclpy = rclpy
         use_suite_dds_profile()  # this process too: its readers answer heartbeats at once
         self._context = rclpy.Context()
-        rclpy.init(context=self._context, domain_id=int(env["ROS_DOMAIN_ID"]))
+        # No rclpy signal handlers: Ctrl-C must reach the launcher as KeyboardInterrupt.
+        rclpy.init(context=self._context, domain_id=int(env["ROS_DOMAIN_ID"]),
+                   signal_handler_options=SignalHandlerOptions.NO)
         self.node = Node("ptc_demo", context=self._context)
         self.latest: dict[str, dict[str, str]] = {}
         self.node.create_subscription(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS, self._on_status,

@@ -99,6 +99,7 @@ class PrescribedTimeControllerNode(StoppableNode):
         self.reference = None
         self.task_start_ns: int | None = None
         self.commanding = True
+        self._start_requested = False  # ~/start (or ~/rearm) asked for t = 0 at the next state
         self._last_suppression_ns: int | None = None
         self.counts = {"answered": 0, "rejected_states": 0, "stale_states": 0,
                        "rejected_references": 0, "non_finite_torques": 0, "expired": 0}
@@ -158,6 +159,7 @@ class PrescribedTimeControllerNode(StoppableNode):
         self.get_logger().info(f"parameters set: {self.law.params}")
 
     def _on_start(self, _request, response):
+        """Start the task at the next state; after ~/stop, resume it (its clock runs on)."""
         if self.reference is None:
             response.success, response.message = False, "no reference on " \
                 f"{baxter.TOPIC_REFERENCE_TRAJECTORY} yet"
@@ -184,8 +186,6 @@ class PrescribedTimeControllerNode(StoppableNode):
             "at the next state" if self._start_requested else "on ~/start")
         self.get_logger().info(response.message)
         return response
-
-    _start_requested = False
 
     # --- inputs ------------------------------------------------------------------------------
     def _reject(self, kind: str, reason: str) -> None:

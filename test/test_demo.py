@@ -1,0 +1,85 @@
+"""``ptc demo`` as a user runs it: Ctrl-C leaves nothing behind, a dying node is reported."""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.ros
+
+PTC = str(Path(sys.executable).parent / "ptc")
+NODES = ("baxter_sim", "pt_controller", "pick_and_place", "recorder")
+
+
+def _nodes_on_domain(domain: int) -> dict[str, int]:
+    """PIDs of the suite's node processes whose environment has ROS_DOMAIN_ID=domain."""
+    found = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            environ = (entry / "environ").read_bytes().split(b"\0")
+            command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if f"ROS_DOMAIN_ID={domain}".encode() in environ:
+            for name in NODES:
+                if f"/{name} " in command or command.endswith(f"/{name}"):
+                    found[name] = int(entry.name)
+    return found
+
+
+def _start_demo(tmp_path: Path, domain: int) -> subprocess.Popen:
+    return subprocess.Popen(
+        [PTC, "demo", "--duration", "60", "--no-plots", "--domain-id", str(domain),
+         "--output", str(tmp_path / "run")],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def _wait_for_progress(demo: subprocess.Popen, domain: int) -> None:
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline:
+        line = demo.stdout.readline()
+        if line.startswith("t =") and "commanding" in line:
+            return
+    raise TimeoutError("the demo never reported the loop running")
+
+
+def test_ctrl_c_stops_every_node_and_leaves_no_process(tmp_path):
+    domain = random.randint(1, 101)
+    demo = _start_demo(tmp_path, domain)
+    try:
+        _wait_for_progress(demo, domain)
+        assert set(_nodes_on_domain(domain)) == set(NODES)
+        demo.send_signal(signal.SIGINT)
+        output, _ = demo.communicate(timeout=60)
+    finally:
+        if demo.poll() is None:
+            demo.kill()
+    assert demo.returncode == 130
+    assert "interrupted" in output
+    assert _nodes_on_domain(domain) == {}
+    # The recording that was running is closed properly.
+    assert (tmp_path / "run" / "bag" / "metadata.yaml").is_file()
+
+
+def test_a_node_that_dies_is_reported_and_the_demo_fails(tmp_path):
+    domain = random.randint(1, 101)
+    demo = _start_demo(tmp_path, domain)
+    try:
+        _wait_for_progress(demo, domain)
+        os.kill(_nodes_on_domain(domain)["pt_controller"], signal.SIGKILL)
+        output, _ = demo.communicate(timeout=60)
+    finally:
+        if demo.poll() is None:
+            demo.kill()
+    assert demo.returncode == 1
+    assert "pt_controller died" in output
+    assert _nodes_on_domain(domain) == {}
