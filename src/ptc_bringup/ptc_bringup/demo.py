@@ -24,8 +24,7 @@ import numpy as np
 
 from ptc_bringup import launcher
 from ptc_bringup.launcher import Launch, NodeProcess, find_executable
-from ptc_bringup.scenario_args import add_scenario_arguments, reference_from_args, \
-    scenario_from_args
+from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
 from ptc_controller import default_config_path
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
@@ -185,16 +184,29 @@ class Progress:
         self._rclpy.shutdown(context=self._context)
 
 
+def format_live_table(summary: dict) -> str:
+    """Per-joint figures of the controller's live status (no recording to analyse)."""
+    errors = summary["max_abs_error_deg"]
+
+    def number(value, fmt: str) -> str:
+        return "n/a" if value is None else format(value, fmt)
+
+    lines = [f"{'joint':<10} {'max|e| >=zT':>12} {'max|e| >=T':>11} {'peak|tau|':>10} "
+             f"{'sat %':>6}"]
+    for j, name in enumerate(summary["joints"]):
+        lines.append(f"{name:<10} {number(errors['after_zeta_T'][j], '.4f'):>12} "
+                     f"{number(errors['after_T'][j], '.4f'):>11} "
+                     f"{summary['peak_abs_torque_nm'][j]:>10.2f} "
+                     f"{100 * summary['saturated_fraction'][j]:>6.2f}")
+    lines.append("errors in deg, torques in Nm (the controller's live figures: no recording)")
+    return "\n".join(lines)
+
+
 def run(args: argparse.Namespace) -> int:
-    try:
-        scenario = scenario_from_args(args)
-        model = ArmModel()
-        reference, warnings = reference_from_args(args, model)
-    except (ValueError, FileNotFoundError) as error:
-        print(f"ptc demo: error: {error}", file=sys.stderr)
+    prepared = prepare_run(args, "demo")
+    if prepared is None:
         return 2
-    for warning in warnings:
-        print(f"ptc demo: warning: reference: {warning}", file=sys.stderr)
+    scenario, model, reference = prepared
     record = not args.no_record
     run_dir = Path(args.output or f"bags/demo-{time.strftime('%Y%m%d-%H%M%S')}").resolve()
     if run_dir.exists():
@@ -291,6 +303,8 @@ def _report(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) 
     summary["loop"] = loop_summary(statuses)
     if record:
         print(format_table(summary))
+    elif "max_abs_error_deg" in summary:
+        print(format_live_table(summary))
     print(format_loop(summary["loop"]))
     if record:
         print(f"recording: {summary['bag']}; lost messages (published - recorded): "

@@ -7,6 +7,7 @@ same flags with the same defaults (the paper's Sec. 6).
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ptc_baxter_sim.plant import Disturbance
 from ptc_controller.law import GainSchedule, PrescribedTimeParams
@@ -91,3 +92,19 @@ def reference_from_args(args: argparse.Namespace, model: ArmModel) -> tuple[Piec
                  else pick_and_place_reference())
     warnings = check_admissible(reference, model).problems(torque_margin=0.8)
     return reference, warnings
+
+
+def prepare_run(args: argparse.Namespace, command: str
+                ) -> tuple[Scenario, ArmModel, PiecewiseQuintic] | None:
+    """Scenario, model and reference from the flags; on a bad value, says why on stderr
+    (``ptc <command>: error: ...``) and returns None.  Reference warnings are printed."""
+    try:
+        scenario = scenario_from_args(args)
+        model = ArmModel(getattr(args, "urdf", None))
+        reference, warnings = reference_from_args(args, model)
+    except (ValueError, FileNotFoundError) as error:
+        print(f"ptc {command}: error: {error}", file=sys.stderr)
+        return None
+    for warning in warnings:
+        print(f"ptc {command}: warning: reference: {warning}", file=sys.stderr)
+    return scenario, model, reference

@@ -7,16 +7,11 @@ import json
 import sys
 from pathlib import Path
 
-from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.bag_io import write_offline_bag
 from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, summarize
 
 from ptc_bringup.offline_loop import OfflineResult, run_offline
-from ptc_bringup.scenario_args import (
-    add_scenario_arguments,
-    reference_from_args,
-    scenario_from_args,
-)
+from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -45,15 +40,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"ptc simulate: error: {args.bag} exists; bags are never overwritten",
               file=sys.stderr)
         return 2
-    try:
-        scenario = scenario_from_args(args)
-        model = ArmModel(args.urdf)
-        reference, warnings = reference_from_args(args, model)
-    except (ValueError, FileNotFoundError) as error:
-        print(f"ptc simulate: error: {error}", file=sys.stderr)
+    prepared = prepare_run(args, "simulate")
+    if prepared is None:
         return 2
-    for warning in warnings:
-        print(f"ptc simulate: warning: reference: {warning}", file=sys.stderr)
+    scenario, model, reference = prepared
     result = run_offline(scenario, reference, model)
     summary = result_summary(result, args.settling_band_deg)
     law = scenario.law

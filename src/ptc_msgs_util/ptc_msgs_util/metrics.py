@@ -121,13 +121,16 @@ class RunningSummary:
         self._peak_torque = np.zeros(joints)
         self._saturated = np.zeros(joints, dtype=np.int64)
         self._samples = 0
+        self._reached = {"clip": False, "terminal": False}
         self._window_error = 0.0
 
     def update(self, t_s: float, error_rad: np.ndarray, torque_nm: np.ndarray) -> None:
         magnitude = np.abs(error_rad)
         if t_s >= self._clip:
+            self._reached["clip"] = True
             np.maximum(self._after_clip, magnitude, out=self._after_clip)
             if t_s >= self._terminal:
+                self._reached["terminal"] = True
                 np.maximum(self._after_terminal, magnitude, out=self._after_terminal)
         torque = np.abs(torque_nm)
         np.maximum(self._peak_torque, torque, out=self._peak_torque)
@@ -141,8 +144,11 @@ class RunningSummary:
         samples = max(self._samples, 1)
         return {
             "samples": self._samples,
-            "max_abs_error_deg": {"after_zeta_T": np.degrees(self._after_clip).tolist(),
-                                  "after_T": np.degrees(self._after_terminal).tolist()},
+            "max_abs_error_deg": {  # None: the run has not reached that time (as summarize)
+                "after_zeta_T": np.degrees(self._after_clip).tolist()
+                if self._reached["clip"] else [None] * self._limit.size,
+                "after_T": np.degrees(self._after_terminal).tolist()
+                if self._reached["terminal"] else [None] * self._limit.size},
             "peak_abs_torque_nm": self._peak_torque.tolist(),
             "saturated_fraction": (self._saturated / samples).tolist(),
             "window_max_abs_error_deg": math.degrees(window),
