@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import random
 import signal
@@ -36,33 +37,32 @@ def _nodes_on_domain(domain: int) -> dict[str, int]:
     return found
 
 
-def _start_demo(tmp_path: Path, domain: int) -> subprocess.Popen:
-    return subprocess.Popen(
+@contextlib.contextmanager
+def running_demo(tmp_path: Path):
+    """A 60 s ``ptc demo`` on its own domain, once its loop runs: (process, domain).
+    Whatever the test does, the demo does not outlive it."""
+    domain = random.randint(1, 101)
+    demo = subprocess.Popen(
         [PTC, "demo", "--duration", "60", "--no-plots", "--domain-id", str(domain),
          "--output", str(tmp_path / "run")],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-
-
-def _wait_for_progress(demo: subprocess.Popen, domain: int) -> None:
-    deadline = time.monotonic() + 90
-    while time.monotonic() < deadline:
-        line = demo.stdout.readline()
-        if line.startswith("t =") and "commanding" in line:
-            return
-    raise TimeoutError("the demo never reported the loop running")
-
-
-def test_ctrl_c_stops_every_node_and_leaves_no_process(tmp_path):
-    domain = random.randint(1, 101)
-    demo = _start_demo(tmp_path, domain)
     try:
-        _wait_for_progress(demo, domain)
-        assert set(_nodes_on_domain(domain)) == set(NODES)
-        demo.send_signal(signal.SIGINT)
-        output, _ = demo.communicate(timeout=60)
+        deadline = time.monotonic() + 90
+        while not (line := demo.stdout.readline()).startswith("t =") or \
+                "commanding" not in line:
+            if time.monotonic() > deadline:
+                raise TimeoutError("the demo never reported the loop running")
+        yield demo, domain
     finally:
         if demo.poll() is None:
             demo.kill()
+
+
+def test_ctrl_c_stops_every_node_and_leaves_no_process(tmp_path):
+    with running_demo(tmp_path) as (demo, domain):
+        assert set(_nodes_on_domain(domain)) == set(NODES)
+        demo.send_signal(signal.SIGINT)
+        output, _ = demo.communicate(timeout=60)
     assert demo.returncode == 130
     assert "interrupted" in output
     assert _nodes_on_domain(domain) == {}
@@ -71,15 +71,9 @@ def test_ctrl_c_stops_every_node_and_leaves_no_process(tmp_path):
 
 
 def test_a_node_that_dies_is_reported_and_the_demo_fails(tmp_path):
-    domain = random.randint(1, 101)
-    demo = _start_demo(tmp_path, domain)
-    try:
-        _wait_for_progress(demo, domain)
+    with running_demo(tmp_path) as (demo, domain):
         os.kill(_nodes_on_domain(domain)["pt_controller"], signal.SIGKILL)
         output, _ = demo.communicate(timeout=60)
-    finally:
-        if demo.poll() is None:
-            demo.kill()
     assert demo.returncode == 1
     assert "pt_controller died" in output
     assert _nodes_on_domain(domain) == {}

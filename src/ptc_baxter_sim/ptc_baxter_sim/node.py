@@ -72,7 +72,7 @@ PARAMETERS = (
                   0, 100, read_only=True),
 )
 
-STEP_PERIOD_NS = 1_000_000  # Baxter's 1 kHz motor loop
+STEP_PERIOD_NS = int(round(1e9 / baxter.MOTOR_LOOP_RATE_HZ))  # Baxter's motor loop
 STATISTICS_PERIOD_NS = 1_000_000_000
 GRAVITY_TOPIC_PERIOD_NS = 10_000_000  # 100 Hz
 LOCKSTEP_EPOCH_NS = 1_000_000_000  # simulated time starts at 1 s (0 reads as "unset")

@@ -26,6 +26,7 @@ from ptc_msgs_util.metrics import (
     DEFAULT_SETTLING_BAND_DEG,
     format_loop,
     format_table,
+    law_times,
     loop_summary,
     summarize,
 )
@@ -48,12 +49,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     out.add_argument("--csv", metavar="DIR", help="write each bag's aligned series as CSV")
     out.add_argument("--settling-band-deg", type=float, default=DEFAULT_SETTLING_BAND_DEG,
                      help="band of the settling time, deg (default %(default)s)")
-
-
-def law_times(run: RunData) -> tuple[float, float]:
-    """T and zeta*T of the run's law, s."""
-    law = run.params["law"]
-    return law["terminal_time_s"], law["zeta"] * law["terminal_time_s"]
 
 
 def run_summary(run: RunData, settling_band_deg: float) -> dict:

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ptc_bringup import launcher
+from ptc_bringup.analyze import run_summary
 from ptc_bringup.launcher import Launch, NodeProcess, find_executable
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
 from ptc_controller import default_config_path
@@ -32,8 +33,8 @@ from ptc_msgs_util.metrics import (
     DEFAULT_SETTLING_BAND_DEG,
     format_loop,
     format_table,
+    law_times,
     loop_summary,
-    summarize,
 )
 from ptc_msgs_util.node_main import use_suite_dds_profile
 
@@ -289,12 +290,7 @@ def _report(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) 
             print(f"ptc demo: error: {error}", file=sys.stderr)
             return 1
         statuses = {**statuses, **run_data.extra.get("loop", {})}
-        law = run_data.params["law"]
-        summary = summarize(run_data, law["terminal_time_s"],
-                            law["zeta"] * law["terminal_time_s"], args.settling_band_deg)
-        summary["bag"] = str(run_dir / "bag")
-        summary["lost_messages"] = run_data.extra["lost_messages"]
-        summary["unanswered_states"] = run_data.extra["unanswered_states"]
+        summary = run_summary(run_data, args.settling_band_deg)  # as `ptc analyze --json`
     else:
         tracking = json.loads(statuses.get("pt_controller: law", {}).get("tracking", "{}"))
         summary = {"joints": list(baxter.RIGHT_ARM_JOINTS), **tracking,
@@ -317,9 +313,7 @@ def _report(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) 
     if record and not args.no_plots:
         from ptc_msgs_util.plots import write_figures
 
-        law = run_data.params["law"]
-        write_figures([run_data], run_dir / "plots", model, law["terminal_time_s"],
-                      law["zeta"] * law["terminal_time_s"])
+        write_figures([run_data], run_dir / "plots", model, *law_times(run_data))
         print(f"figures: {run_dir / 'plots'}")
     print(f"summary: {run_dir / 'summary.json'}")
     return 0

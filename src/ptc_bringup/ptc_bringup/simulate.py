@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from ptc_msgs_util.bag_io import write_offline_bag
-from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, summarize
+from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, law_times, summarize
 
 from ptc_bringup.offline_loop import OfflineResult, run_offline
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
@@ -27,9 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def result_summary(result: OfflineResult, settling_band_deg: float) -> dict:
     """The ``--json`` document of an offline run."""
-    law = result.run.params["law"]
-    summary = summarize(result.run, law["terminal_time_s"],
-                        law["zeta"] * law["terminal_time_s"], settling_band_deg)
+    summary = summarize(result.run, *law_times(result.run), settling_band_deg)
     summary["real_time_factor"] = result.real_time_factor
     summary["plant_limit_hits"] = result.plant_limit_hits
     return summary

@@ -40,6 +40,12 @@ def settling_times(time_s: np.ndarray, error_deg: np.ndarray, band_deg: float
     return result
 
 
+def law_times(run: RunData) -> tuple[float, float]:
+    """T and zeta T of the run's law (``run.params["law"]``), s."""
+    law = run.params["law"]
+    return law["terminal_time_s"], law["zeta"] * law["terminal_time_s"]
+
+
 def summarize(run: RunData, terminal_time_s: float, clip_time_s: float,
               settling_band_deg: float = DEFAULT_SETTLING_BAND_DEG) -> dict:
     """The summary of ``ptc simulate --json`` / ``ptc analyze --json`` for one run.

@@ -7,18 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
-from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from ptc_msgs_util.joint_map import JointMap, JointMapError
 from ptc_msgs_util.spline import PiecewiseQuintic
 
 NANOSECONDS = 1_000_000_000
-
-
-def stamp_ns(stamp: Time) -> int:
-    """A ``builtin_interfaces/Time`` as integer nanoseconds."""
-    return stamp.sec * NANOSECONDS + stamp.nanosec
 
 
 def set_stamp(stamp: Time, nanoseconds: int) -> None:
@@ -33,17 +27,6 @@ def _duration(seconds: float) -> Duration:
 
 def duration_s(duration: Duration) -> float:
     return duration.sec + duration.nanosec * 1e-9
-
-
-def arm_state(message: JointState, mapping: JointMap) -> tuple[np.ndarray, np.ndarray]:
-    """(q, dq) of the mapped joints from a JointState; both fields are required.
-
-    Raises:
-        JointMapError: bad names, lengths or values.
-    """
-    position = mapping.gather(message.name, message.position, "position")
-    velocity = mapping.gather(message.name, message.velocity, "velocity")
-    return position, velocity
 
 
 def trajectory_from_spline(reference: PiecewiseQuintic) -> JointTrajectory:
