@@ -23,7 +23,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from ptc_msgs_util.node_main import use_suite_dds_profile
+from ptc_msgs_util.ros.node_main import use_suite_dds_profile
 
 VENV_BIN = Path(sys.executable).parent
 #: Start-up of a node (import pinocchio and rclpy, discovery) on a loaded 2-core machine.
@@ -96,7 +96,7 @@ class Probe:
     """A test-side node on the domain of ``env``.
 
     Its subscriptions are served like the suite's loops serve theirs (one lean wait set,
-    :class:`ptc_msgs_util.wait_loop.HotSubscriptions`): a 1 kHz reader through rclpy's
+    :class:`ptc_msgs_util.ros.wait_loop.HotSubscriptions`): a 1 kHz reader through rclpy's
     executor would cost the test process a core and slow the loop it observes.
     """
 
@@ -111,7 +111,7 @@ class Probe:
         self._clients: dict = {}
 
     def _spin_once(self, timeout_s: float) -> None:
-        from ptc_msgs_util.wait_loop import HotSubscriptions
+        from ptc_msgs_util.ros.wait_loop import HotSubscriptions
 
         subscriptions = list(self.node.subscriptions)
         if subscriptions != self._served:

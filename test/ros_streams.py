@@ -10,7 +10,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Empty
 
-from ptc_msgs_util import baxter, qos
+from ptc_msgs_util import baxter
+from ptc_msgs_util.ros import qos
 from ptc_msgs_util.joint_map import arm_state_map
 from ptc_msgs_util.joint_state_cdr import JointStateReader, encode_joint_state
 

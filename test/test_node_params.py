@@ -1,4 +1,4 @@
-"""Node parameter tables (ptc_msgs_util.ros_params) and the controller's ``law_params``.
+"""Node parameter tables (ptc_msgs_util.ros.params) and the controller's ``law_params``.
 
 What must hold: a spec's descriptor carries a range of the parameter's own type (floating
 point for a float default, integer for an int default, none for bool/str/list), with the
@@ -23,7 +23,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from ptc_controller.law import GainSchedule, PrescribedTimeParams
 from ptc_controller.node import LAW_PARAMETERS, PARAMETERS, law_params
-from ptc_msgs_util.ros_params import ParameterSpec, declare, validating_callback
+from ptc_msgs_util.ros.params import ParameterSpec, declare, validating_callback
 
 CONFIG = Path(__file__).resolve().parents[1] / "src/ptc_controller/config/pt_controller.yaml"
 PAPER = PrescribedTimeParams()
@@ -32,7 +32,7 @@ PAPER = PrescribedTimeParams()
 def _tables():
     """Every node's table (importing the node modules starts nothing)."""
     from ptc_baxter_sim import node as sim_node
-    from ptc_msgs_util import recorder_node
+    from ptc_msgs_util.ros import recorder as recorder_node
     from ptc_trajectory import node as trajectory_node
 
     return {"pt_controller": PARAMETERS, "baxter_sim": sim_node.PARAMETERS,

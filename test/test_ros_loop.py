@@ -17,7 +17,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Empty
 from std_srvs.srv import Trigger
 
-from ptc_msgs_util import baxter, qos
+from ptc_msgs_util import baxter
+from ptc_msgs_util.ros import qos
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.joint_state_cdr import JointStateReader
 

@@ -23,7 +23,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "recorder = ptc_msgs_util.recorder_node:main"
+            "recorder = ptc_msgs_util.ros.recorder:main"
         ],
     },
 )

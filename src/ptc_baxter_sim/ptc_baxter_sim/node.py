@@ -26,14 +26,15 @@ from std_msgs.msg import Bool, Empty, Float64, UInt16
 from ptc_baxter_sim.loop_stats import LoopStatistics
 from ptc_baxter_sim.plant import ArmPlant, Disturbance
 from ptc_baxter_sim.robot import ArmMode, RobotConfig, SimulatedRightArm
-from ptc_msgs_util import baxter, qos
+from ptc_msgs_util import baxter
+from ptc_msgs_util.ros import qos
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
 from ptc_msgs_util.joint_map import JointMapError, arm_command_map
-from ptc_msgs_util.node_main import StoppableNode, node_main
+from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.joint_state_cdr import JointStateCdrError, JointStateReader, JointStateWriter
-from ptc_msgs_util.ros_messages import set_stamp
-from ptc_msgs_util.ros_params import ParameterSpec, declare
-from ptc_msgs_util.wait_loop import HotSubscriptions
+from ptc_msgs_util.ros.messages import set_stamp
+from ptc_msgs_util.ros.params import ParameterSpec, declare
+from ptc_msgs_util.ros.wait_loop import HotSubscriptions
 
 PARAMETERS = (
     ParameterSpec("joint_state_rate_hz", 1000.0, "rate of /robot/joint_states at start, Hz "

@@ -36,7 +36,7 @@ from ptc_msgs_util.metrics import (
     law_times,
     loop_summary,
 )
-from ptc_msgs_util.node_main import use_suite_dds_profile
+from ptc_msgs_util.ros.node_main import use_suite_dds_profile
 
 #: Wall-clock allowance for start-up (discovery, model loading) before the loop must run.
 STARTUP_TIMEOUT_S = 60.0
@@ -142,7 +142,7 @@ class Progress:
         from rclpy.node import Node
         from rclpy.signals import SignalHandlerOptions
 
-        from ptc_msgs_util import qos
+        from ptc_msgs_util.ros import qos
 
         self._rclpy = rclpy
         use_suite_dds_profile()  # this process too: its readers answer heartbeats at once

@@ -18,7 +18,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ptc_msgs_util.node_main import use_suite_dds_profile
+from ptc_msgs_util.ros.node_main import use_suite_dds_profile
 
 #: Default SCHED_FIFO priority of the loop's two processes (robot and controller).
 LOOP_PRIORITY = 50

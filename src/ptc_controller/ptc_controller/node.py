@@ -38,15 +38,16 @@ from ptc_controller.law import (
     PrescribedTimeLaw,
     PrescribedTimeParams,
 )
-from ptc_msgs_util import baxter, qos
+from ptc_msgs_util import baxter
+from ptc_msgs_util.ros import qos
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_state_map
 from ptc_msgs_util.metrics import RunningSummary
-from ptc_msgs_util.node_main import StoppableNode, node_main
+from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.joint_state_cdr import JointStateCdrError, JointStateReader, JointStateWriter
-from ptc_msgs_util.ros_messages import reference_sample_message, spline_from_trajectory
-from ptc_msgs_util.ros_params import ParameterSpec, declare, validating_callback
-from ptc_msgs_util.wait_loop import HotSubscriptions
+from ptc_msgs_util.ros.messages import reference_sample_message, spline_from_trajectory
+from ptc_msgs_util.ros.params import ParameterSpec, declare, validating_callback
+from ptc_msgs_util.ros.wait_loop import HotSubscriptions
 
 _PAPER = PrescribedTimeParams()
 LAW_PARAMETERS = (

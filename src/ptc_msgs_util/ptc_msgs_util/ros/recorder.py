@@ -22,12 +22,13 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
-from ptc_msgs_util import baxter, qos
+from ptc_msgs_util import baxter
+from ptc_msgs_util.ros import qos
 from ptc_msgs_util.bag_format import BAXTER_JOINT_COMMAND_TYPE, LATCHED_TOPICS, SUITE_TOPIC_TYPES
 from ptc_msgs_util.bag_io import BagWriter
-from ptc_msgs_util.node_main import StoppableNode, node_main
-from ptc_msgs_util.ros_params import ParameterSpec, declare
-from ptc_msgs_util.wait_loop import HotSubscriptions
+from ptc_msgs_util.ros.node_main import StoppableNode, node_main
+from ptc_msgs_util.ros.params import ParameterSpec, declare
+from ptc_msgs_util.ros.wait_loop import HotSubscriptions
 
 PARAMETERS = (
     ParameterSpec("output_dir", "", "bag directory to create (default bags/run-<time>)",

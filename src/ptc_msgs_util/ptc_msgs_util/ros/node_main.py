@@ -51,7 +51,7 @@ def fastdds_profiles_path() -> Path:
             return installed / "fastdds_profiles.xml"
     except (ImportError, LookupError, ValueError, OSError):  # not in an ament environment
         pass
-    return Path(__file__).resolve().parents[1] / "config" / "fastdds_profiles.xml"
+    return Path(__file__).resolve().parents[2] / "config" / "fastdds_profiles.xml"
 
 
 def use_suite_dds_profile(env: dict | None = None) -> None:
