@@ -13,7 +13,7 @@ from std_msgs.msg import Empty
 from ptc_msgs_util import baxter
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.joint_map import arm_state_map
-from ptc_msgs_util.joint_state_cdr import JointStateReader, encode_joint_state
+from ptc_msgs_util.cdr import JointStateReader, encode_joint_state
 
 
 class Statuses:

@@ -22,7 +22,7 @@ from ptc_msgs_util.bag_format import (
 )
 from ptc_msgs_util.bag_io import BagWriter, joint_state_message
 from ptc_msgs_util.bag_io import TYPESTORE as BAG_TYPES
-from ptc_msgs_util.bag_reader import BagReadError, _decode, _Layout, _load, lost_messages, read_run
+from ptc_msgs_util.bag_reader import BagReadError, _decode, _load, lost_messages, read_run
 from ptc_msgs_util.baxter import (
     BAXTER_JOINT_STATE_ORDER,
     POSITION_MODE,
@@ -31,6 +31,7 @@ from ptc_msgs_util.baxter import (
     TOPIC_JOINT_STATES,
     TORQUE_MODE,
 )
+from ptc_msgs_util.cdr import walk
 from ptc_msgs_util.spline import PiecewiseQuintic
 from ptc_trajectory.waypoints import load_waypoints
 
@@ -337,7 +338,7 @@ def test_bag_without_metadata_is_read_from_its_mcap_with_a_note(offline, tmp_pat
 # --- the bulk decoder ----------------------------------------------------------------------
 def with_garbage_padding(raw: bytes, msgtype: str, rng: np.random.Generator) -> bytes:
     """``raw`` with every CDR padding byte random (serializers need not zero them)."""
-    layout = _Layout(BAG_TYPES.fielddefs, msgtype, raw, cdr=True)
+    layout = walk(BAG_TYPES.fielddefs, msgtype, raw, cdr=True)
     meaningful = np.zeros(len(raw), dtype=bool)
     meaningful[layout.structure()] = True
     for leaf in layout.leaves.values():

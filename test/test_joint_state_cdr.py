@@ -1,4 +1,4 @@
-"""sensor_msgs/JointState CDR without Python messages (ptc_msgs_util.joint_state_cdr).
+"""sensor_msgs/JointState CDR without Python messages (ptc_msgs_util.cdr).
 
 The references are two independent serialisers: rclpy's (rmw's type support: the bytes the
 loop really exchanges; it leaves garbage in padding bytes and may append bytes after the
@@ -11,18 +11,23 @@ only.
 from __future__ import annotations
 
 import struct
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
+from rosbags.interfaces import Nodetype as RosbagsNodetype
 from rosbags.typesys import Stores, get_typestore
 from sensor_msgs.msg import JointState
 
-from ptc_msgs_util.joint_state_cdr import (
+from ptc_msgs_util.cdr import (
+    JOINT_STATE_FIELDDEFS,
     NANOSECONDS,
     JointStateCdrError,
     JointStateReader,
     JointStateWriter,
+    Nodetype,
     encode_joint_state,
 )
 
@@ -127,6 +132,23 @@ def assert_same_message(message: JointState, case: dict) -> None:
 
 
 CASES = cases(20261213, 150)
+
+
+# --- the definition ----------------------------------------------------------------------------
+def test_the_joint_state_definition_is_rosbags_jazzy():
+    assert {kind.name: int(kind) for kind in Nodetype} == \
+        {kind.name: int(kind) for kind in RosbagsNodetype}
+    for msgtype, definition in JOINT_STATE_FIELDDEFS.items():
+        assert definition == TYPESTORE.fielddefs[msgtype], msgtype
+
+
+def test_the_codec_imports_no_rosbags():
+    """The nodes' hot path module loads without rosbags (or ROS)."""
+    code = ("import sys, ptc_msgs_util.cdr; "
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'rosbags', 'rclpy'}))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True)
+    assert result.stdout.strip() == "[]"
 
 
 # --- encoding ------------------------------------------------------------------------------------

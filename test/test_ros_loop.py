@@ -20,7 +20,7 @@ from std_srvs.srv import Trigger
 from ptc_msgs_util import baxter
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.arm_model import ArmModel
-from ptc_msgs_util.joint_state_cdr import JointStateReader
+from ptc_msgs_util.cdr import JointStateReader
 
 pytestmark = pytest.mark.ros
 

@@ -205,7 +205,7 @@ def test_controller_rejects_and_counts_bad_states_and_never_answers_them(ros):
 
 
 def test_robot_rejects_bad_commands_and_never_applies_them(ros):
-    from ptc_msgs_util.joint_state_cdr import encode_joint_state
+    from ptc_msgs_util.cdr import encode_joint_state
 
     probe = ros.probe
     statuses = Statuses(probe)

@@ -31,7 +31,7 @@ from ptc_msgs_util.ros import qos
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
 from ptc_msgs_util.joint_map import JointMapError, arm_command_map
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
-from ptc_msgs_util.joint_state_cdr import JointStateCdrError, JointStateReader, JointStateWriter
+from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWriter
 from ptc_msgs_util.ros.messages import set_stamp
 from ptc_msgs_util.ros.params import ParameterSpec, declare
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions

@@ -44,7 +44,7 @@ from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_state_map
 from ptc_msgs_util.metrics import RunningSummary
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
-from ptc_msgs_util.joint_state_cdr import JointStateCdrError, JointStateReader, JointStateWriter
+from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWriter
 from ptc_msgs_util.ros.messages import reference_sample_message, spline_from_trajectory
 from ptc_msgs_util.ros.params import ParameterSpec, declare, validating_callback
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions

@@ -38,7 +38,6 @@ from pathlib import Path
 
 import numpy as np
 from rosbags.highlevel import AnyReader, AnyReaderError
-from rosbags.interfaces import Nodetype
 from rosbags.rosbag1 import ReaderError as Rosbag1ReaderError
 from rosbags.rosbag2 import ReaderError as Rosbag2ReaderError
 from rosbags.serde import SerdeError
@@ -62,6 +61,7 @@ from ptc_msgs_util.baxter import (
     TORQUE_LIMITS_NM,
     TORQUE_MODE,
 )
+from ptc_msgs_util.cdr import Layout, walk
 from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_command_map, arm_state_map
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.spline import PiecewiseQuintic
@@ -214,106 +214,6 @@ def _load(path: Path) -> _RawBag:
 
 
 # --- bulk decoding ----------------------------------------------------------------------------
-_PRIMITIVES: dict[str, str] = {
-    "bool": "u1", "byte": "u1", "char": "u1", "int8": "i1", "uint8": "u1",
-    "int16": "i2", "uint16": "u2", "int32": "i4", "uint32": "u4",
-    "int64": "i8", "uint64": "u8", "float32": "f4", "float64": "f8",
-}
-
-
-@dataclass(frozen=True)
-class _Leaf:
-    """Where one numeric field lies in a serialized message."""
-
-    offset: int
-    dtype: np.dtype
-    count: int
-    scalar: bool
-
-    @property
-    def end(self) -> int:
-        return self.offset + self.dtype.itemsize * self.count
-
-
-class _Layout:
-    """The numeric fields of one serialized message (CDR or ROS 1), by path.
-
-    Paths join field names with '.', elements of message arrays as ``points[0]``:
-    ``header.stamp.sec``, ``position``, ``points[0].time_from_start.nanosec``.
-    Another message of the same length has the same layout if its ``structure`` bytes (the
-    encapsulation, every length prefix and string) are the same; padding may differ.
-
-    Raises:
-        ValueError: the bytes do not hold a message of this type.
-    """
-
-    def __init__(self, fielddefs: dict, msgtype: str, raw: bytes, cdr: bool) -> None:
-        self._fielddefs = fielddefs
-        self._raw = raw
-        self._cdr = cdr
-        self._origin = 4 if cdr else 0  # CDR: 4-byte encapsulation header; alignment after it
-        self._order = ">" if cdr and raw[1] == 0 else "<"
-        self._pos = self._origin
-        self.leaves: dict[str, _Leaf] = {}
-        self._structure_spans: list[tuple[int, int]] = [(0, self._origin)]
-        try:
-            self._message(msgtype, "")
-        except (struct.error, KeyError) as error:
-            raise ValueError(f"not a {msgtype}: {error}") from None
-        if self._pos > len(raw):
-            raise ValueError(f"not a {msgtype}: {len(raw)} bytes, its fields need {self._pos}")
-
-    def structure(self) -> np.ndarray:
-        """Offsets of the bytes that fix the layout: encapsulation, lengths, strings."""
-        return np.concatenate([np.arange(start, end) for start, end in self._structure_spans])
-
-    def _align(self, size: int) -> None:
-        if self._cdr:
-            self._pos = self._origin + -(-(self._pos - self._origin) // size) * size
-
-    def _uint32(self) -> int:
-        self._align(4)
-        (value,) = struct.unpack_from(self._order + "I", self._raw, self._pos)
-        self._structure_spans.append((self._pos, self._pos + 4))
-        self._pos += 4
-        return value
-
-    def _message(self, msgtype: str, prefix: str) -> None:
-        for name, desc in self._fielddefs[msgtype][1]:
-            self._field(desc, prefix + name)
-
-    def _field(self, desc: tuple, path: str) -> None:
-        kind, argument = desc
-        if kind == Nodetype.NAME:
-            self._message(argument, path + ".")
-        elif kind == Nodetype.BASE:
-            self._primitive(argument[0], path, 1, scalar=True)
-        elif kind == Nodetype.ARRAY:
-            self._elements(argument[0], argument[1], path)
-        else:
-            self._elements(argument[0], self._uint32(), path)
-
-    def _elements(self, desc: tuple, count: int, path: str) -> None:
-        kind, argument = desc
-        if kind == Nodetype.BASE and argument[0] in _PRIMITIVES:
-            self._primitive(argument[0], path, count, scalar=False)
-        else:
-            for index in range(count):
-                self._field(desc, f"{path}[{index}]")
-
-    def _primitive(self, typename: str, path: str, count: int, scalar: bool) -> None:
-        if typename == "string":
-            length = self._uint32()  # (CDR counts the terminating NUL, ROS 1 does not)
-            self._structure_spans.append((self._pos, self._pos + length))
-            self._pos += length
-            return
-        dtype = np.dtype(self._order + _PRIMITIVES[typename])
-        if count:
-            self._align(dtype.itemsize)
-        self.leaves[path] = _Leaf(self._pos, dtype, count, scalar)
-        self._pos += dtype.itemsize * count
-
-
 @dataclass
 class _Group:
     """Messages of one topic sharing a layout.
@@ -329,7 +229,7 @@ class _Group:
     fields: dict[str, np.ndarray]
 
 
-def _group(rows: np.ndarray, block: np.ndarray, layout: _Layout, message: object) -> _Group:
+def _group(rows: np.ndarray, block: np.ndarray, layout: Layout, message: object) -> _Group:
     fields = {}
     for path, leaf in layout.leaves.items():
         values = np.ascontiguousarray(block[:, leaf.offset:leaf.end]).view(leaf.dtype)
@@ -337,12 +237,12 @@ def _group(rows: np.ndarray, block: np.ndarray, layout: _Layout, message: object
     return _Group(rows, message, fields)
 
 
-def _first_of(bag: _RawBag, topic: str, row: int) -> tuple[_Layout, object]:
+def _first_of(bag: _RawBag, topic: str, row: int) -> tuple[Layout, object]:
     """Layout and decoded message of message ``row`` of ``topic``."""
     recorded = bag.topics[topic]
     raw = recorded.raw[row]
     try:
-        return (_Layout(bag.fielddefs, recorded.msgtype, raw, bag.cdr),
+        return (walk(bag.fielddefs, recorded.msgtype, raw, bag.cdr),
                 bag.deserialize(raw, recorded.msgtype))
     except (ValueError, KeyError, struct.error, SerdeError) as error:
         raise BagReadError(f"{bag.name}: {topic}: message {row} cannot be decoded "
