@@ -15,14 +15,16 @@ from rosbags.rosbag2 import StoragePlugin, Writer as Rosbag2Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from ptc_bringup.cli import main
-from ptc_msgs_util.bag_format import (
+from ptc_msgs_util.bag.layout import (
     BAXTER_JOINT_COMMAND_MSG,
     BAXTER_JOINT_COMMAND_TYPE,
     JOINT_STATE_TYPE,
 )
 from ptc_msgs_util.bag_io import BagWriter, joint_state_message
 from ptc_msgs_util.bag_io import TYPESTORE as BAG_TYPES
-from ptc_msgs_util.bag_reader import BagReadError, _decode, _load, lost_messages, read_run
+from ptc_msgs_util.bag import BagReadError, lost_messages, read_run
+from ptc_msgs_util.bag.decode import decode_topic
+from ptc_msgs_util.bag.source import open_bag
 from ptc_msgs_util.baxter import (
     BAXTER_JOINT_STATE_ORDER,
     POSITION_MODE,
@@ -372,7 +374,7 @@ def test_bulk_decoding_ignores_padding_and_maps_every_name_order(tmp_path, rng):
     assert np.isnan(run.velocity).all()  # empty in the messages: unknown, not zero
     np.testing.assert_allclose(run.command_torque, [[command_torque(k, n) for n in
                                                      RIGHT_ARM_JOINTS] for k in range(count)])
-    groups = _decode(_load(tmp_path / "bag"), TOPIC_JOINT_STATES)
+    groups = decode_topic(open_bag(tmp_path / "bag"), TOPIC_JOINT_STATES)
     assert len(groups) == 2  # one per name order, padding notwithstanding: decoded in bulk
 
 

@@ -16,7 +16,7 @@ from mcap.records import Channel, Message
 from mcap.stream_reader import StreamReader
 
 from ptc_bringup.cli import main
-from ptc_msgs_util.bag_reader import read_run
+from ptc_msgs_util.bag import read_run
 from ptc_msgs_util.baxter import RIGHT_ARM_JOINTS
 from ptc_msgs_util.spline import PiecewiseQuintic
 

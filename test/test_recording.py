@@ -21,7 +21,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ptc_msgs_util import baxter
 from ptc_msgs_util.ros import qos
-from ptc_msgs_util.bag_reader import read_run
+from ptc_msgs_util.bag import read_run
 from ptc_msgs_util.cdr import encode_joint_state
 from ptc_msgs_util.ros.messages import trajectory_from_spline
 from ptc_trajectory.pick_and_place import pick_and_place_reference

@@ -1,7 +1,7 @@
 """``ptc analyze``: the summary, figures and series of recorded runs (bags), without ROS.
 
 Reads rosbag2 (MCAP, sqlite3) bags and ROS 1 ``.bag`` files (a real Baxter's: joints by
-name, ``baxter_core_msgs/JointCommand`` torques); see ``ptc_msgs_util.bag_reader``.  A bag
+name, ``baxter_core_msgs/JointCommand`` torques); see ``ptc_msgs_util.bag.run``.  A bag
 without a reference (a real robot's) needs ``--waypoints FILE`` and ``--task-start S``.
 
 ``--json`` writes, for one bag, the same object as ``ptc simulate --json`` (less the loop's
@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from ptc_msgs_util.bag_reader import BagReadError, read_run
+from ptc_msgs_util.bag import BagReadError, read_run
 from ptc_msgs_util.metrics import (
     DEFAULT_SETTLING_BAND_DEG,
     format_loop,

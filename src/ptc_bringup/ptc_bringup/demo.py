@@ -282,7 +282,7 @@ def _follow(launch: Launch, progress: Progress, duration_s: float, lockstep: boo
 def _report(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) -> int:
     """Analyse the recording (or the live statuses) and print/write the summary."""
     if record:
-        from ptc_msgs_util.bag_reader import BagReadError, read_run
+        from ptc_msgs_util.bag import BagReadError, read_run
 
         try:
             run_data = read_run(run_dir / "bag", label="ros demo")

@@ -1,4 +1,4 @@
-"""Writing runs as rosbag2 MCAP bags in the layout of :mod:`ptc_msgs_util.bag_format`.
+"""Writing runs as rosbag2 MCAP bags in the layout of :mod:`ptc_msgs_util.bag.layout`.
 
 One writer for the ROS recorder (already-serialised messages, as received) and the offline
 loop (messages built and CDR-serialised with the ``rosbags`` type store, ROS 2 Jazzy
@@ -25,7 +25,7 @@ from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from ptc_msgs_util.bag_format import (
+from ptc_msgs_util.bag.layout import (
     BAXTER_JOINT_COMMAND_MSG,
     BAXTER_JOINT_COMMAND_TYPE,
     LATCHED_TOPICS,

@@ -24,7 +24,7 @@ from std_msgs.msg import String
 
 from ptc_msgs_util import baxter
 from ptc_msgs_util.ros import qos
-from ptc_msgs_util.bag_format import BAXTER_JOINT_COMMAND_TYPE, LATCHED_TOPICS, SUITE_TOPIC_TYPES
+from ptc_msgs_util.bag.layout import BAXTER_JOINT_COMMAND_TYPE, LATCHED_TOPICS, SUITE_TOPIC_TYPES
 from ptc_msgs_util.bag_io import BagWriter
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import ParameterSpec, declare

@@ -1,4 +1,4 @@
-"""The recording layout shared by the ROS recorder and the offline loop.
+"""The recording layout shared by the ROS recorder, the offline loop and the reader.
 
 A run is a rosbag2 bag (``metadata.yaml`` + one ``.mcap``, ros2 profile, ros2msg schemas, CDR)
 under ``bags/<run-name>/`` holding these topics:
@@ -20,7 +20,8 @@ topic                               type                                  stamp 
 /diagnostics                        diagnostic_msgs/msg/DiagnosticArray   1 Hz (loop quality)
 ==================================  ====================================  =====================
 
-The log time of every message is its receive time (recorder) or its stamp (offline loop).
+The log time of every message is its receive time (recorder) or its stamp (offline loop).  A
+real Baxter's ROS 1 recording has ``/robot/joint_states`` and Baxter's own command type only.
 """
 
 from __future__ import annotations
@@ -50,6 +51,12 @@ SUITE_TOPIC_TYPES: dict[str, str] = {
     TOPIC_REFERENCE_TRAJECTORY: JOINT_TRAJECTORY_TYPE,
     TOPIC_RUN_INFO: STRING_TYPE,
     TOPIC_DIAGNOSTICS: DIAGNOSTIC_ARRAY_TYPE,
+}
+
+#: Message types a reader accepts on each topic: the suite's, and Baxter's own command type.
+ACCEPTED_TYPES: dict[str, tuple[str, ...]] = {
+    **{topic: (msgtype,) for topic, msgtype in SUITE_TOPIC_TYPES.items()},
+    TOPIC_JOINT_COMMAND: (JOINT_STATE_TYPE, BAXTER_JOINT_COMMAND_TYPE),
 }
 
 #: Topics published once and latched (transient local) rather than streamed.

@@ -1,9 +1,9 @@
-"""Reading a recorded run back into :class:`RunData`: rosbag2 (MCAP, sqlite3) and ROS 1 bags.
+"""Aligning a recorded run's topics into :class:`RunData`: rosbag2 (MCAP, sqlite3) and ROS 1.
 
-The layout is the one of :mod:`ptc_msgs_util.bag_format`; a real Baxter's ROS 1 recording
-(``/robot/joint_states`` and ``baxter_core_msgs/JointCommand`` only) reads too.  Message
-definitions come from the bag itself (``rosbags.highlevel.AnyReader``), joints are mapped by
-name, never by index.
+The layout is the one of :mod:`ptc_msgs_util.bag.layout`; a real Baxter's ROS 1 recording
+(``/robot/joint_states`` and ``baxter_core_msgs/JointCommand`` only) reads too.  The bag is
+opened by :mod:`~ptc_msgs_util.bag.source` and each topic decoded in bulk by
+:mod:`~ptc_msgs_util.bag.decode`; joints are mapped by name, never by index.
 
 Rows are the joint-state samples, sorted by header stamp.  Onto them go:
 
@@ -19,11 +19,9 @@ Task time is ``(stamp - task_start) / 1e9`` s.  The task start is, in this order
 ``task_start_s`` argument (s after the first joint state), ``task_start_stamp_ns`` of
 ``/ptc/run_info``, the stamp of the first ``/ptc/reference`` sample at ``time_from_start`` 0.
 
-Speed: decoding a quarter of a million messages one by one costs ~13 us each.  Instead the
-messages of a topic that share a layout (same length, same bytes outside the numeric fields:
-same names, same array sizes) are decoded at once: one message is walked field by field to
-find where each number lies, and every other message of its group is read at those offsets
-with numpy.  A 60 s bag at 1 kHz (240 k messages) reads in about a second.
+Lost messages per topic are published minus recorded where the publisher's final count is in
+the bag (``/diagnostics``), else the gaps in the topic's stamps: with the median step between
+distinct stamps as the period, a step of n periods is n - 1 lost messages.
 
 Every problem raises :class:`BagReadError` with the bag and what is missing in the message.
 """
@@ -31,23 +29,14 @@ Every problem raises :class:`BagReadError` with the bag and what is missing in t
 from __future__ import annotations
 
 import json
-import struct
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from rosbags.highlevel import AnyReader, AnyReaderError
-from rosbags.rosbag1 import ReaderError as Rosbag1ReaderError
-from rosbags.rosbag2 import ReaderError as Rosbag2ReaderError
-from rosbags.serde import SerdeError
-from rosbags.typesys import Stores, get_typestore
 
-from ptc_msgs_util.bag_format import (
-    BAXTER_JOINT_COMMAND_TYPE,
-    JOINT_STATE_TYPE,
-    SUITE_TOPIC_TYPES,
-)
+from ptc_msgs_util.bag.decode import Group, decode_topic
+from ptc_msgs_util.bag.layout import JOINT_STATE_TYPE
+from ptc_msgs_util.bag.source import BagReadError, RawBag, open_bag
 from ptc_msgs_util.baxter import (
     CONTROLLER_SCALAR_CHANNELS,
     RIGHT_ARM_JOINTS,
@@ -61,7 +50,6 @@ from ptc_msgs_util.baxter import (
     TORQUE_LIMITS_NM,
     TORQUE_MODE,
 )
-from ptc_msgs_util.cdr import Layout, walk
 from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_command_map, arm_state_map
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.spline import PiecewiseQuintic
@@ -70,23 +58,10 @@ from ptc_msgs_util.spline import PiecewiseQuintic
 DEFAULT_TERMINAL_TIME_S = 6.0
 DEFAULT_ZETA = 0.4
 
-#: Message types this reader accepts on each topic it reads.
-ACCEPTED_TYPES: dict[str, tuple[str, ...]] = {
-    **{topic: (msgtype,) for topic, msgtype in SUITE_TOPIC_TYPES.items()},
-    TOPIC_JOINT_COMMAND: (JOINT_STATE_TYPE, BAXTER_JOINT_COMMAND_TYPE),
-}
 #: Topics without which no run can be analysed.
 REQUIRED_TOPICS = (TOPIC_JOINT_STATES, TOPIC_JOINT_COMMAND)
-#: The advice given whenever a rosbag2 bag needs repairing first.
-REPAIR_HINT = "`ptc bag check --repair {bag}` recovers what was written"
 
 _NS_PER_S = 1_000_000_000
-#: Distinct layouts decoded in bulk per message length; beyond, messages go one by one.
-_MAX_LAYOUTS_PER_LENGTH = 16
-
-
-class BagReadError(ValueError):
-    """A bag that cannot be analysed; the message names the bag and what is missing."""
 
 
 def lost_messages(stamps_ns: np.ndarray) -> int:
@@ -106,175 +81,8 @@ def lost_messages(stamps_ns: np.ndarray) -> int:
     return int(np.maximum(periods - 1, 0).sum())
 
 
-# --- opening a bag -----------------------------------------------------------------------------
-@dataclass
-class _Topic:
-    """The raw messages of one topic, in log-time order."""
-
-    msgtype: str
-    log_time_ns: list[int] = field(default_factory=list)
-    raw: list[bytes] = field(default_factory=list)
-
-
-@dataclass
-class _RawBag:
-    """Every message of the topics this reader knows, undecoded."""
-
-    name: str
-    topics: dict[str, _Topic]
-    fielddefs: dict
-    deserialize: Callable[[bytes, str], object]
-    cdr: bool
-    notes: list[str]
-
-    def messages(self, topic: str) -> _Topic | None:
-        """The topic's messages, or None if the bag has none."""
-        found = self.topics.get(topic)
-        return found if found is not None and found.raw else None
-
-
-def _reader_paths(path: Path) -> tuple[list[Path], list[str]]:
-    """What to hand to AnyReader for ``path``, and notes about it."""
-    if not path.exists():
-        raise BagReadError(f"{path}: no such bag (file or directory)")
-    if path.is_file():
-        if path.stat().st_size == 0:
-            raise BagReadError(f"{path}: the file is empty (0 bytes)")
-        return [path], []
-    if (path / "metadata.yaml").exists():
-        return [path], []
-    storage = sorted(path.glob("*.mcap")) + sorted(path.glob("*.db3"))
-    if len(storage) == 1:
-        return storage, [f"metadata.yaml is missing; read {storage[0].name} directly "
-                         f"(`ptc bag check --repair {path}` rebuilds it)"]
-    if not storage:
-        raise BagReadError(f"{path}: not a bag: no metadata.yaml and no .mcap or .db3 file")
-    raise BagReadError(f"{path}: metadata.yaml is missing and there are {len(storage)} storage "
-                       f"files; {REPAIR_HINT.format(bag=path)}")
-
-
-def _explain(path: Path, error: Exception) -> str:
-    """A reader's error as a message that says what is wrong with the bag."""
-    text = " ".join(str(arg) for arg in error.args) or type(error).__name__
-    if any(sign in text for sign in ("end magic", "Invalid MCAP footer", "Truncated record",
-                                     "summary offset")):
-        return (f"{path}: the .mcap file is truncated (no footer/summary: the recording was "
-                f"not closed, e.g. killed); {REPAIR_HINT.format(bag=path)}")
-    if "not indexed" in text:
-        return (f"{path}: the ROS 1 bag is not indexed (the recording was not closed); "
-                "run `rosbag reindex` on it")
-    if "seems to be empty" in text:
-        return f"{path}: a storage file of the bag is empty (0 bytes)"
-    if "database files are missing" in text:
-        return f"{path}: {text} (metadata.yaml lists files that are not there)"
-    if "metadata" in text.lower():
-        return f"{path}: metadata.yaml is unusable ({text}); {REPAIR_HINT.format(bag=path)}"
-    return f"{path}: cannot read the bag: {text}"
-
-
-def _load(path: Path) -> _RawBag:
-    """Open ``path`` and collect the raw messages of the topics in :data:`ACCEPTED_TYPES`."""
-    paths, notes = _reader_paths(path)
-    is_ros1 = paths[0].suffix == ".bag"
-    default = get_typestore(Stores.ROS1_NOETIC if is_ros1 else Stores.ROS2_JAZZY)
-    reader_errors = (AnyReaderError, Rosbag1ReaderError, Rosbag2ReaderError, SerdeError,
-                     struct.error, ValueError, OSError)
-    try:
-        with AnyReader(paths, default_typestore=default) as reader:
-            wanted = [c for c in reader.connections if c.topic in ACCEPTED_TYPES]
-            types = {topic: sorted({c.msgtype for c in wanted if c.topic == topic})
-                     for topic in {c.topic for c in wanted}}
-            topics = {topic: _Topic(msgtypes[0]) for topic, msgtypes in types.items()}
-            sinks = {id(c): (topics[c.topic].log_time_ns.append, topics[c.topic].raw.append)
-                     for c in wanted}
-            for connection, log_time_ns, raw in reader.messages(connections=wanted):
-                add_time, add_raw = sinks[id(connection)]
-                add_time(log_time_ns)
-                add_raw(raw)
-            typestore = reader.typestore
-            total = reader.message_count
-    except reader_errors as error:
-        raise BagReadError(_explain(path, error)) from None
-    if total == 0:
-        raise BagReadError(f"{path}: the bag is empty (no messages)")
-    for topic, msgtypes in types.items():
-        if len(msgtypes) > 1:
-            raise BagReadError(f"{path}: {topic} is recorded with several types {msgtypes}")
-        if msgtypes[0] not in ACCEPTED_TYPES[topic]:
-            raise BagReadError(f"{path}: {topic} has type {msgtypes[0]}, expected "
-                               f"{' or '.join(ACCEPTED_TYPES[topic])}")
-
-    def deserialize(raw: bytes, msgtype: str) -> object:
-        if is_ros1:
-            return typestore.deserialize_ros1(raw, msgtype)
-        return typestore.deserialize_cdr(raw, msgtype)
-
-    return _RawBag(name=str(path), topics=topics, fielddefs=typestore.fielddefs,
-                   deserialize=deserialize, cdr=not is_ros1, notes=notes)
-
-
-# --- bulk decoding ----------------------------------------------------------------------------
-@dataclass
-class _Group:
-    """Messages of one topic sharing a layout.
-
-    Attributes:
-        rows: their indices in the topic's log-time order.
-        message: the first of them, deserialized; its strings (names) hold for all.
-        fields: numeric field path -> values, (n,) for scalars, (n, count) for arrays.
-    """
-
-    rows: np.ndarray
-    message: object
-    fields: dict[str, np.ndarray]
-
-
-def _group(rows: np.ndarray, block: np.ndarray, layout: Layout, message: object) -> _Group:
-    fields = {}
-    for path, leaf in layout.leaves.items():
-        values = np.ascontiguousarray(block[:, leaf.offset:leaf.end]).view(leaf.dtype)
-        fields[path] = values[:, 0] if leaf.scalar else values
-    return _Group(rows, message, fields)
-
-
-def _first_of(bag: _RawBag, topic: str, row: int) -> tuple[Layout, object]:
-    """Layout and decoded message of message ``row`` of ``topic``."""
-    recorded = bag.topics[topic]
-    raw = recorded.raw[row]
-    try:
-        return (walk(bag.fielddefs, recorded.msgtype, raw, bag.cdr),
-                bag.deserialize(raw, recorded.msgtype))
-    except (ValueError, KeyError, struct.error, SerdeError) as error:
-        raise BagReadError(f"{bag.name}: {topic}: message {row} cannot be decoded "
-                           f"({error})") from None
-
-
-def _decode(bag: _RawBag, topic: str) -> list[_Group]:
-    """Decode every message of ``topic`` in bulk, layout by layout."""
-    raws = bag.topics[topic].raw
-    lengths = np.fromiter(map(len, raws), dtype=np.int64, count=len(raws))
-    groups: list[_Group] = []
-    for length in np.unique(lengths).tolist():
-        pending = np.flatnonzero(lengths == length)
-        block = np.frombuffer(b"".join([raws[i] for i in pending]),
-                              dtype=np.uint8).reshape(pending.size, length)
-        for _ in range(_MAX_LAYOUTS_PER_LENGTH):
-            if not pending.size:
-                break
-            layout, message = _first_of(bag, topic, int(pending[0]))
-            structure = layout.structure()
-            same = (block[:, structure] == block[0, structure]).all(axis=1)
-            groups.append(_group(pending[same], block[same], layout, message))
-            pending, block = pending[~same], block[~same]
-        for index, row in enumerate(pending.tolist()):  # too many layouts: one by one
-            layout, message = _first_of(bag, topic, row)
-            groups.append(_group(pending[index:index + 1], block[index:index + 1], layout,
-                                 message))
-    return groups
-
-
 # --- from groups to per-message arrays ----------------------------------------------------------
-def _stamps(groups: list[_Group], count: int, prefix: str = "header.stamp") -> np.ndarray:
+def _stamps(groups: list[Group], count: int, prefix: str = "header.stamp") -> np.ndarray:
     """Header stamps, ns, (count,)."""
     stamps = np.zeros(count, dtype=np.int64)
     for group in groups:
@@ -283,7 +91,7 @@ def _stamps(groups: list[_Group], count: int, prefix: str = "header.stamp") -> n
     return stamps
 
 
-def _by_name(bag: _RawBag, topic: str, values: np.ndarray, index: np.ndarray, what: str,
+def _by_name(bag: RawBag, topic: str, values: np.ndarray, index: np.ndarray, what: str,
              num_names: int) -> np.ndarray:
     """Columns ``index`` of ``values`` (n, num_names) as float; NaN if the field is empty."""
     if values.shape[1] == num_names:
@@ -294,7 +102,7 @@ def _by_name(bag: _RawBag, topic: str, values: np.ndarray, index: np.ndarray, wh
                        f"{num_names} names")
 
 
-def _joint_map_indices(bag: _RawBag, topic: str, joint_map: JointMap,
+def _joint_map_indices(bag: RawBag, topic: str, joint_map: JointMap,
                        names: list[str]) -> np.ndarray:
     try:
         return joint_map.indices(names)
@@ -311,7 +119,7 @@ class _Samples:
     values: dict[str, np.ndarray]  # field -> (n, J)
 
 
-def _joint_samples(bag: _RawBag, topic: str, groups: list[_Group], joint_map: JointMap,
+def _joint_samples(bag: RawBag, topic: str, groups: list[Group], joint_map: JointMap,
                    names_field: str, value_fields: dict[str, str],
                    skip_foreign: bool = False) -> _Samples:
     """Stamps and named values of a JointState- or JointTrajectory-like topic.
@@ -374,9 +182,9 @@ class _States:
     effort: np.ndarray
 
 
-def _states(bag: _RawBag) -> _States:
+def _states(bag: RawBag) -> _States:
     recorded = bag.messages(TOPIC_JOINT_STATES)
-    samples = _joint_samples(bag, TOPIC_JOINT_STATES, _decode(bag, TOPIC_JOINT_STATES),
+    samples = _joint_samples(bag, TOPIC_JOINT_STATES, decode_topic(bag, TOPIC_JOINT_STATES),
                              arm_state_map(), "name",
                              {"position": "position", "velocity": "velocity",
                               "effort": "effort"}, skip_foreign=True)
@@ -393,17 +201,17 @@ def _states(bag: _RawBag) -> _States:
                    *(samples.values[name][order] for name in ("position", "velocity", "effort")))
 
 
-def _command_torque(bag: _RawBag, states: _States, notes: list[str]) -> tuple[np.ndarray,
+def _command_torque(bag: RawBag, states: _States, notes: list[str]) -> tuple[np.ndarray,
                                                                               np.ndarray]:
     """Torque commands onto the state rows, and the stamps (or log times) they came with."""
     recorded = bag.messages(TOPIC_JOINT_COMMAND)
     num_rows = states.stamp_ns.size
     if recorded.msgtype == JOINT_STATE_TYPE:
-        samples = _joint_samples(bag, TOPIC_JOINT_COMMAND, _decode(bag, TOPIC_JOINT_COMMAND),
+        samples = _joint_samples(bag, TOPIC_JOINT_COMMAND, decode_topic(bag, TOPIC_JOINT_COMMAND),
                                  arm_command_map(), "name", {"effort": "effort"})
         rows, which = _match_stamps(states.stamp_ns, samples.stamp_ns)
         return _scatter(num_rows, rows, samples.values["effort"][which]), samples.stamp_ns
-    groups = _decode(bag, TOPIC_JOINT_COMMAND)
+    groups = decode_topic(bag, TOPIC_JOINT_COMMAND)
     count = len(recorded.raw)
     mode = np.zeros(count, dtype=np.int64)
     torque = np.full((count, len(RIGHT_ARM_JOINTS)), np.nan)
@@ -427,7 +235,7 @@ def _command_torque(bag: _RawBag, states: _States, notes: list[str]) -> tuple[np
     return _scatter(num_rows, rows, torque[is_torque][answered]), log_time
 
 
-def _run_info(bag: _RawBag, notes: list[str]) -> dict:
+def _run_info(bag: RawBag, notes: list[str]) -> dict:
     recorded = bag.messages(TOPIC_RUN_INFO)
     if recorded is None:
         return {}
@@ -452,7 +260,7 @@ def _law_params(info: dict, notes: list[str]) -> dict:
     return params
 
 
-def _reference_spline(bag: _RawBag) -> PiecewiseQuintic | None:
+def _reference_spline(bag: RawBag) -> PiecewiseQuintic | None:
     """The reference knots of ``/ptc/reference_trajectory``, as the spline the controller used."""
     recorded = bag.messages(TOPIC_REFERENCE_TRAJECTORY)
     if recorded is None:
@@ -503,7 +311,7 @@ def _lost_per_topic(stamped: dict[str, np.ndarray], loop: dict) -> dict[str, int
     return lost
 
 
-def _loop_statistics(bag: _RawBag) -> dict:
+def _loop_statistics(bag: RawBag) -> dict:
     """The last status of each reporter on ``/diagnostics`` (the robot's loop statistics,
     the controller's counts, the recorder's): status name -> level, message, key/values."""
     recorded = bag.messages(TOPIC_DIAGNOSTICS)
@@ -517,12 +325,12 @@ def _loop_statistics(bag: _RawBag) -> dict:
     return latest
 
 
-def _controller_channels(bag: _RawBag, states: _States) -> tuple[dict[str, np.ndarray],
+def _controller_channels(bag: RawBag, states: _States) -> tuple[dict[str, np.ndarray],
                                                                  np.ndarray | None]:
     """mu1 and the other scalar channels onto the state rows, and the topic's stamps."""
     if bag.messages(TOPIC_CONTROLLER_DIAGNOSTICS) is None:
         return {}, None
-    groups = _decode(bag, TOPIC_CONTROLLER_DIAGNOSTICS)
+    groups = decode_topic(bag, TOPIC_CONTROLLER_DIAGNOSTICS)
     count = len(bag.topics[TOPIC_CONTROLLER_DIAGNOSTICS].raw)
     stamps = _stamps(groups, count)
     wanted = [name for name in CONTROLLER_SCALAR_CHANNELS if name != "task_time_s"]
@@ -550,10 +358,10 @@ class _ReferenceSamples:
     time_from_start_s: np.ndarray
 
 
-def _reference_samples(bag: _RawBag) -> _ReferenceSamples | None:
+def _reference_samples(bag: RawBag) -> _ReferenceSamples | None:
     if bag.messages(TOPIC_REFERENCE_SAMPLE) is None:
         return None
-    groups = _decode(bag, TOPIC_REFERENCE_SAMPLE)
+    groups = decode_topic(bag, TOPIC_REFERENCE_SAMPLE)
     samples = _joint_samples(bag, TOPIC_REFERENCE_SAMPLE, groups, arm_command_map(),
                              "joint_names", {"position": "points[0].positions",
                                              "velocity": "points[0].velocities",
@@ -637,7 +445,7 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
         BagReadError: the bag cannot be read or lacks what the analysis needs.
     """
     path = Path(path)
-    bag = _load(path)
+    bag = open_bag(path)
     for topic in REQUIRED_TOPICS:
         if bag.messages(topic) is None:
             where = "has no messages on" if topic in bag.topics else "has no topic"
