@@ -15,16 +15,16 @@ from rosbags.rosbag2 import StoragePlugin, Writer as Rosbag2Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from ptc_bringup.cli import main
+from ptc_msgs_util.bag import BagReadError, lost_messages, read_run
+from ptc_msgs_util.bag.decode import decode_topic
 from ptc_msgs_util.bag.layout import (
     BAXTER_JOINT_COMMAND_MSG,
     BAXTER_JOINT_COMMAND_TYPE,
     JOINT_STATE_TYPE,
 )
-from ptc_msgs_util.bag_io import BagWriter, joint_state_message
-from ptc_msgs_util.bag_io import TYPESTORE as BAG_TYPES
-from ptc_msgs_util.bag import BagReadError, lost_messages, read_run
-from ptc_msgs_util.bag.decode import decode_topic
 from ptc_msgs_util.bag.source import open_bag
+from ptc_msgs_util.bag.writer import BagWriter, joint_state_message
+from ptc_msgs_util.bag.writer import TYPESTORE as BAG_TYPES
 from ptc_msgs_util.baxter import (
     BAXTER_JOINT_STATE_ORDER,
     POSITION_MODE,

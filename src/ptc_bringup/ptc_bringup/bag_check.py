@@ -23,17 +23,22 @@ from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag1 import ReaderError as Rosbag1ReaderError
 from rosbags.rosbag2 import ReaderError as Rosbag2ReaderError
 
+from ptc_msgs_util.bag.metadata import (
+    METADATA_FILE,
+    StorageFile,
+    build_metadata,
+    load_metadata,
+    metadata_counts,
+    topic_metadata,
+    write_metadata,
+)
+
 COMPLETE = "complete"
 INCOMPLETE = "incomplete"
 TRUNCATED = "truncated"
 UNREADABLE = "unreadable"
 EXIT_CODES = {COMPLETE: 0, INCOMPLETE: 1, TRUNCATED: 1, UNREADABLE: 2}
 
-METADATA_FILE = "metadata.yaml"
-#: rosbag2 metadata version written on repair (ROS 2 Jazzy).
-METADATA_VERSION = 9
-#: ros_distro written on repair when the old metadata does not say.
-DEFAULT_ROS_DISTRO = "jazzy"
 #: Chunk size of a rewritten .mcap, bytes (rosbag2's default is 768 KiB; rosbags' 1 MiB).
 CHUNK_SIZE_BYTES = 1 << 20
 CHECK_DESCRIPTION = """\
@@ -224,25 +229,6 @@ def copy_readable(scan: McapScan, destination: Path) -> int:
 
 
 # --- metadata.yaml --------------------------------------------------------------------------
-def _load_metadata(bag: Path) -> tuple[dict | None, str | None]:
-    """The ``rosbag2_bagfile_information`` of metadata.yaml, or None and why not."""
-    path = bag / METADATA_FILE
-    if not path.exists():
-        return None, "missing"
-    try:
-        information = yaml.safe_load(path.read_text(encoding="utf-8"))[
-            "rosbag2_bagfile_information"]
-        _metadata_counts(information)
-    except (yaml.YAMLError, TypeError, KeyError, ValueError, AttributeError) as error:
-        return None, f"unusable ({type(error).__name__}: {error})"
-    return information, None
-
-
-def _metadata_counts(information: dict) -> dict[str, int]:
-    return {entry["topic_metadata"]["name"]: int(entry["message_count"])
-            for entry in information.get("topics_with_message_count") or []}
-
-
 def metadata_problems(information: dict, scans: list[McapScan]) -> list[str]:
     """Where metadata.yaml disagrees with the readable content of the files."""
     problems = []
@@ -255,7 +241,7 @@ def metadata_problems(information: dict, scans: list[McapScan]) -> list[str]:
         problems.append(f"metadata.yaml says storage {information.get('storage_identifier')!r}, "
                         "the files are mcap")
     readable = _readable_counts(scans)
-    recorded = _metadata_counts(information)
+    recorded = metadata_counts(information)
     for topic in sorted(set(readable) | set(recorded)):
         if readable.get(topic) != recorded.get(topic):
             problems.append(f"{topic}: metadata.yaml says {recorded.get(topic, 'nothing')}, "
@@ -274,54 +260,28 @@ def _readable_counts(scans: list[McapScan]) -> dict[str, int]:
     return counts
 
 
-def build_metadata(scans: list[McapScan], previous: dict | None) -> dict:
-    """metadata.yaml for the files as they are (type hashes and distro kept from ``previous``)."""
+def _rebuilt_metadata(scans: list[McapScan], previous: dict | None) -> dict:
+    """metadata.yaml for the files as they are (type hashes, custom data and distro kept from
+    ``previous``)."""
     previous = previous or {}
     hashes = {entry["topic_metadata"]["name"]: entry["topic_metadata"].get(
         "type_description_hash", "")
         for entry in previous.get("topics_with_message_count") or []}
     topics: dict[str, dict] = {}
+    counts: dict[str, int] = {}
     for scan in scans:
         for channel_id, channel in scan.channels.items():
-            schema = scan.schemas.get(channel.schema_id)
-            entry = topics.setdefault(channel.topic, {
-                "topic_metadata": {
-                    "name": channel.topic,
-                    "type": schema.name if schema else "",
-                    "serialization_format": channel.message_encoding,
-                    "offered_qos_profiles": _offered_qos(channel),
-                    "type_description_hash": hashes.get(channel.topic, ""),
-                },
-                "message_count": 0,
-            })
-            entry["message_count"] += scan.message_counts.get(channel_id, 0)
-
-    def span(members: list[McapScan]) -> tuple[int, int]:
-        times = [t for s in members for t in (s.start_ns, s.end_ns) if t is not None]
-        return (min(times), max(times) - min(times)) if times else (0, 0)
-
-    start, duration = span(scans)
-    files = []
-    for scan in scans:
-        file_start, file_duration = span([scan])
-        files.append({"path": scan.path.name,
-                      "starting_time": {"nanoseconds_since_epoch": file_start},
-                      "duration": {"nanoseconds": file_duration},
-                      "message_count": scan.message_count})
-    return {"rosbag2_bagfile_information": {
-        "version": METADATA_VERSION,
-        "storage_identifier": "mcap",
-        "relative_file_paths": [scan.path.name for scan in scans],
-        "duration": {"nanoseconds": duration},
-        "starting_time": {"nanoseconds_since_epoch": start},
-        "message_count": sum(scan.message_count for scan in scans),
-        "topics_with_message_count": list(topics.values()),
-        "compression_format": "",
-        "compression_mode": "",
-        "files": files,
-        "custom_data": previous.get("custom_data"),
-        "ros_distro": previous.get("ros_distro") or DEFAULT_ROS_DISTRO,
-    }}
+            if channel.topic not in topics:
+                schema = scan.schemas.get(channel.schema_id)
+                topics[channel.topic] = topic_metadata(
+                    channel.topic, schema.name if schema else "", _offered_qos(channel),
+                    hashes.get(channel.topic, ""), channel.message_encoding)
+            counts[channel.topic] = counts.get(channel.topic, 0) + scan.message_counts.get(
+                channel_id, 0)
+    files = [StorageFile(scan.path.name, scan.message_count, scan.start_ns, scan.end_ns)
+             for scan in scans]
+    return build_metadata([(topics[topic], counts[topic]) for topic in topics], files,
+                          previous.get("custom_data"), previous.get("ros_distro"))
 
 
 # --- the check ------------------------------------------------------------------------------
@@ -347,7 +307,7 @@ def _storage_files(bag: Path, metadata: dict | None) -> list[Path]:
 
 def check_bag(bag: Path) -> BagReport:
     """Scan every .mcap of ``bag`` and compare with its metadata.yaml."""
-    metadata, metadata_problem = _load_metadata(bag)
+    metadata, metadata_problem = load_metadata(bag)
     scans = [scan_mcap(path) for path in _storage_files(bag, metadata)]
     scans.sort(key=lambda scan: (scan.start_ns is None, scan.start_ns or 0, scan.path.name))
     problems = metadata_problems(metadata, scans) if metadata is not None else []
@@ -380,7 +340,7 @@ def _print_report(report: BagReport) -> None:
     for problem in report.problems:
         print(f"    {problem}")
     readable = _readable_counts(report.scans)
-    recorded = _metadata_counts(report.metadata) if report.metadata else {}
+    recorded = metadata_counts(report.metadata) if report.metadata else {}
     if readable or recorded:
         width = max(len(topic) for topic in {*readable, *recorded})
         print(f"  {'topic':<{width}} {'readable':>9} {METADATA_FILE:>14}")
@@ -425,8 +385,7 @@ def repair_bag(report: BagReport) -> list[str]:
             backup = _backup_name(path)
             path.rename(backup)
             kept = f" (original kept as {backup.name})"
-        text = yaml.safe_dump(build_metadata(repaired.scans, report.metadata), sort_keys=False)
-        path.write_text(text, encoding="utf-8")
+        write_metadata(report.bag, _rebuilt_metadata(repaired.scans, report.metadata))
         actions.append(f"rebuilt {METADATA_FILE} from the files{kept}")
     return actions
 

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from ptc_msgs_util.bag_io import write_offline_bag
+from ptc_msgs_util.bag import write_offline_bag
 from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, law_times, summarize
 
 from ptc_bringup.offline_loop import OfflineResult, run_offline

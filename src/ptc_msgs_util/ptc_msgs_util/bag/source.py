@@ -25,6 +25,7 @@ from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_typestore
 
 from ptc_msgs_util.bag.layout import ACCEPTED_TYPES
+from ptc_msgs_util.bag.metadata import METADATA_FILE
 
 #: The advice given whenever a rosbag2 bag needs repairing first.
 REPAIR_HINT = "`ptc bag check --repair {bag}` recovers what was written"
@@ -77,7 +78,7 @@ def _reader_paths(path: Path) -> tuple[list[Path], list[str]]:
         if path.stat().st_size == 0:
             raise BagReadError(f"{path}: the file is empty (0 bytes)")
         return [path], []
-    if (path / "metadata.yaml").exists():
+    if (path / METADATA_FILE).exists():
         return [path], []
     storage = sorted(path.glob("*.mcap")) + sorted(path.glob("*.db3"))
     if len(storage) == 1:

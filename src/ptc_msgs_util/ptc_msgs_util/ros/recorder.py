@@ -5,7 +5,7 @@ the DDS receive time as log time; nothing is decoded.  Readers are RELIABLE with
 history (streams) or TRANSIENT_LOCAL (latched topics, so what was published before the
 recorder started still arrives).  On SIGINT/SIGTERM the recorder drains what has arrived,
 then writes the MCAP summary and metadata.yaml; after a SIGKILL the bag is readable up to its
-last flushed chunk (see :mod:`ptc_msgs_util.bag_io`).  It publishes its counts per topic on
+last flushed chunk (see :mod:`ptc_msgs_util.bag.writer`).  It publishes its counts per topic on
 ``/diagnostics`` at 1 Hz.
 """
 
@@ -25,7 +25,7 @@ from std_msgs.msg import String
 from ptc_msgs_util import baxter
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.bag.layout import BAXTER_JOINT_COMMAND_TYPE, LATCHED_TOPICS, SUITE_TOPIC_TYPES
-from ptc_msgs_util.bag_io import BagWriter
+from ptc_msgs_util.bag.writer import BagWriter
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import ParameterSpec, declare
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions

@@ -2,14 +2,15 @@
 
 One writer for the ROS recorder (already-serialised messages, as received) and the offline
 loop (messages built and CDR-serialised with the ``rosbags`` type store, ROS 2 Jazzy
-definitions), so both produce the same bag: ``<bag>/metadata.yaml`` (rosbag2 version 9) and
-``<bag>/<bag>.mcap`` (profile ros2, ros2msg schemas, cdr).
+definitions), so both produce the same bag: ``<bag>/metadata.yaml`` (rosbag2 version 9, from
+:mod:`ptc_msgs_util.bag.metadata`) and ``<bag>/<bag>.mcap`` (profile ros2, ros2msg schemas,
+cdr).
 
-Crash safety: messages go into small compressed chunks (64 KiB by default, about 50 ms at the
-suite's 1 kHz rates); every finished chunk is flushed to disk and ``metadata.yaml`` is
-rewritten at most once a second, so a SIGKILL loses at most the open chunk plus what the
-last second changed in the counts (``ptc bag check --repair`` rebuilds both from the .mcap).
-``close`` writes the MCAP summary and the final metadata.
+Crash safety: messages go into small compressed chunks (64 KiB by default); every finished
+chunk is flushed to disk and ``metadata.yaml`` is rewritten at most once a second of the
+writer's clock (monotonic time by default), so a SIGKILL loses at most the open chunk plus
+what the last second changed in the counts (``ptc bag check --repair`` rebuilds both from
+the .mcap).  ``close`` writes the MCAP summary and the final metadata.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +33,7 @@ from ptc_msgs_util.bag.layout import (
     LATCHED_TOPICS,
     SUITE_TOPIC_TYPES,
 )
+from ptc_msgs_util.bag.metadata import StorageFile, build_metadata, topic_metadata, write_metadata
 from ptc_msgs_util.baxter import (
     BAXTER_JOINT_STATE_ORDER,
     CONTROLLER_DIAGNOSTIC_CHANNELS,
@@ -70,10 +73,12 @@ class BagWriter:
         path: the bag directory to create (must not exist).
         chunk_bytes: uncompressed size at which a chunk is closed, compressed and flushed.
         compression: MCAP chunk compression ("lz4", "zstd" or "none").
+        clock: monotonic time, ns, that paces the rewrites of metadata.yaml.
     """
 
     def __init__(self, path: str | Path, chunk_bytes: int = DEFAULT_CHUNK_BYTES,
-                 compression: str = "lz4") -> None:
+                 compression: str = "lz4",
+                 clock: Callable[[], int] = time.monotonic_ns) -> None:
         self.path = Path(path)
         self.path.mkdir(parents=True, exist_ok=False)
         self.mcap_path = self.path / f"{self.path.name}.mcap"
@@ -85,8 +90,9 @@ class BagWriter:
         self._topics: dict[str, dict] = {}
         self.counts: dict[str, int] = {}
         self._first_ns: int | None = None
-        self._last_ns = 0
+        self._last_ns: int | None = None
         self._flushed_size = 0
+        self._clock = clock
         self._next_metadata_ns = 0
         self._closed = False
 
@@ -108,9 +114,7 @@ class BagWriter:
         qos = offered_qos(latched)
         self._channels[topic] = self._writer.register_channel(
             topic, "cdr", schema, {"offered_qos_profiles": yaml.safe_dump([qos])})
-        self._topics[topic] = {"name": topic, "type": msgtype, "serialization_format": "cdr",
-                               "offered_qos_profiles": [qos],
-                               "type_description_hash": rihs01 or ""}
+        self._topics[topic] = topic_metadata(topic, msgtype, [qos], rihs01 or "")
         self.counts[topic] = 0
 
     def write_serialized(self, topic: str, log_time_ns: int, data: bytes | memoryview) -> None:
@@ -120,15 +124,16 @@ class BagWriter:
         self.counts[topic] += 1
         if self._first_ns is None or log_time_ns < self._first_ns:
             self._first_ns = log_time_ns
-        self._last_ns = max(self._last_ns, log_time_ns)
+        if self._last_ns is None or log_time_ns > self._last_ns:
+            self._last_ns = log_time_ns
         size = self._stream.tell()
         if size != self._flushed_size:  # a chunk was just written: push it to the disk
             self._stream.flush()
             self._flushed_size = size
-            now = time.monotonic_ns()
+            now = self._clock()
             if now >= self._next_metadata_ns:
                 self._next_metadata_ns = now + METADATA_REFRESH_NS
-                self._write_metadata()
+                write_metadata(self.path, self.metadata())
 
     def write(self, topic: str, log_time_ns: int, message: object) -> None:
         """Serialise a type-store message and write it."""
@@ -137,28 +142,10 @@ class BagWriter:
 
     def metadata(self) -> dict:
         """The rosbag2 (version 9) description of what has been written."""
-        start = self._first_ns or 0
-        duration = self._last_ns - start if self._first_ns is not None else 0
-        total = sum(self.counts.values())
-        return {"rosbag2_bagfile_information": {
-            "version": 9, "storage_identifier": "mcap",
-            "duration": {"nanoseconds": duration},
-            "starting_time": {"nanoseconds_since_epoch": start},
-            "message_count": total,
-            "topics_with_message_count": [
-                {"topic_metadata": self._topics[topic], "message_count": count}
-                for topic, count in self.counts.items()],
-            "compression_format": "", "compression_mode": "",
-            "relative_file_paths": [self.mcap_path.name],
-            "files": [{"path": self.mcap_path.name, "starting_time":
-                       {"nanoseconds_since_epoch": start}, "duration": {"nanoseconds": duration},
-                       "message_count": total}],
-            "custom_data": {}, "ros_distro": "jazzy"}}
-
-    def _write_metadata(self) -> None:
-        temporary = self.path / "metadata.yaml.tmp"
-        temporary.write_text(yaml.safe_dump(self.metadata(), sort_keys=False), encoding="utf-8")
-        os.replace(temporary, self.path / "metadata.yaml")
+        return build_metadata(
+            [(self._topics[topic], count) for topic, count in self.counts.items()],
+            [StorageFile(self.mcap_path.name, sum(self.counts.values()), self._first_ns,
+                         self._last_ns)])
 
     def close(self) -> None:
         """Finish the MCAP (summary, indexes) and write the final metadata.yaml."""
@@ -169,7 +156,7 @@ class BagWriter:
         self._stream.flush()
         os.fsync(self._stream.fileno())
         self._stream.close()
-        self._write_metadata()
+        write_metadata(self.path, self.metadata())
 
 
 # --- type-store message builders ----------------------------------------------------------
