@@ -1,7 +1,18 @@
-"""The suite's bags: the recording layout, writing, opening, bulk decoding and reading a run."""
+"""The suite's bags, in layers; no rclpy anywhere in them (they run without ROS).
 
+* :mod:`~ptc_msgs_util.bag.layout`: the recording layout (topics, types, latched topics);
+* :mod:`~ptc_msgs_util.bag.metadata`: rosbag2 metadata.yaml (version 9), built and read;
+* :mod:`~ptc_msgs_util.bag.writer`: :class:`BagWriter` (rosbag2 MCAP) and the offline run's bag;
+* :mod:`~ptc_msgs_util.bag.source`: opening a rosbag2 (MCAP, sqlite3) or ROS 1 bag;
+* :mod:`~ptc_msgs_util.bag.decode`: decoding a topic in bulk, layout by layout;
+* :mod:`~ptc_msgs_util.bag.run`: :func:`read_run`, the topics aligned into a ``RunData``;
+* :mod:`~ptc_msgs_util.bag.check`: ``ptc bag check``: complete, truncated, repaired.
+"""
+
+from ptc_msgs_util.bag.check import BagReport, check_bag, repair_bag
 from ptc_msgs_util.bag.run import lost_messages, read_run
 from ptc_msgs_util.bag.source import BagReadError
 from ptc_msgs_util.bag.writer import BagWriter, write_offline_bag
 
-__all__ = ["BagReadError", "BagWriter", "lost_messages", "read_run", "write_offline_bag"]
+__all__ = ["BagReadError", "BagReport", "BagWriter", "check_bag", "lost_messages", "read_run",
+           "repair_bag", "write_offline_bag"]
