@@ -49,13 +49,13 @@ class Nodetype(IntEnum):
 
 
 #: Primitive type name -> numpy type code (byte order added by the format).
-PRIMITIVES: dict[str, str] = {
+_PRIMITIVES: dict[str, str] = {
     "bool": "u1", "byte": "u1", "char": "u1", "int8": "i1", "uint8": "u1",
     "int16": "i2", "uint16": "u2", "int32": "i4", "uint32": "u4",
     "int64": "i8", "uint64": "u8", "float32": "f4", "float64": "f8",
 }
 
-JOINT_STATE = "sensor_msgs/msg/JointState"
+_JOINT_STATE = "sensor_msgs/msg/JointState"
 _FLOAT64S = (Nodetype.SEQUENCE, ((Nodetype.BASE, ("float64", 0)), 0))
 #: ``sensor_msgs/msg/JointState`` and what it contains (ROS 2 Jazzy), as rosbags defines them.
 JOINT_STATE_FIELDDEFS: dict[str, tuple[list, list]] = {
@@ -65,7 +65,7 @@ JOINT_STATE_FIELDDEFS: dict[str, tuple[list, list]] = {
     "std_msgs/msg/Header": ([], [
         ("stamp", (Nodetype.NAME, "builtin_interfaces/msg/Time")),
         ("frame_id", (Nodetype.BASE, ("string", 0)))]),
-    JOINT_STATE: ([], [
+    _JOINT_STATE: ([], [
         ("header", (Nodetype.NAME, "std_msgs/msg/Header")),
         ("name", (Nodetype.SEQUENCE, ((Nodetype.BASE, ("string", 0)), 0))),
         ("position", _FLOAT64S),
@@ -208,7 +208,7 @@ class _Walker:
 
     def _elements(self, desc: tuple, count: int, path: str, values: Sequence | None) -> None:
         kind, argument = desc
-        if kind == Nodetype.BASE and argument[0] in PRIMITIVES:
+        if kind == Nodetype.BASE and argument[0] in _PRIMITIVES:
             self._numbers(argument[0], path, count, values, scalar=False)
         elif kind == Nodetype.BASE and argument[0] == "string":
             self._layout.strings[path] = tuple(
@@ -255,7 +255,7 @@ class _Walker:
 
     def _numbers(self, typename: str, path: str, count: int, values: object,
                  scalar: bool) -> None:
-        dtype = np.dtype(self._order + PRIMITIVES[typename])
+        dtype = np.dtype(self._order + _PRIMITIVES[typename])
         if count:
             self._align(dtype.itemsize)
         self._layout.leaves[path] = Leaf(self._pos, dtype, count, scalar)
@@ -280,7 +280,7 @@ def encode_joint_state(stamp_ns: int, names: Sequence[str], position: Sequence[f
                        velocity: Sequence[float] = (), effort: Sequence[float] = (),
                        frame_id: str = "") -> bytes:
     """Serialise a JointState (zero padding)."""
-    return serialize(JOINT_STATE_FIELDDEFS, JOINT_STATE,
+    return serialize(JOINT_STATE_FIELDDEFS, _JOINT_STATE,
                      _joint_state(stamp_ns, names, position, velocity, effort, frame_id))[0]
 
 
@@ -327,7 +327,7 @@ def _walk_joint_state(data: bytes) -> _Placement:
     if len(data) < _CDR_HEADER or data[:2] != _CDR_LE:
         raise JointStateCdrError("not little-endian CDR (or too short)")
     try:
-        return _Placement.of(walk(JOINT_STATE_FIELDDEFS, JOINT_STATE, data), data)
+        return _Placement.of(walk(JOINT_STATE_FIELDDEFS, _JOINT_STATE, data), data)
     except CdrError as error:
         raise JointStateCdrError(str(error)) from None
 
@@ -373,7 +373,7 @@ class JointStateWriter:
     def __init__(self, names: Sequence[str], position_size: int = 0, velocity_size: int = 0,
                  effort_size: int = 0) -> None:
         sizes = (position_size, velocity_size, effort_size)
-        template, layout = serialize(JOINT_STATE_FIELDDEFS, JOINT_STATE, _joint_state(
+        template, layout = serialize(JOINT_STATE_FIELDDEFS, _JOINT_STATE, _joint_state(
             0, names, *(np.zeros(n) for n in sizes), frame_id=""))
         self._template = bytearray(template)
         self._placement = _Placement.of(layout, template)

@@ -247,16 +247,14 @@ def _rebuilt_metadata(scans: list[McapScan], previous: dict | None) -> dict:
         "type_description_hash", "")
         for entry in previous.get("topics_with_message_count") or []}
     topics: dict[str, dict] = {}
-    counts: dict[str, int] = {}
     for scan in scans:
-        for channel_id, channel in scan.channels.items():
+        for channel in scan.channels.values():
             if channel.topic not in topics:
                 schema = scan.schemas.get(channel.schema_id)
                 topics[channel.topic] = topic_metadata(
                     channel.topic, schema.name if schema else "", _offered_qos(channel),
                     hashes.get(channel.topic, ""), channel.message_encoding)
-            counts[channel.topic] = counts.get(channel.topic, 0) + scan.message_counts.get(
-                channel_id, 0)
+    counts = _readable_counts(scans)
     files = [StorageFile(scan.path.name, scan.message_count, scan.start_ns, scan.end_ns)
              for scan in scans]
     return build_metadata([(topics[topic], counts[topic]) for topic in topics], files,
