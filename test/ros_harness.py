@@ -23,7 +23,8 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from ptc_msgs_util.ros.node_main import use_suite_dds_profile
+from ptc_msgs_util.parameters import yaml_value
+from ptc_msgs_util.ros.dds_profile import use_suite_dds_profile, user_environment
 
 VENV_BIN = Path(sys.executable).parent
 #: Start-up of a node (import pinocchio and rclpy, discovery) on a loaded 2-core machine.
@@ -32,22 +33,19 @@ START_TIMEOUT_S = 30.0
 
 def isolated_env(**extra: str) -> dict[str, str]:
     """A random domain, localhost discovery, the suite's DDS profile (also for the probe)."""
-    use_suite_dds_profile()  # this process: the probe
-    env = dict(os.environ)
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"  # this process: the probe
+    use_suite_dds_profile()
+    env = user_environment(os.environ)
     env.update(ROS_DOMAIN_ID=str(random.randint(1, 101)),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1", **extra)
     return env
 
 
 def ros_args(**parameters) -> list[str]:
-    """``--ros-args -p name:=value ...`` (lists and booleans in YAML form)."""
+    """``--ros-args -p name:=value ...`` (values in the YAML form ROS reads)."""
     args = ["--ros-args"]
     for name, value in parameters.items():
-        if isinstance(value, bool):
-            value = "true" if value else "false"
-        elif isinstance(value, str):
-            value = "'" + value.replace("'", "''") + "'"
-        args += ["-p", f"{name}:={value}"]
+        args += ["-p", f"{name}:={yaml_value(value)}"]
     return args
 
 

@@ -15,6 +15,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer as Rosbag2Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from ptc_bringup.cli import main
+from ptc_controller.parameters import LAW_PARAMETERS
 from ptc_msgs_util.bag import BagReadError, lost_messages, read_run
 from ptc_msgs_util.bag.decode import decode_topic
 from ptc_msgs_util.bag.layout import (
@@ -25,6 +26,7 @@ from ptc_msgs_util.bag.layout import (
 from ptc_msgs_util.bag.source import open_bag
 from ptc_msgs_util.bag.writer import BagWriter, joint_state_message
 from ptc_msgs_util.bag.writer import TYPESTORE as BAG_TYPES
+from ptc_msgs_util.parameters import defaults
 from ptc_msgs_util.baxter import (
     BAXTER_JOINT_STATE_ORDER,
     POSITION_MODE,
@@ -209,7 +211,8 @@ def waypoints_file(tmp_path) -> Path:
 
 def test_baxter_ros1_bag_maps_joints_by_name(baxter_bag, waypoints_file):
     reference = load_waypoints(waypoints_file)
-    run = read_run(baxter_bag, waypoints=reference, task_start_s=0.0)
+    run = read_run(baxter_bag, waypoints=reference, task_start_s=0.0,
+                   law_defaults=defaults(LAW_PARAMETERS))
     samples = [k for k in range(NUM_STATES) if k not in LOST_STATES]
     assert run.num_samples == len(samples)
     expected_q = np.array([[state_position(k, n) for n in RIGHT_ARM_JOINTS] for k in samples])

@@ -9,7 +9,6 @@ import pinocchio as pin
 import pytest
 
 from ptc_baxter_sim.plant import NO_DISTURBANCE
-from ptc_bringup import offline_loop
 from ptc_bringup.offline_loop import Scenario, run_offline
 from ptc_controller.law import (
     GainSchedule,
@@ -19,6 +18,7 @@ from ptc_controller.law import (
     PrescribedTimeParams,
     scaling_gain_mu1,
 )
+from ptc_controller.tracking import TrackingController
 from ptc_msgs_util.baxter import RIGHT_ARM_JOINTS
 from ptc_msgs_util.spline import PiecewiseQuintic
 from ptc_trajectory.pick_and_place import PICK_AND_PLACE_WAYPOINTS
@@ -51,9 +51,9 @@ class LawWithCoriolis(PrescribedTimeLaw):
         return LawOutput(out.torque + coriolis, out.mu1, out.w, out.z, out.psi)
 
 
-def _run_with_law(monkeypatch, law_class, scenario, reference):
-    monkeypatch.setattr(offline_loop, "PrescribedTimeLaw", law_class)
-    return run_offline(scenario, reference)
+def _run_with_law(law_class, scenario, reference, model):
+    controller = TrackingController(law_class(scenario.law, model))
+    return run_offline(scenario, reference, model, controller=controller)
 
 
 def _s0_only_reference() -> PiecewiseQuintic:
@@ -67,11 +67,11 @@ IDEAL = Scenario(disturbance=NO_DISTURBANCE, initial_offset_deg=0.0, delay_ticks
                  duration_s=6.0)
 
 
-def test_derived_feed_forward_tracks_and_the_printed_law_does_not(monkeypatch):
+def test_derived_feed_forward_tracks_and_the_printed_law_does_not(model):
     reference = _s0_only_reference()
     errors = {}
     for law_class in (PrescribedTimeLaw, PrintedLaw21, PrintedLaw42, LawWithCoriolis):
-        run = _run_with_law(monkeypatch, law_class, IDEAL, reference).run
+        run = _run_with_law(law_class, IDEAL, reference, model).run
         errors[law_class.__name__] = np.degrees(np.abs(run.error)).max(axis=0)
     derived_s0 = errors["PrescribedTimeLaw"][0]
     # As printed, the feed-forward has the wrong sign: degrees of error on s0.

@@ -1,4 +1,4 @@
-"""Node parameter tables (ptc_msgs_util.ros.params) and the controller's ``law_params``.
+"""Node parameter tables (ptc_msgs_util.parameters, ptc_msgs_util.ros.params) and the controller's ``law_params``.
 
 What must hold: a spec's descriptor carries a range of the parameter's own type (floating
 point for a float default, integer for an int default, none for bool/str/list), with the
@@ -22,8 +22,9 @@ from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message, serialize_message
 
 from ptc_controller.law import GainSchedule, PrescribedTimeParams
-from ptc_controller.node import LAW_PARAMETERS, PARAMETERS, law_params
-from ptc_msgs_util.ros.params import ParameterSpec, declare, validating_callback
+from ptc_controller.parameters import LAW_PARAMETERS, PARAMETERS, law_params
+from ptc_msgs_util.parameters import ParameterSpec
+from ptc_msgs_util.ros.params import declare, descriptor, validating_callback
 
 CONFIG = Path(__file__).resolve().parents[1] / "src/ptc_controller/config/pt_controller.yaml"
 PAPER = PrescribedTimeParams()
@@ -31,11 +32,11 @@ PAPER = PrescribedTimeParams()
 
 def _tables():
     """Every node's table (importing the node modules starts nothing)."""
-    from ptc_baxter_sim import node as sim_node
+    from ptc_baxter_sim import parameters as sim_parameters
     from ptc_msgs_util.ros import recorder as recorder_node
     from ptc_trajectory import node as trajectory_node
 
-    return {"pt_controller": PARAMETERS, "baxter_sim": sim_node.PARAMETERS,
+    return {"pt_controller": PARAMETERS, "baxter_sim": sim_parameters.PARAMETERS,
             "recorder": recorder_node.PARAMETERS, "pick_and_place": trajectory_node.PARAMETERS}
 
 
@@ -49,17 +50,17 @@ def _defaults(specs=PARAMETERS) -> dict:
 # --- descriptors -----------------------------------------------------------------------------------
 @pytest.mark.parametrize("node,spec", ALL_SPECS, ids=[f"{n}.{s.name}" for n, s in ALL_SPECS])
 def test_descriptor_range_has_the_parameters_type(node, spec):
-    descriptor = spec.descriptor()
+    described = descriptor(spec)
     bounded = spec.minimum is not None or spec.maximum is not None
     if isinstance(spec.default, bool) or not isinstance(spec.default, (int, float)):
-        assert not descriptor.floating_point_range and not descriptor.integer_range
+        assert not described.floating_point_range and not described.integer_range
         return
     if isinstance(spec.default, float):
-        assert not descriptor.integer_range
-        ranges = descriptor.floating_point_range
+        assert not described.integer_range
+        ranges = described.floating_point_range
     else:
-        assert not descriptor.floating_point_range
-        ranges = descriptor.integer_range
+        assert not described.floating_point_range
+        ranges = described.integer_range
     if not bounded:
         assert not ranges
         return
@@ -77,34 +78,34 @@ def test_descriptor_range_has_the_parameters_type(node, spec):
 
 @pytest.mark.parametrize("node,spec", ALL_SPECS, ids=[f"{n}.{s.name}" for n, s in ALL_SPECS])
 def test_descriptor_text_flags_and_wire_format(node, spec):
-    descriptor = spec.descriptor()
-    assert spec.description and descriptor.description.startswith(spec.description)
+    described = descriptor(spec)
+    assert spec.description and described.description.startswith(spec.description)
     for choice in spec.choices:
-        assert choice in descriptor.description
+        assert choice in described.description
     if spec.choices:
         assert spec.default in spec.choices
-    assert descriptor.read_only == spec.read_only
+    assert described.read_only == spec.read_only
     # a valid message: it goes over the wire in describe_parameters
-    again = deserialize_message(serialize_message(descriptor), ParameterDescriptor)
-    assert again == descriptor
+    again = deserialize_message(serialize_message(described), ParameterDescriptor)
+    assert again == described
 
 
 def test_float_and_integer_specs_give_their_range_kind():
-    floating = ParameterSpec("f", 2.0, "a float", 1.0, 3.0).descriptor()
-    integer = ParameterSpec("i", 2, "an int", 1, 3).descriptor()
-    flag = ParameterSpec("b", True, "a bool", 0, 1).descriptor()
-    text = ParameterSpec("s", "x", "a string", 0, 1).descriptor()
+    floating = descriptor(ParameterSpec("f", 2.0, "a float", 1.0, 3.0))
+    integer = descriptor(ParameterSpec("i", 2, "an int", 1, 3))
+    flag = descriptor(ParameterSpec("b", True, "a bool", 0, 1))
+    text = descriptor(ParameterSpec("s", "x", "a string", 0, 1))
     assert [(r.from_value, r.to_value) for r in floating.floating_point_range] == [(1.0, 3.0)]
     assert not floating.integer_range
     assert [(r.from_value, r.to_value) for r in integer.integer_range] == [(1, 3)]
     assert not integer.floating_point_range
-    for descriptor in (flag, text):
-        assert not descriptor.integer_range and not descriptor.floating_point_range
+    for described in (flag, text):
+        assert not described.integer_range and not described.floating_point_range
 
 
 def test_one_sided_float_range_is_open_on_the_other_side():
-    low_only = ParameterSpec("f", 2.0, "x", minimum=1.0).descriptor().floating_point_range[0]
-    high_only = ParameterSpec("f", 2.0, "x", maximum=3.0).descriptor().floating_point_range[0]
+    low_only = descriptor(ParameterSpec("f", 2.0, "x", minimum=1.0)).floating_point_range[0]
+    high_only = descriptor(ParameterSpec("f", 2.0, "x", maximum=3.0)).floating_point_range[0]
     assert low_only.from_value == 1.0 and low_only.to_value >= 1e300
     assert high_only.to_value == 3.0 and high_only.from_value <= -1e300
     for limits in (low_only, high_only):
@@ -113,10 +114,10 @@ def test_one_sided_float_range_is_open_on_the_other_side():
 
 @pytest.mark.parametrize("bounds", [{"minimum": 1}, {"maximum": 10}])
 def test_one_sided_integer_range_is_a_valid_message(bounds):
-    descriptor = ParameterSpec("n", 5, "count", **bounds).descriptor()
-    (limits,) = descriptor.integer_range
+    described = descriptor(ParameterSpec("n", 5, "count", **bounds))
+    (limits,) = described.integer_range
     assert -2**63 <= limits.from_value <= limits.to_value < 2**63
-    serialize_message(descriptor)
+    serialize_message(described)
 
 
 # --- law_params ---------------------------------------------------------------------------------------

@@ -24,54 +24,17 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty, Float64, UInt16
 
 from ptc_baxter_sim.loop_stats import LoopStatistics
-from ptc_baxter_sim.plant import ArmPlant, Disturbance
+from ptc_baxter_sim.parameters import PARAMETERS, arm_model, disturbance
+from ptc_baxter_sim.plant import ArmPlant
 from ptc_baxter_sim.robot import ArmMode, RobotConfig, SimulatedRightArm
 from ptc_msgs_util import baxter
 from ptc_msgs_util.ros import qos
-from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
 from ptc_msgs_util.joint_map import JointMapError, arm_command_map
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWriter
 from ptc_msgs_util.ros.messages import set_stamp
-from ptc_msgs_util.ros.params import ParameterSpec, declare
+from ptc_msgs_util.ros.params import declare
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
-
-PARAMETERS = (
-    ParameterSpec("joint_state_rate_hz", 1000.0, "rate of /robot/joint_states at start, Hz "
-                  "(at run time: the robot's joint_state_publish_rate topic)", 100.0, 1000.0,
-                  read_only=True),
-    ParameterSpec("command_timeout_s", baxter.DEFAULT_COMMAND_TIMEOUT_S,
-                  "command timeout at start, s (at run time: the robot's "
-                  "joint_command_timeout topic)", 1e-3, 60.0, read_only=True),
-    ParameterSpec("command_type", "joint_state",
-                  "message type on the command topic", choices=("joint_state", "baxter_core_msgs"),
-                  read_only=True),
-    ParameterSpec("clock_mode", "wall", "wall: real time at 1 kHz; lockstep: publish /clock "
-                  "and step only once the command answering the last state arrived",
-                  choices=("wall", "lockstep"), read_only=True),
-    ParameterSpec("lockstep_timeout_s", 0.1, "lock-step: wall time to wait for a command "
-                  "before stepping anyway (counted as missed)", 1e-3, 10.0, read_only=True),
-    ParameterSpec("initial_positions", list(baxter.HOME_POSE_RAD),
-                  "right-arm start configuration, rad, kinematic order", read_only=True),
-    ParameterSpec("enabled", True, "start with the motors enabled", read_only=True),
-    ParameterSpec("disturbance_amplitude_nm", 0.0, "D(t) = a sin(w t) + b on every joint: a, Nm",
-                  -100.0, 100.0, read_only=True),
-    ParameterSpec("disturbance_frequency_rad_s", 5.0, "w of D(t), rad/s", 0.0, 1e4,
-                  read_only=True),
-    ParameterSpec("disturbance_bias_nm", 0.0, "b of D(t), Nm", -100.0, 100.0, read_only=True),
-    ParameterSpec("mass_scale", 1.0, "plant links' mass and inertia x this", 0.1, 10.0,
-                  read_only=True),
-    ParameterSpec("rotor_inertia_kg_m2", 0.0, "rotor inertia added to every joint, kg m^2",
-                  0.0, 10.0, read_only=True),
-    ParameterSpec("coulomb_friction_nm", 0.0, "Coulomb friction on every joint, Nm", 0.0, 50.0,
-                  read_only=True),
-    ParameterSpec("urdf_path", "", "Baxter URDF (empty: example-robot-data's)", read_only=True),
-    ParameterSpec("duration_s", 0.0, "stop after this much simulated time, s (0: run until "
-                  "stopped)", 0.0, 1e7, read_only=True),
-    ParameterSpec("wait_for_subscribers", 0, "start the loop once /robot/joint_states has this "
-                  "many subscribers (e.g. controller and recorder: nothing goes unrecorded)",
-                  0, 100, read_only=True),
-)
 
 STEP_PERIOD_NS = int(round(1e9 / baxter.MOTOR_LOOP_RATE_HZ))  # Baxter's motor loop
 STATISTICS_PERIOD_NS = 1_000_000_000
@@ -102,15 +65,11 @@ class BaxterSimNode(StoppableNode):
         initial = np.array(values["initial_positions"], dtype=float)
         if initial.shape != (baxter.NUM_ARM_JOINTS,) or not np.all(np.isfinite(initial)):
             raise ValueError("initial_positions must be 7 finite numbers (rad)")
-        mismatch = ModelMismatch(values["mass_scale"], values["rotor_inertia_kg_m2"],
-                                 values["coulomb_friction_nm"])
-        model = ArmModel(values["urdf_path"] or None, mismatch=mismatch)
-        disturbance = Disturbance(values["disturbance_amplitude_nm"],
-                                  values["disturbance_frequency_rad_s"],
-                                  values["disturbance_bias_nm"])
+        model = arm_model(values)
         if not model.within_position_limits(initial):
             raise ValueError("initial_positions are outside the joint ranges")
-        plant = ArmPlant(model, STEP_PERIOD_NS * 1e-9, disturbance, initial, np.zeros(7))
+        plant = ArmPlant(model, STEP_PERIOD_NS * 1e-9, disturbance(values), initial,
+                         np.zeros(model.nv))
         self.arm = SimulatedRightArm(
             plant, RobotConfig(command_timeout_s=values["command_timeout_s"]), values["enabled"])
         self.lockstep = values["clock_mode"] == "lockstep"

@@ -21,6 +21,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from ptc_controller.parameters import LAW_PARAMETERS
 from ptc_msgs_util.bag import BagReadError, read_run
 from ptc_msgs_util.metrics import (
     DEFAULT_SETTLING_BAND_DEG,
@@ -30,6 +32,7 @@ from ptc_msgs_util.metrics import (
     loop_summary,
     summarize,
 )
+from ptc_msgs_util.parameters import defaults
 from ptc_msgs_util.run_data import RunData
 from ptc_trajectory.waypoints import WaypointFileError, load_waypoints
 
@@ -127,7 +130,8 @@ def run(args: argparse.Namespace) -> int:
         runs, read_times = [], []
         for bag, label in zip(args.bags, _labels(args.bags)):
             started = time.perf_counter()
-            runs.append(read_run(bag, waypoints, args.task_start, label))
+            runs.append(read_run(bag, waypoints, args.task_start, label,
+                                 law_defaults=defaults(LAW_PARAMETERS)))
             read_times.append(time.perf_counter() - started)
     except (BagReadError, WaypointFileError) as error:
         print(f"ptc analyze: error: {error}", file=sys.stderr)

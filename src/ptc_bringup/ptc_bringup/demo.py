@@ -26,9 +26,14 @@ from ptc_bringup import launcher
 from ptc_bringup.analyze import run_summary
 from ptc_bringup.launcher import Launch, NodeProcess, find_executable
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
+from ptc_baxter_sim.parameters import PARAMETERS as ROBOT_PARAMETERS
+from ptc_baxter_sim.parameters import plant_values
 from ptc_controller import default_config_path
+from ptc_controller.parameters import PARAMETERS as CONTROLLER_PARAMETERS
+from ptc_controller.parameters import law_values
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.parameters import defaults, parameter_arguments
 from ptc_msgs_util.metrics import (
     DEFAULT_SETTLING_BAND_DEG,
     format_loop,
@@ -36,7 +41,7 @@ from ptc_msgs_util.metrics import (
     law_times,
     loop_summary,
 )
-from ptc_msgs_util.ros.node_main import use_suite_dds_profile
+from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, use_suite_dds_profile
 
 #: Wall-clock allowance for start-up (discovery, model loading) before the loop must run.
 STARTUP_TIMEOUT_S = 60.0
@@ -60,8 +65,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="let discovery leave this machine (off by default: never reach a "
                           "real robot by accident)")
     ros.add_argument("--realtime-priority", type=int, default=launcher.LOOP_PRIORITY,
-                     help="SCHED_FIFO priority of the robot and the controller (0: off; "
-                          "default %(default)s)")
+                     help="SCHED_FIFO priority of the robot and the controller in real time "
+                          "(0: off; default %(default)s; lock-step never uses it)")
     ros.add_argument("--no-pin-cpus", dest="pin_cpus", action="store_false",
                      help="do not give the robot and the controller a core each")
     out = parser.add_argument_group("output")
@@ -74,61 +79,50 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="band of the settling time, deg (default %(default)s)")
 
 
-def _law_overrides(scenario) -> list[str]:
-    law = scenario.law
-    return ["-p", f"terminal_time_s:={law.terminal_time_s}", "-p",
-            f"k_plus_theta:={law.k_plus_theta}", "-p", f"eta:={law.eta}", "-p",
-            f"alpha:={law.alpha}", "-p", f"zeta:={law.zeta}", "-p",
-            f"gain_schedule:={law.schedule.value}"]
-
-
-def yaml_string(text: str) -> str:
-    """A ``-p name:=value`` value that ROS reads as this string (values are YAML)."""
-    return "'" + text.replace("'", "''") + "'"
-
-
 def _nodes(args, scenario, q0: np.ndarray, run_dir: Path, duration_s: float,
            record: bool) -> list[NodeProcess]:
     """The four nodes, in start order (the robot last: it waits for its readers)."""
     logs = run_dir / "logs"
-    # With two cores or more, the robot and the controller each get one of their own.
-    cpus = sorted(os.sched_getaffinity(0)) if args.pin_cpus else []
-    disturbance = scenario.disturbance
-    mismatch = scenario.mismatch
+    # With two cores or more, the robot and the controller each get one of their own, in
+    # real time.  Lock-step is not real time: at real-time priority the two loop processes
+    # would outrun the recorder (a normal process) and it would lose messages.
+    realtime = not args.lockstep
+    cpus = sorted(os.sched_getaffinity(0)) if args.pin_cpus and realtime else []
+    priority = args.realtime_priority if realtime else 0
+    from ptc_msgs_util.ros import recorder
+    from ptc_trajectory import node as trajectory
+
     run_info = json.dumps({"source": "ptc demo", "scenario": scenario.describe(),
                            "lockstep": args.lockstep, "duration_s": duration_s})
     nodes = []
     if record:
         nodes.append(NodeProcess("recorder", [
-            find_executable("ptc_msgs_util", "recorder"), "--ros-args",
-            "-p", f"output_dir:={run_dir / 'bag'}", "-p", f"command_type:={args.command_type}",
-            "-p", f"run_info:={yaml_string(run_info)}"], logs / "recorder.log"))
-    waypoints = ["-p", f"waypoints_file:={yaml_string(str(Path(args.waypoints).resolve()))}"] \
-        if args.waypoints else []
+            find_executable("ptc_msgs_util", "recorder"), "--ros-args", *parameter_arguments(
+                recorder.PARAMETERS, {"output_dir": str(run_dir / "bag"),
+                                      "command_type": args.command_type,
+                                      "run_info": run_info})], logs / "recorder.log"))
+    waypoints = {"waypoints_file": str(Path(args.waypoints).resolve())} if args.waypoints else {}
     nodes.append(NodeProcess("pick_and_place", [
-        find_executable("ptc_trajectory", "pick_and_place"), "--ros-args", *waypoints],
-        logs / "pick_and_place.log"))
+        find_executable("ptc_trajectory", "pick_and_place"), "--ros-args",
+        *parameter_arguments(trajectory.PARAMETERS, waypoints)], logs / "pick_and_place.log"))
     sim_time = ["-p", "use_sim_time:=true"] if args.lockstep else []
     nodes.append(NodeProcess("pt_controller", [
         find_executable("ptc_controller", "pt_controller"), "--ros-args",
-        "--params-file", str(args.params or default_config_path()), *_law_overrides(scenario),
-        "-p", f"command_type:={args.command_type}", *sim_time],
-        logs / "pt_controller.log", realtime_priority=args.realtime_priority,
+        "--params-file", str(args.params or default_config_path()),
+        *parameter_arguments(CONTROLLER_PARAMETERS, {**law_values(scenario.law),
+                                                     "command_type": args.command_type}),
+        *sim_time], logs / "pt_controller.log", realtime_priority=priority,
         cpu=cpus[1] if len(cpus) > 1 else None))
     nodes.append(NodeProcess("baxter_sim", [
         find_executable("ptc_baxter_sim", "baxter_sim"), "--ros-args",
-        "-p", f"initial_positions:={[round(float(x), 9) for x in q0]}",
-        "-p", f"disturbance_amplitude_nm:={disturbance.amplitude_nm}",
-        "-p", f"disturbance_frequency_rad_s:={disturbance.frequency_rad_s}",
-        "-p", f"disturbance_bias_nm:={disturbance.bias_nm}",
-        "-p", f"mass_scale:={mismatch.mass_scale}",
-        "-p", f"rotor_inertia_kg_m2:={mismatch.rotor_inertia_kg_m2}",
-        "-p", f"coulomb_friction_nm:={mismatch.coulomb_friction_nm}",
-        "-p", f"clock_mode:={'lockstep' if args.lockstep else 'wall'}",
-        "-p", f"command_type:={args.command_type}",
-        "-p", f"duration_s:={duration_s}",
-        "-p", f"wait_for_subscribers:={2 if record else 1}"],
-        logs / "baxter_sim.log", realtime_priority=args.realtime_priority,
+        *parameter_arguments(ROBOT_PARAMETERS, {
+            "initial_positions": [round(float(x), 9) for x in q0],
+            **plant_values(scenario.disturbance, scenario.mismatch),
+            "clock_mode": "lockstep" if args.lockstep else "wall",
+            "command_type": args.command_type,
+            "duration_s": duration_s,
+            "wait_for_subscribers": 2 if record else 1})],
+        logs / "baxter_sim.log", realtime_priority=priority,
         cpu=cpus[0] if len(cpus) > 1 else None))
     return nodes
 
@@ -145,7 +139,10 @@ class Progress:
         from ptc_msgs_util.ros import qos
 
         self._rclpy = rclpy
-        use_suite_dds_profile()  # this process too: its readers answer heartbeats at once
+        # This process joins like a suite node: the nodes' discovery range, the suite profile.
+        if DISCOVERY_RANGE_VARIABLE in env:
+            os.environ[DISCOVERY_RANGE_VARIABLE] = env[DISCOVERY_RANGE_VARIABLE]
+        use_suite_dds_profile()
         self._context = rclpy.Context()
         # No rclpy signal handlers: Ctrl-C must reach the launcher as KeyboardInterrupt.
         rclpy.init(context=self._context, domain_id=int(env["ROS_DOMAIN_ID"]),
@@ -285,7 +282,8 @@ def _report(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) 
         from ptc_msgs_util.bag import BagReadError, read_run
 
         try:
-            run_data = read_run(run_dir / "bag", label="ros demo")
+            run_data = read_run(run_dir / "bag", label="ros demo",
+                                law_defaults=defaults(CONTROLLER_PARAMETERS))
         except BagReadError as error:
             print(f"ptc demo: error: {error}", file=sys.stderr)
             return 1

@@ -18,7 +18,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ptc_msgs_util.ros.node_main import use_suite_dds_profile
+from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, user_environment
 
 #: Default SCHED_FIFO priority of the loop's two processes (robot and controller).
 LOOP_PRIORITY = 50
@@ -43,10 +43,10 @@ def find_executable(package: str, name: str) -> str:
 def ros_environment(domain_id: int, localhost_only: bool) -> dict[str, str]:
     """The environment of the nodes: an explicit domain, and discovery kept on this
     machine unless asked otherwise (a demo must never reach a real robot by accident)."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED="1")
-    use_suite_dds_profile(env)
+    env = user_environment(os.environ)
+    env.update(ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED="1")
     if localhost_only:
-        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        env[DISCOVERY_RANGE_VARIABLE] = "LOCALHOST"
     return env
 
 

@@ -1,10 +1,15 @@
-"""The closed loop without ROS: the same law, plant and reference cores as the nodes.
+"""The closed loop without ROS: the cores the nodes run, driven tick by tick.
+
+The controller is ``pt_controller``'s core (:class:`TrackingController`: task start, reference
+at the state's time, the law, saturation, suppression of the robot's gravity compensation,
+expiry of the unclipped law), the robot is ``baxter_sim``'s (:class:`SimulatedRightArm`:
+zero-order hold, command timeout and position hold, its own gravity compensation, limits).
 
 Tick k at t_k = k dt: the plant's true state x_k is sampled; the controller answers it with
-the reference at t_k; the plant integrates [t_k, t_(k+1)) with the torque that answered the
+the reference at t_k; the robot integrates [t_k, t_(k+1)) with the command that answered the
 state ``delay_ticks`` earlier (one tick on the real loop: the command for x_k arrives during
-[t_k, t_(k+1)) and is applied from t_(k+1)).  Before the first answer arrives the robot holds
-its pose with its own gravity compensation.
+[t_k, t_(k+1)) and is applied from t_(k+1)).  Until the first command arrives the robot holds
+its pose, as it does at start-up.
 """
 
 from __future__ import annotations
@@ -17,11 +22,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ptc_baxter_sim.plant import ArmPlant, Disturbance
+from ptc_baxter_sim.robot import SimulatedRightArm
 from ptc_controller.law import PrescribedTimeLaw, PrescribedTimeParams
+from ptc_controller.tracking import Command, TrackingController
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
 from ptc_msgs_util.run_data import RunData
-from ptc_msgs_util.spline import PiecewiseQuintic
+from ptc_msgs_util.spline import GridSampledReference, PiecewiseQuintic
 from ptc_trajectory.pick_and_place import pick_and_place_reference
+
+NS_PER_S = 1_000_000_000
 
 
 @dataclass(frozen=True)
@@ -77,6 +86,8 @@ class OfflineResult:
     run: RunData
     wall_time_s: float
     plant_limit_hits: int
+    controller: TrackingController
+    robot: SimulatedRightArm
 
     @property
     def real_time_factor(self) -> float:
@@ -90,8 +101,9 @@ def run_offline(
     reference: PiecewiseQuintic | None = None,
     estimate: ArmModel | None = None,
     q0: np.ndarray | None = None,
+    controller: TrackingController | None = None,
 ) -> OfflineResult:
-    """Run controller, plant and reference together; returns every tick.
+    """Run controller, robot and reference together; returns every tick.
 
     Args:
         scenario: parameters of the run.
@@ -99,62 +111,68 @@ def run_offline(
         estimate: the controller's model (loaded from the default URDF if None).  The plant
             uses the same URDF with ``scenario.mismatch`` applied.
         q0: initial configuration; default q_r(0) + ``initial_offset_deg`` on every joint.
+        controller: the controller to run (its reference is set here); by default the
+            prescribed-time law of ``scenario.law`` on ``estimate``.
     """
     reference = reference or pick_and_place_reference()
     estimate = estimate or ArmModel()
     plant_model = estimate if scenario.mismatch.is_exact else estimate.with_mismatch(
         scenario.mismatch)
-    law = PrescribedTimeLaw(scenario.law, estimate)
+    if controller is None:
+        controller = TrackingController(PrescribedTimeLaw(scenario.law, estimate))
     duration = scenario.duration_s if scenario.duration_s is not None else reference.end_time_s
+    dt_ns = int(round(scenario.dt_s * NS_PER_S))
     num_ticks = int(round(duration / scenario.dt_s)) + 1
-    times = np.arange(num_ticks) * scenario.dt_s
-    q_r, dq_r, ddq_r = reference.sample_many(times)
+    stamps = np.arange(num_ticks, dtype=np.int64) * dt_ns
+    grid = GridSampledReference(reference, dt_ns / NS_PER_S, num_ticks)
+    controller.set_reference(grid)
     if q0 is None:
-        q0 = q_r[0] + np.radians(scenario.initial_offset_deg)
-    plant = ArmPlant(plant_model, scenario.dt_s, scenario.disturbance, q0, np.zeros(estimate.nv))
+        q0 = grid.position[0] + np.radians(scenario.initial_offset_deg)
+    plant = ArmPlant(plant_model, dt_ns / NS_PER_S, scenario.disturbance, q0,
+                     np.zeros(estimate.nv))
+    arm = SimulatedRightArm(plant)
 
     num_joints = estimate.nv
     position = np.empty((num_ticks, num_joints))
     velocity = np.empty((num_ticks, num_joints))
-    command = np.empty((num_ticks, num_joints))
+    command = np.full((num_ticks, num_joints), np.nan)
     applied = np.empty((num_ticks, num_joints))
-    mu1 = np.empty(num_ticks)
-    z_norm = np.empty(num_ticks)
-    w_norm = np.empty(num_ticks)
-    psi = np.empty(num_ticks)
-    # Torques in flight: answers computed but not yet applied (the robot holds G until then).
-    in_flight = collections.deque([plant_model.gravity(plant.q)] * scenario.delay_ticks)
-    compute = law.compute
-    saturate = estimate.saturate
-    step = plant.step
+    mu1, z_norm, w_norm, psi = (np.full(num_ticks, np.nan) for _ in range(4))
+    # Answers computed but not yet delivered: the robot holds its pose until the first one.
+    in_flight: collections.deque = collections.deque([None] * scenario.delay_ticks)
+    answer_state = controller.answer
 
     started = time.perf_counter()
-    for k in range(num_ticks):
+    for k, stamp in enumerate(stamps.tolist()):
+        t = stamp / NS_PER_S
         q, dq = plant.q, plant.dq
         position[k] = q
         velocity[k] = dq
-        out = compute(times[k], q, dq, q_r[k], dq_r[k], ddq_r[k])
-        torque = saturate(out.torque)
-        command[k] = torque
-        mu1[k] = out.mu1
-        psi[k] = out.psi
-        z_norm[k] = out.z @ out.z
-        w_norm[k] = out.w @ out.w
-        if in_flight:
-            in_flight.append(torque)
-            torque = in_flight.popleft()
-        applied[k] = step(torque)
+        answer = answer_state(stamp, stamp, q, dq)
+        if isinstance(answer, Command):
+            command[k] = answer.torque
+            mu1[k] = answer.law.mu1
+            psi[k] = answer.law.psi
+            z_norm[k] = answer.law.z @ answer.law.z
+            w_norm[k] = answer.law.w @ answer.law.w
+        in_flight.append(answer)
+        delivered = in_flight.popleft()
+        if isinstance(delivered, Command):  # what the robot does with an arriving command
+            if delivered.suppress_gravity:
+                arm.suppress_gravity_compensation(t)
+            arm.command_torque(t, delivered.torque)
+        applied[k] = arm.step(t).applied_torque
     wall_time = time.perf_counter() - started
 
     run = RunData(
         label="offline",
         joint_names=estimate.joint_names,
-        time_s=times,
+        time_s=stamps / NS_PER_S,
         position=position,
         velocity=velocity,
-        reference_position=q_r,
-        reference_velocity=dq_r,
-        reference_acceleration=ddq_r,
+        reference_position=grid.position,
+        reference_velocity=grid.velocity,
+        reference_acceleration=grid.acceleration,
         command_torque=command,
         applied_torque=applied,
         diagnostics={"mu1": mu1, "z_norm": np.sqrt(z_norm), "w_norm": np.sqrt(w_norm),
@@ -162,4 +180,5 @@ def run_offline(
         torque_limit_nm=estimate.torque_limit.copy(),
         params=scenario.describe(),
     )
-    return OfflineResult(run=run, wall_time_s=wall_time, plant_limit_hits=plant.limit_hits)
+    return OfflineResult(run=run, wall_time_s=wall_time, plant_limit_hits=plant.limit_hits,
+                         controller=controller, robot=arm)

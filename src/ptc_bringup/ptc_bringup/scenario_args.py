@@ -11,14 +11,17 @@ import sys
 
 from ptc_baxter_sim.plant import Disturbance
 from ptc_controller.law import GainSchedule, PrescribedTimeParams
+from ptc_controller.parameters import LAW_PARAMETERS
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
+from ptc_msgs_util.parameters import defaults
 from ptc_msgs_util.spline import PiecewiseQuintic
 from ptc_trajectory.pick_and_place import check_admissible, pick_and_place_reference
 from ptc_trajectory.waypoints import load_waypoints
 
 from ptc_bringup.offline_loop import Scenario
 
-_PAPER = PrescribedTimeParams()
+#: The controller node's defaults (the paper's Sec. 6): the flags start where the node does.
+_LAW = defaults(LAW_PARAMETERS)
 _DISTURBANCE = Disturbance()
 
 
@@ -27,18 +30,18 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, offline: bool = True
 
     ``offline``: also the offline loop's own flags (step, delay, URDF)."""
     law = parser.add_argument_group("law (eqs. 9-22, 46)")
-    law.add_argument("--terminal-time", "-T", type=float, default=_PAPER.terminal_time_s,
+    law.add_argument("--terminal-time", "-T", type=float, default=_LAW["terminal_time_s"],
                      metavar="S", help="prescribed time T, s (default %(default)s)")
-    law.add_argument("--k-theta", type=float, default=_PAPER.k_plus_theta,
+    law.add_argument("--k-theta", type=float, default=_LAW["k_plus_theta"],
                      help="k + theta (default %(default)s)")
-    law.add_argument("--eta", type=float, default=_PAPER.eta,
+    law.add_argument("--eta", type=float, default=_LAW["eta"],
                      help="nonlinear damping gain eta (default %(default)s)")
-    law.add_argument("--alpha", type=float, default=_PAPER.alpha,
+    law.add_argument("--alpha", type=float, default=_LAW["alpha"],
                      help="alpha of z = dw/dt + alpha w (default %(default)s)")
-    law.add_argument("--zeta", type=float, default=_PAPER.zeta,
+    law.add_argument("--zeta", type=float, default=_LAW["zeta"],
                      help="gain clipping point, mu1 <= 1/(1 - zeta) (default %(default)s)")
     law.add_argument("--gain-schedule", choices=[s.value for s in GainSchedule],
-                     default=_PAPER.schedule.value,
+                     default=_LAW["gain_schedule"],
                      help="clipped (46), unclipped (9) or fixed mu1 = 1 (a PD baseline)")
     plant = parser.add_argument_group("plant and disturbance (eq. 1)")
     plant.add_argument("--amplitude", type=float, default=_DISTURBANCE.amplitude_nm,

@@ -32,12 +32,9 @@ from std_msgs.msg import Empty
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from ptc_controller.law import (
-    GainSchedule,
-    PrescribedTimeExpired,
-    PrescribedTimeLaw,
-    PrescribedTimeParams,
-)
+from ptc_controller.law import PrescribedTimeLaw
+from ptc_controller.parameters import PARAMETERS, law_params
+from ptc_controller.tracking import Command, Rejection, TrackingController, TrackingPolicy
 from ptc_msgs_util import baxter
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.arm_model import ArmModel
@@ -46,62 +43,26 @@ from ptc_msgs_util.metrics import RunningSummary
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWriter
 from ptc_msgs_util.ros.messages import reference_sample_message, spline_from_trajectory
-from ptc_msgs_util.ros.params import ParameterSpec, declare, validating_callback
+from ptc_msgs_util.ros.params import declare, validating_callback
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
 
-_PAPER = PrescribedTimeParams()
-LAW_PARAMETERS = (
-    ParameterSpec("terminal_time_s", _PAPER.terminal_time_s, "prescribed time T, s",
-                  1e-3, 1e5),
-    ParameterSpec("k_plus_theta", _PAPER.k_plus_theta, "scaled PD gain k + theta", 1e-9, 1e9),
-    ParameterSpec("eta", _PAPER.eta, "nonlinear damping gain eta", 1e-12, 1e9),
-    ParameterSpec("alpha", _PAPER.alpha, "alpha of z = dw/dt + alpha w", 1e-9, 1e9),
-    ParameterSpec("zeta", _PAPER.zeta, "gain clipping point: mu1 <= 1/(1 - zeta), 0 < zeta < 1",
-                  1e-9, 1.0 - 1e-9),
-    ParameterSpec("gain_schedule", _PAPER.schedule.value, "mu1(t): clipped (46), unclipped (9) "
-                  "or fixed mu1 = 1 (a PD baseline)", choices=tuple(s.value for s in GainSchedule)),
-)
-PARAMETERS = LAW_PARAMETERS + (
-    ParameterSpec("command_type", "joint_state", "message type of the torque command",
-                  choices=("joint_state", "baxter_core_msgs"), read_only=True),
-    ParameterSpec("auto_start", True, "start the task at the first state once a reference is "
-                  "present (else wait for ~/start)"),
-    ParameterSpec("state_period_s", 1e-3, "expected period of /robot/joint_states, s",
-                  1e-4, 1.0),
-    ParameterSpec("stale_after_periods", 5, "a state older than this many periods is not "
-                  "answered (the robot's timeout takes over)", 1, 10000),
-    ParameterSpec("urdf_path", "", "URDF of the estimate model (empty: example-robot-data's)",
-                  read_only=True),
-)
-SUPPRESSION_PERIOD_NS = 100_000_000  # 10 Hz, twice the robot's 5 Hz threshold
 STATUS_PERIOD_S = 1.0
 
 
-def law_params(values: dict) -> PrescribedTimeParams:
-    """Validated law parameters from parameter values (ValueError names the bad one)."""
-    return PrescribedTimeParams(
-        terminal_time_s=values["terminal_time_s"], k_plus_theta=values["k_plus_theta"],
-        eta=values["eta"], alpha=values["alpha"], zeta=values["zeta"],
-        schedule=GainSchedule(values["gain_schedule"]))
-
-
 class PrescribedTimeControllerNode(StoppableNode):
-    """The controller; :meth:`run` serves the state input with a lean wait."""
+    """The controller: ROS in and out around :class:`TrackingController`; :meth:`run`
+    serves the state input with a lean wait."""
 
     def __init__(self) -> None:
         super().__init__("pt_controller")
         self.values = declare(self, PARAMETERS)
         self.estimate = ArmModel(self.values["urdf_path"] or None)
-        self.law = PrescribedTimeLaw(law_params(self.values), self.estimate)
+        self.controller = TrackingController(
+            PrescribedTimeLaw(law_params(self.values), self.estimate), self._policy(self.values))
         self.add_on_set_parameters_callback(validating_callback(
             PARAMETERS, lambda: self.values, law_params, self._apply_parameters))
         self._state_map = arm_state_map()
         self._reference_map = JointMap(baxter.RIGHT_ARM_JOINTS)
-        self.reference = None
-        self.task_start_ns: int | None = None
-        self.commanding = True
-        self._start_requested = False  # ~/start (or ~/rearm) asked for t = 0 at the next state
-        self._last_suppression_ns: int | None = None
         self.counts = {"answered": 0, "rejected_states": 0, "stale_states": 0,
                        "rejected_references": 0, "non_finite_torques": 0, "expired": 0}
         self._compute_ns_max = 0
@@ -144,47 +105,46 @@ class PrescribedTimeControllerNode(StoppableNode):
         self.executor_for_others.add_node(self)
         self._hot = HotSubscriptions(self, [self._state_subscription], self.executor_for_others)
         self.get_logger().info(
-            f"prescribed-time controller: {self.law.params}, commands as "
+            f"prescribed-time controller: {self.controller.law.params}, commands as "
             f"{self.values['command_type']}, auto_start={self.values['auto_start']}")
 
     # --- parameters and services -------------------------------------------------------------
+    @staticmethod
+    def _policy(values: dict) -> TrackingPolicy:
+        return TrackingPolicy(
+            auto_start=values["auto_start"],
+            stale_after_ns=int(values["stale_after_periods"] * values["state_period_s"] * 1e9))
+
     def _new_tracking_summary(self) -> RunningSummary:
-        params = self.law.params
+        params = self.controller.law.params
         return RunningSummary(self.estimate.torque_limit, params.terminal_time_s,
                               params.clip_time_s)
 
     def _apply_parameters(self, values: dict) -> None:
         self.values = values
-        self.law = PrescribedTimeLaw(law_params(values), self.estimate)
+        self.controller.law = PrescribedTimeLaw(law_params(values), self.estimate)
+        self.controller.policy = self._policy(values)
         self.tracking = self._new_tracking_summary()
-        self.get_logger().info(f"parameters set: {self.law.params}")
+        self.get_logger().info(f"parameters set: {self.controller.law.params}")
 
     def _on_start(self, _request, response):
-        """Start the task at the next state; after ~/stop, resume it (its clock runs on)."""
-        if self.reference is None:
-            response.success, response.message = False, "no reference on " \
-                f"{baxter.TOPIC_REFERENCE_TRAJECTORY} yet"
-        elif self.commanding and self.task_start_ns is not None:
-            response.success, response.message = False, "the task is already running"
-        else:
-            self.commanding, self._start_requested = True, True
-            response.success, response.message = True, "the task starts at the next state"
+        response.success, response.message = self.controller.start()
+        if self.controller.reference is None:
+            response.message = f"no reference on {baxter.TOPIC_REFERENCE_TRAJECTORY} yet"
         return response
 
     def _on_stop(self, _request, response):
-        self.commanding = False
+        self.controller.stop()
         response.success, response.message = True, "stopped commanding; the robot times out"
         self.get_logger().info(response.message)
         return response
 
     def _on_rearm(self, _request, response):
-        self.task_start_ns = None
+        self.controller.rearm()
         self.tracking = self._new_tracking_summary()
-        self.commanding = True
-        self._start_requested = self.values["auto_start"]
         response.success = True
         response.message = "re-armed: the task restarts at t = 0 " + (
-            "at the next state" if self._start_requested else "on ~/start")
+            "at the next state" if self.values["auto_start"] else "on ~/start")
         self.get_logger().info(response.message)
         return response
 
@@ -196,22 +156,13 @@ class PrescribedTimeControllerNode(StoppableNode):
 
     def _on_reference(self, message: JointTrajectory) -> None:
         try:
-            self.reference = spline_from_trajectory(message, self._reference_map)
+            reference = spline_from_trajectory(message, self._reference_map)
         except ValueError as error:
             self._reject("rejected_references", str(error))
             return
+        self.controller.set_reference(reference)
         self.get_logger().info(
-            f"reference: {len(message.points)} knots over {self.reference.end_time_s:.2f} s")
-
-    def _task_time_s(self, stamp: int) -> float | None:
-        """Task time of a state, starting the task if it may start now."""
-        if self.task_start_ns is None:
-            if not (self.values["auto_start"] or self._start_requested):
-                return None
-            self.task_start_ns = stamp
-            self._start_requested = False
-            self.get_logger().info("task started (t = 0)")
-        return (stamp - self.task_start_ns) * 1e-9
+            f"reference: {len(message.points)} knots over {reference.end_time_s:.2f} s")
 
     def _on_state(self, data: bytes) -> None:
         """Answer one joint state (raw CDR bytes): the hot path."""
@@ -223,66 +174,54 @@ class PrescribedTimeControllerNode(StoppableNode):
         except (JointMapError, JointStateCdrError) as error:
             self._reject("rejected_states", str(error))
             return
-        if not self.commanding or self.reference is None:
+        starting = self.controller.task_start_ns is None
+        answer = self.controller.answer(message.stamp_ns, self.get_clock().now().nanoseconds,
+                                        q, dq)
+        if isinstance(answer, Rejection):
+            self._reject(answer.kind, answer.reason)
             return
-        stamp = message.stamp_ns
-        age = self.get_clock().now().nanoseconds - stamp
-        if age > self.values["stale_after_periods"] * self.values["state_period_s"] * 1e9:
-            self._reject("stale_states", f"state is {age * 1e-6:.1f} ms old; not answered")
+        if answer is None:
             return
-        t = self._task_time_s(stamp)
-        if t is None or t < 0.0:
-            return
-        sample = self.reference.sample(t)
-        try:
-            out = self.law.compute(t, q, dq, sample.position, sample.velocity,
-                                   sample.acceleration)
-        except PrescribedTimeExpired as error:
-            self.commanding = False
-            self._reject("expired", f"{error}; stopped commanding")
-            return
-        torque = self.estimate.saturate(out.torque)
-        if not np.all(np.isfinite(torque)):
-            self._reject("non_finite_torques", f"law gave {torque}; not sent")
-            return
-        if self._last_suppression_ns is None or \
-                stamp - self._last_suppression_ns >= SUPPRESSION_PERIOD_NS:
+        if starting:
+            self.get_logger().info("task started (t = 0)")
+        if answer.suppress_gravity:
             self._suppress_publisher.publish(Empty())
-            self._last_suppression_ns = stamp
         if self._baxter_command:
-            self._joint_command.command = torque.tolist()
+            self._joint_command.command = answer.torque.tolist()
             self._command_publisher.publish(self._joint_command)
         else:
-            self._command_publisher.publish(self._command_writer.write(stamp, effort=torque))
+            self._command_publisher.publish(
+                self._command_writer.write(answer.stamp_ns, effort=answer.torque))
         # State in to command out: conversion, reference, law, publication.
-        self._publish_diagnostics(stamp, t, q, sample, out, torque,
-                                  time.perf_counter_ns() - started)
+        self._publish_diagnostics(q, answer, time.perf_counter_ns() - started)
 
-    def _publish_diagnostics(self, stamp: int, t: float, q: np.ndarray, sample, out,
-                             torque: np.ndarray, compute_ns: int) -> None:
+    def _publish_diagnostics(self, q: np.ndarray, answer: Command, compute_ns: int) -> None:
+        sample, out, t = answer.reference, answer.law, answer.task_time_s
         self._reference_publisher.publish(reference_sample_message(
-            stamp, self._arm_names, t, sample.position, sample.velocity, sample.acceleration))
+            answer.stamp_ns, self._arm_names, t, sample.position, sample.velocity,
+            sample.acceleration))
         self.counts["answered"] += 1
         self._compute_ns_sum += compute_ns
         self._compute_ns_max = max(self._compute_ns_max, compute_ns)
         error = q - sample.position
-        self.tracking.update(t, error, torque)
+        self.tracking.update(t, error, answer.torque)
         channels = [t, out.mu1, math.sqrt(out.z @ out.z), math.sqrt(out.w @ out.w), out.psi,
                     compute_ns * 1e-9, *error.tolist()]
-        self._diagnostics_publisher.publish(self._diagnostics_writer.write(stamp, channels))
+        self._diagnostics_publisher.publish(
+            self._diagnostics_writer.write(answer.stamp_ns, channels))
 
     def _publish_status(self) -> None:
         answered = self.counts["answered"]
+        state = self.controller.state.value
         values = {**self.counts,
-                  "state": "commanding" if self.commanding and self.task_start_ns is not None
-                  else ("stopped" if not self.commanding else "waiting"),
-                  "task_start_stamp_ns": self.task_start_ns,
+                  "state": state,
+                  "task_start_stamp_ns": self.controller.task_start_ns,
                   "compute_mean_ms": self._compute_ns_sum / answered * 1e-6 if answered else None,
                   "compute_max_ms": self._compute_ns_max * 1e-6,
                   "tracking": json.dumps(self.tracking.snapshot())}
         status = DiagnosticStatus(
             level=DiagnosticStatus.OK, name="pt_controller: law", hardware_id="pt_controller",
-            message=values["state"],
+            message=state,
             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
         message = DiagnosticArray(status=[status])
         message.header.stamp = self.get_clock().now().to_msg()
@@ -293,7 +232,6 @@ class PrescribedTimeControllerNode(StoppableNode):
         while not self.stop_requested and self.context.ok():
             self._hot.wait(10_000_000)
             self._hot.service_others(time.monotonic_ns())
-
 
     def finish(self) -> None:
         """Final counts, so a recording holds the run's complete numbers."""

@@ -110,7 +110,6 @@ class ArmModel:
         model.armature = model.armature + mismatch.rotor_inertia_kg_m2
         self.pin_model = model
         self._data = model.createData()
-        self._zero = np.zeros(model.nv)
         #: Viscous friction coefficients, Nm s/rad (URDF ``<dynamics damping>``).
         self.viscous_friction = np.array(model.damping, dtype=float)
         self.coulomb_friction_nm = float(mismatch.coulomb_friction_nm)
@@ -120,6 +119,7 @@ class ArmModel:
             np.array(model.velocityLimit, dtype=float), VELOCITY_LIMITS_RAD_S
         )
         self.torque_limit = np.minimum(np.array(model.effortLimit, dtype=float), TORQUE_LIMITS_NM)
+        self._negative_torque_limit = -self.torque_limit
         self._ee_frame = model.getFrameId(END_EFFECTOR_FRAME)
 
     @property
@@ -187,4 +187,4 @@ class ArmModel:
 
     def saturate(self, torque: np.ndarray) -> np.ndarray:
         """Torque clipped to the joint torque limits, Nm."""
-        return np.minimum(np.maximum(torque, -self.torque_limit), self.torque_limit)
+        return np.minimum(np.maximum(torque, self._negative_torque_limit), self.torque_limit)

@@ -152,3 +152,27 @@ class PiecewiseQuintic:
         velocity[inside] = c[1] + s * (2 * c[2] + s * (3 * c[3] + s * (4 * c[4] + s * 5 * c[5])))
         acceleration[inside] = 2 * c[2] + s * (6 * c[3] + s * (12 * c[4] + s * 20 * c[5]))
         return position, velocity, acceleration
+
+
+class GridSampledReference:
+    """A reference sampled ahead on the grid t_k = k dt, k = 0..n-1 (vectorised), that answers
+    :meth:`sample` at those instants from the table, and anywhere else from the spline.
+
+    Same values as :meth:`PiecewiseQuintic.sample_many`; for a loop that knows its instants in
+    advance (the offline loop) it saves evaluating the quintic once per tick.
+    """
+
+    def __init__(self, reference: PiecewiseQuintic, dt_s: float, num_samples: int) -> None:
+        self.reference = reference
+        self.dt_s = float(dt_s)
+        self.times_s = np.arange(num_samples) * self.dt_s
+        self.position, self.velocity, self.acceleration = reference.sample_many(self.times_s)
+        self.joint_names = reference.joint_names
+        self.end_time_s = reference.end_time_s
+
+    def sample(self, t_s: float) -> ReferenceSample:
+        """q_r, dq_r, ddq_r at ``t_s``."""
+        k = int(round(t_s / self.dt_s))
+        if 0 <= k < self.times_s.size and abs(t_s - self.times_s[k]) <= 1e-9 * self.dt_s:
+            return ReferenceSample(self.position[k], self.velocity[k], self.acceleration[k])
+        return self.reference.sample(t_s)

@@ -21,7 +21,8 @@ from ptc_msgs_util.ros import qos
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.messages import trajectory_from_spline
-from ptc_msgs_util.ros.params import ParameterSpec, declare, validating_callback
+from ptc_msgs_util.parameters import ParameterSpec
+from ptc_msgs_util.ros.params import declare, validating_callback
 from ptc_msgs_util.spline import PiecewiseQuintic
 from ptc_trajectory.pick_and_place import check_admissible, pick_and_place_reference
 from ptc_trajectory.waypoints import load_waypoints

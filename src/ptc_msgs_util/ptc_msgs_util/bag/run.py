@@ -29,6 +29,7 @@ Every problem raises :class:`BagReadError` with the bag and what is missing in t
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -54,9 +55,8 @@ from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_command_map, ar
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.spline import PiecewiseQuintic
 
-#: The paper's law parameters (Sec. 6), assumed when a bag does not record them.
-DEFAULT_TERMINAL_TIME_S = 6.0
-DEFAULT_ZETA = 0.4
+#: The law's parameters the analysis needs (T, and zeta for zeta T).
+REQUIRED_LAW_PARAMETERS = ("terminal_time_s", "zeta")
 
 #: Topics without which no run can be analysed.
 REQUIRED_TOPICS = (TOPIC_JOINT_STATES, TOPIC_JOINT_COMMAND)
@@ -248,14 +248,20 @@ def _run_info(bag: RawBag, notes: list[str]) -> dict:
     return info if isinstance(info, dict) else {}
 
 
-def _law_params(info: dict, notes: list[str]) -> dict:
-    """The recorded scenario, with T and zeta defaulted (and said so) if absent."""
+def _law_params(info: dict, law_defaults: Mapping[str, float] | None,
+                notes: list[str]) -> dict:
+    """The recorded scenario, with T and zeta from ``law_defaults`` (and said so) if absent."""
     params = dict(info.get("scenario") or {})
     law = dict(params.get("law") or {})
-    for key, default in (("terminal_time_s", DEFAULT_TERMINAL_TIME_S), ("zeta", DEFAULT_ZETA)):
-        if not isinstance(law.get(key), (int, float)):
-            law[key] = default
-            notes.append(f"the bag does not record the law's {key}; assumed the paper's {default}")
+    for key in REQUIRED_LAW_PARAMETERS:
+        if isinstance(law.get(key), (int, float)):
+            continue
+        if law_defaults is None or key not in law_defaults:
+            notes.append(f"the bag does not record the law's {key}")
+            continue
+        law[key] = law_defaults[key]
+        notes.append(f"the bag does not record the law's {key}; assumed the controller's "
+                     f"default {law[key]}")
     params["law"] = law
     return params
 
@@ -423,7 +429,8 @@ def _reference(states: _States, time_s: np.ndarray, recorded: _ReferenceSamples 
 
 
 def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
-             task_start_s: float | None = None, label: str | None = None) -> RunData:
+             task_start_s: float | None = None, label: str | None = None,
+             law_defaults: Mapping[str, float] | None = None) -> RunData:
     """Read a recorded run (rosbag2 directory or file, or ROS 1 ``.bag``) as aligned series.
 
     Args:
@@ -434,6 +441,9 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
         task_start_s: the task start, s after the first joint-state stamp; takes precedence
             over what the bag says.
         label: the run's name in legends; the bag's name by default.
+        law_defaults: the law's T (``terminal_time_s``) and ``zeta`` for a bag that does not
+            record them (the controller's defaults, say); without them such a bag's run has
+            none (a note says so), and cannot be summarised.
 
     Returns:
         The run.  ``extra`` holds ``bag``, ``loop`` (the last status of each reporter on
@@ -455,7 +465,7 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
     states = _states(bag)
     torque, command_stamps = _command_torque(bag, states, notes)
     info = _run_info(bag, notes)
-    params = _law_params(info, notes)
+    params = _law_params(info, law_defaults, notes)
 
     recorded = _reference_samples(bag)
     if waypoints is not None:

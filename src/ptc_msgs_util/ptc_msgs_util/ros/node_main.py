@@ -1,7 +1,7 @@
 """The ``main()`` every node of the suite shares: init, graceful stop, clear start-up errors.
 
-Before ROS starts, the suite's Fast DDS profile (``config/fastdds_profiles.xml``: a 10 ms
-reliable heartbeat instead of 3 s) is selected unless the user has chosen a profile file.
+Before ROS starts, the suite's Fast DDS profile is selected unless the user has chosen a
+profile file (:mod:`ptc_msgs_util.ros.dds_profile`).
 
 SIGINT and SIGTERM do not tear the ROS context down mid-loop (rclpy's default); they ask the
 node to stop, so its loop ends, it publishes what it must (final statistics, a closed bag)
@@ -11,16 +11,16 @@ exit code 2, not a traceback.
 
 from __future__ import annotations
 
-import os
 import signal
 import sys
 from collections.abc import Callable
-from pathlib import Path
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+
+from ptc_msgs_util.ros.dds_profile import use_suite_dds_profile
 
 
 class StoppableNode(Node):
@@ -36,28 +36,6 @@ class StoppableNode(Node):
 
     def close(self) -> None:
         """Release what the node holds (executors); called once, always."""
-
-
-PROFILES_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
-
-
-def fastdds_profiles_path() -> Path:
-    """The suite's Fast DDS profile file (installed share directory, else the source tree)."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        installed = Path(get_package_share_directory("ptc_msgs_util")) / "config"
-        if (installed / "fastdds_profiles.xml").is_file():
-            return installed / "fastdds_profiles.xml"
-    except (ImportError, LookupError, ValueError, OSError):  # not in an ament environment
-        pass
-    return Path(__file__).resolve().parents[2] / "config" / "fastdds_profiles.xml"
-
-
-def use_suite_dds_profile(env: dict | None = None) -> None:
-    """Select the suite's Fast DDS profile in ``env`` (default: this process) unless set."""
-    target = os.environ if env is None else env
-    target.setdefault(PROFILES_VARIABLE, str(fastdds_profiles_path()))
 
 
 def node_main(factory: Callable[[], StoppableNode], name: str,

@@ -1,4 +1,4 @@
-"""Declaring node parameters from a table, with descriptors, ranges and choices.
+"""Declaring a node's parameter table (:mod:`ptc_msgs_util.parameters`) with ROS.
 
 Every parameter gets a description and, where it has one, a range that ROS enforces on
 every set (at start-up from a YAML file or ``-p``, and at run time).  Choices and cross-field
@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 from rcl_interfaces.msg import (
@@ -21,36 +20,28 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from ptc_msgs_util.parameters import ParameterSpec
 
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One parameter: name, default (its type fixes the parameter type), meaning, limits."""
 
-    name: str
-    default: Any
-    description: str
-    minimum: float | None = None
-    maximum: float | None = None
-    choices: tuple[str, ...] = ()
-    read_only: bool = False
-
-    def descriptor(self) -> ParameterDescriptor:
-        text = self.description
-        if self.choices:
-            text += f" (one of: {', '.join(self.choices)})"
-        descriptor = ParameterDescriptor(description=text, read_only=self.read_only)
-        if self.minimum is None and self.maximum is None or isinstance(self.default, bool):
-            return descriptor
-        if isinstance(self.default, int):
-            low = int(self.minimum) if self.minimum is not None else -(2**63)
-            high = int(self.maximum) if self.maximum is not None else 2**63 - 1
-            descriptor.integer_range = [IntegerRange(from_value=low, to_value=high, step=0)]
-        elif isinstance(self.default, float):
-            low = float(self.minimum) if self.minimum is not None else -sys.float_info.max
-            high = float(self.maximum) if self.maximum is not None else sys.float_info.max
-            descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high,
-                                                                  step=0.0)]
-        return descriptor
+def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
+    """The ROS descriptor of ``spec``: its description (with the choices), read-only flag and
+    a range of the parameter's own type (none for booleans, strings and lists)."""
+    text = spec.description
+    if spec.choices:
+        text += f" (one of: {', '.join(spec.choices)})"
+    result = ParameterDescriptor(description=text, read_only=spec.read_only)
+    if spec.minimum is None and spec.maximum is None or isinstance(spec.default, bool):
+        return result
+    if isinstance(spec.default, int):
+        low = int(spec.minimum) if spec.minimum is not None else -(2**63)
+        high = int(spec.maximum) if spec.maximum is not None else 2**63 - 1
+        result.integer_range = [IntegerRange(from_value=low, to_value=high, step=0)]
+    elif isinstance(spec.default, float):
+        low = float(spec.minimum) if spec.minimum is not None else -sys.float_info.max
+        high = float(spec.maximum) if spec.maximum is not None else sys.float_info.max
+        result.floating_point_range = [FloatingPointRange(from_value=low, to_value=high,
+                                                          step=0.0)]
+    return result
 
 
 def declare(node: Node, specs: Sequence[ParameterSpec]) -> dict[str, Any]:
@@ -62,7 +53,7 @@ def declare(node: Node, specs: Sequence[ParameterSpec]) -> dict[str, Any]:
     values: dict[str, Any] = {}
     for spec in specs:
         try:
-            parameter = node.declare_parameter(spec.name, spec.default, spec.descriptor())
+            parameter = node.declare_parameter(spec.name, spec.default, descriptor(spec))
         except Exception as error:  # rclpy raises several exception types here
             raise ValueError(f"parameter '{spec.name}': {error}") from None
         values[spec.name] = parameter.value

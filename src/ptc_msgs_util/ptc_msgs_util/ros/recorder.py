@@ -27,7 +27,8 @@ from ptc_msgs_util.ros import qos
 from ptc_msgs_util.bag.layout import BAXTER_JOINT_COMMAND_TYPE, LATCHED_TOPICS, SUITE_TOPIC_TYPES
 from ptc_msgs_util.bag.writer import BagWriter
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
-from ptc_msgs_util.ros.params import ParameterSpec, declare
+from ptc_msgs_util.parameters import ParameterSpec
+from ptc_msgs_util.ros.params import declare
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
 
 PARAMETERS = (

@@ -1,0 +1,73 @@
+"""The parameters of ``baxter_sim``: the table, and the plant's parameters to and from it.
+
+Pure: no ROS import.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ptc_baxter_sim.plant import Disturbance
+from ptc_msgs_util import baxter
+from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
+from ptc_msgs_util.parameters import ParameterSpec
+
+PARAMETERS = (
+    ParameterSpec("joint_state_rate_hz", 1000.0, "rate of /robot/joint_states at start, Hz "
+                  "(at run time: the robot's joint_state_publish_rate topic)", 100.0, 1000.0,
+                  read_only=True),
+    ParameterSpec("command_timeout_s", baxter.DEFAULT_COMMAND_TIMEOUT_S,
+                  "command timeout at start, s (at run time: the robot's "
+                  "joint_command_timeout topic)", 1e-3, 60.0, read_only=True),
+    ParameterSpec("command_type", "joint_state",
+                  "message type on the command topic", choices=("joint_state", "baxter_core_msgs"),
+                  read_only=True),
+    ParameterSpec("clock_mode", "wall", "wall: real time at 1 kHz; lockstep: publish /clock "
+                  "and step only once the command answering the last state arrived",
+                  choices=("wall", "lockstep"), read_only=True),
+    ParameterSpec("lockstep_timeout_s", 0.1, "lock-step: wall time to wait for a command "
+                  "before stepping anyway (counted as missed)", 1e-3, 10.0, read_only=True),
+    ParameterSpec("initial_positions", list(baxter.HOME_POSE_RAD),
+                  "right-arm start configuration, rad, kinematic order", read_only=True),
+    ParameterSpec("enabled", True, "start with the motors enabled", read_only=True),
+    ParameterSpec("disturbance_amplitude_nm", 0.0, "D(t) = a sin(w t) + b on every joint: a, Nm",
+                  -100.0, 100.0, read_only=True),
+    ParameterSpec("disturbance_frequency_rad_s", 5.0, "w of D(t), rad/s", 0.0, 1e4,
+                  read_only=True),
+    ParameterSpec("disturbance_bias_nm", 0.0, "b of D(t), Nm", -100.0, 100.0, read_only=True),
+    ParameterSpec("mass_scale", 1.0, "plant links' mass and inertia x this", 0.1, 10.0,
+                  read_only=True),
+    ParameterSpec("rotor_inertia_kg_m2", 0.0, "rotor inertia added to every joint, kg m^2",
+                  0.0, 10.0, read_only=True),
+    ParameterSpec("coulomb_friction_nm", 0.0, "Coulomb friction on every joint, Nm", 0.0, 50.0,
+                  read_only=True),
+    ParameterSpec("urdf_path", "", "Baxter URDF (empty: example-robot-data's)", read_only=True),
+    ParameterSpec("duration_s", 0.0, "stop after this much simulated time, s (0: run until "
+                  "stopped)", 0.0, 1e7, read_only=True),
+    ParameterSpec("wait_for_subscribers", 0, "start the loop once /robot/joint_states has this "
+                  "many subscribers (e.g. controller and recorder: nothing goes unrecorded)",
+                  0, 100, read_only=True),
+)
+
+
+def disturbance(values: dict[str, Any]) -> Disturbance:
+    """D(t) of the parameter values."""
+    return Disturbance(values["disturbance_amplitude_nm"], values["disturbance_frequency_rad_s"],
+                       values["disturbance_bias_nm"])
+
+
+def arm_model(values: dict[str, Any]) -> ArmModel:
+    """The plant's model: the URDF with the parameters' mismatch."""
+    mismatch = ModelMismatch(values["mass_scale"], values["rotor_inertia_kg_m2"],
+                             values["coulomb_friction_nm"])
+    return ArmModel(values["urdf_path"] or None, mismatch=mismatch)
+
+
+def plant_values(applied: Disturbance, mismatch: ModelMismatch) -> dict[str, Any]:
+    """The parameter values of a disturbance and a model mismatch (inverse of the above)."""
+    return {"disturbance_amplitude_nm": applied.amplitude_nm,
+            "disturbance_frequency_rad_s": applied.frequency_rad_s,
+            "disturbance_bias_nm": applied.bias_nm,
+            "mass_scale": mismatch.mass_scale,
+            "rotor_inertia_kg_m2": mismatch.rotor_inertia_kg_m2,
+            "coulomb_friction_nm": mismatch.coulomb_friction_nm}

@@ -1,0 +1,180 @@
+"""What the controller does with each joint state: the policy around the law, pure.
+
+For every state (q, dq) stamped ``stamp_ns`` the :class:`TrackingController` decides whether
+to answer and with what torque.  The ROS node (``pt_controller``) and the offline loop
+(``ptc simulate``) drive this one class, so both behave the same:
+
+1. No reference, or not commanding (``stop``, or the unclipped law expired): no answer.
+2. A state older than ``stale_after_ns`` (``now_ns - stamp_ns``) is not answered: the
+   robot's own command timeout takes over (rejection ``stale_states``).
+3. Task time t = (stamp - task start) / 1e9 s; the task starts at the first state once a
+   reference is present (``auto_start``) or at the first state after :meth:`start`.
+4. The reference is sampled at the state's own t (q_r, dq_r, ddq_r), the law (21*) gives
+   tau, saturated at the estimate's torque limits.
+5. The unclipped law at t >= T stops the controller (rejection ``expired``); a non-finite
+   torque is never sent (rejection ``non_finite_torques``).
+6. While commanding, the robot's gravity compensation is suppressed: every answer at least
+   ``suppression_period_ns`` after the last suppression asks for another (the robot's
+   threshold is 5 Hz; the law carries G_hat itself).
+
+Time, state and parameters are arguments; nothing here reads a clock or imports ROS.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ptc_controller.law import LawOutput, PrescribedTimeExpired, PrescribedTimeLaw
+from ptc_msgs_util.spline import PiecewiseQuintic, ReferenceSample
+
+NS_PER_S = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class TrackingPolicy:
+    """When the controller answers.
+
+    Attributes:
+        auto_start: start the task at the first state once a reference is present (else
+            wait for :meth:`TrackingController.start`).
+        stale_after_ns: a state older than this is not answered; None: never stale.
+        suppression_period_ns: period of the gravity-compensation suppression requests.
+    """
+
+    auto_start: bool = True
+    stale_after_ns: int | None = None
+    suppression_period_ns: int = 100_000_000  # 10 Hz, twice the robot's 5 Hz threshold
+
+
+class ControllerState(enum.Enum):
+    """What the controller is doing (its ``/diagnostics`` message)."""
+
+    WAITING = "waiting"  #: no task running yet (no reference, or waiting for start)
+    COMMANDING = "commanding"  #: answering states
+    STOPPED = "stopped"  #: stopped (``~/stop``, or the unclipped law expired)
+
+
+@dataclass(frozen=True)
+class Command:
+    """The answer to one state.
+
+    Attributes:
+        stamp_ns: the stamp of the state it answers.
+        task_time_s: t of that state.
+        torque: tau of (21*) after saturation, Nm.
+        law: the law's output (unsaturated torque, mu1, w, z, psi).
+        reference: q_r, dq_r, ddq_r used.
+        suppress_gravity: ask the robot to suppress its gravity compensation with it.
+    """
+
+    stamp_ns: int
+    task_time_s: float
+    torque: np.ndarray
+    law: LawOutput
+    reference: ReferenceSample
+    suppress_gravity: bool
+
+
+@dataclass(frozen=True)
+class Rejection:
+    """A state that is not answered, and why (``kind`` is a counter's name)."""
+
+    kind: str
+    reason: str
+
+
+class TrackingController:
+    """The per-state policy of the prescribed-time controller.
+
+    Args:
+        law: the law with the controller's estimate of the arm.
+        policy: start, staleness and suppression rules.
+    """
+
+    def __init__(self, law: PrescribedTimeLaw, policy: TrackingPolicy = TrackingPolicy()) -> None:
+        self.law = law
+        self.policy = policy
+        self.reference: PiecewiseQuintic | None = None
+        self.task_start_ns: int | None = None
+        self.commanding = True
+        self._start_requested = False
+        self._last_suppression_ns: int | None = None
+
+    @property
+    def state(self) -> ControllerState:
+        if not self.commanding:
+            return ControllerState.STOPPED
+        return ControllerState.WAITING if self.task_start_ns is None else \
+            ControllerState.COMMANDING
+
+    # --- inputs and commands -------------------------------------------------------------
+    def set_reference(self, reference: PiecewiseQuintic) -> None:
+        """The reference q_r(t) to track (task time t, s)."""
+        self.reference = reference
+
+    def start(self) -> tuple[bool, str]:
+        """Start the task at the next state; after :meth:`stop`, resume it (its clock runs
+        on).  Returns whether that was done, and a message saying what happens."""
+        if self.reference is None:
+            return False, "no reference yet"
+        if self.commanding and self.task_start_ns is not None:
+            return False, "the task is already running"
+        self.commanding, self._start_requested = True, True
+        return True, "the task starts at the next state"
+
+    def stop(self) -> None:
+        """Stop answering (the robot's timeout then holds the arm)."""
+        self.commanding = False
+
+    def rearm(self) -> None:
+        """Restart the task at t = 0: at the next state (``auto_start``) or on start."""
+        self.task_start_ns = None
+        self.commanding = True
+        self._start_requested = self.policy.auto_start
+
+    # --- one state -----------------------------------------------------------------------
+    def _task_time_s(self, stamp_ns: int) -> float | None:
+        """Task time of a state, starting the task if it may start now."""
+        if self.task_start_ns is None:
+            if not (self.policy.auto_start or self._start_requested):
+                return None
+            self.task_start_ns = stamp_ns
+            self._start_requested = False
+        return (stamp_ns - self.task_start_ns) / NS_PER_S
+
+    def answer(self, stamp_ns: int, now_ns: int, q: np.ndarray, dq: np.ndarray
+               ) -> Command | Rejection | None:
+        """The answer to the state (q rad, dq rad/s) stamped ``stamp_ns``, seen at ``now_ns``.
+
+        Returns:
+            A :class:`Command` to send, a :class:`Rejection` (count it), or None when the
+            controller has nothing to do (no reference, stopped, not started, t < 0).
+        """
+        if not self.commanding or self.reference is None:
+            return None
+        stale = self.policy.stale_after_ns
+        age = now_ns - stamp_ns
+        if stale is not None and age > stale:
+            return Rejection("stale_states", f"state is {age * 1e-6:.1f} ms old; not answered")
+        t = self._task_time_s(stamp_ns)
+        if t is None or t < 0.0:
+            return None
+        sample = self.reference.sample(t)
+        try:
+            out = self.law.compute(t, q, dq, sample.position, sample.velocity,
+                                   sample.acceleration)
+        except PrescribedTimeExpired as error:
+            self.commanding = False
+            return Rejection("expired", f"{error}; stopped commanding")
+        torque = self.law.estimate.saturate(out.torque)
+        if not math.isfinite(torque.sum()):  # saturated: only NaN is left to catch
+            return Rejection("non_finite_torques", f"law gave {torque}; not sent")
+        last = self._last_suppression_ns
+        suppress = last is None or stamp_ns - last >= self.policy.suppression_period_ns
+        if suppress:
+            self._last_suppression_ns = stamp_ns
+        return Command(stamp_ns, t, torque, out, sample, suppress)

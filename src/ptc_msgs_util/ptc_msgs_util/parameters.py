@@ -1,0 +1,80 @@
+"""Node parameters as data: one table per node, the single place their names, defaults,
+meanings and limits are written.
+
+The nodes declare their tables with ROS (:mod:`ptc_msgs_util.ros.params`: descriptors with
+ranges, validation at every set); the command line (``ptc demo``) turns values into the
+``--ros-args -p name:=value`` overrides of a node with :func:`parameter_arguments`; analysis
+takes a node's defaults from the same table.  Pure: no ROS import.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One parameter: name, default (its type fixes the parameter type), meaning, limits.
+
+    Attributes:
+        name: the ROS parameter name.
+        default: the value it starts with; bool, int, float, str or a list of them.
+        description: what it means, with its unit.
+        minimum, maximum: inclusive range of a number (None: unbounded on that side).
+        choices: the allowed values of a string (empty: any).
+        read_only: set at start-up only (``-p`` or a parameter file), not at run time.
+    """
+
+    name: str
+    default: Any
+    description: str
+    minimum: float | None = None
+    maximum: float | None = None
+    choices: tuple[str, ...] = ()
+    read_only: bool = False
+
+
+def defaults(specs: Iterable[ParameterSpec]) -> dict[str, Any]:
+    """Name -> default of every spec."""
+    return {spec.name: spec.default for spec in specs}
+
+
+def spec_named(specs: Iterable[ParameterSpec], name: str) -> ParameterSpec:
+    """The spec called ``name`` (KeyError if the table has none)."""
+    for spec in specs:
+        if spec.name == name:
+            return spec
+    raise KeyError(f"no parameter '{name}'")
+
+
+def yaml_value(value: Any) -> str:
+    """``value`` as ROS reads a ``-p name:=value`` value (YAML): strings quoted, booleans
+    true/false, lists in brackets."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return "'" + value.replace("'", "''") + "'"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(yaml_value(item) for item in value) + "]"
+    if isinstance(value, float):
+        return json.dumps(value)  # shortest repr that reads back exactly; always has a '.'/e
+    return str(value)
+
+
+def parameter_arguments(specs: Iterable[ParameterSpec], values: Mapping[str, Any]) -> list[str]:
+    """``-p name:=value`` pairs for ``values``, checked against the node's table.
+
+    Raises:
+        KeyError: a name the table does not declare.
+    """
+    declared = {spec.name for spec in specs}
+    unknown = sorted(set(values) - declared)
+    if unknown:
+        raise KeyError(f"not parameters of this node: {unknown}")
+    arguments: list[str] = []
+    for name, value in values.items():
+        arguments += ["-p", f"{name}:={yaml_value(value)}"]
+    return arguments
