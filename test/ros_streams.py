@@ -14,6 +14,7 @@ from ptc_msgs_util import baxter
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.joint_map import arm_state_map
 from ptc_msgs_util.cdr import JointStateReader, encode_joint_state
+from ptc_msgs_util.status import CONTROLLER_STATUS, ROBOT_STATUS
 
 
 class Statuses:
@@ -29,10 +30,10 @@ class Statuses:
             self.latest[status.name] = {kv.key: kv.value for kv in status.values}
 
     def robot(self, key: str, default: str = "nan") -> str:
-        return self.latest.get("baxter_sim: loop", {}).get(key, default)
+        return self.latest.get(ROBOT_STATUS, {}).get(key, default)
 
     def controller(self, key: str, default: str = "nan") -> str:
-        return self.latest.get("pt_controller: law", {}).get(key, default)
+        return self.latest.get(CONTROLLER_STATUS, {}).get(key, default)
 
     def tracking(self) -> dict:
         return json.loads(self.controller("tracking", "{}"))

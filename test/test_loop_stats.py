@@ -184,7 +184,7 @@ def test_summary_carries_what_the_demo_reads():
     stats.missed_ticks = 4
     stats.rejected_commands = 2
     summary = stats.summary(timeouts=3)
-    # keys read by ptc_bringup.demo (loop_summary, the text report) and the sim's diagnostics
+    # keys the robot node puts in its status (ptc_msgs_util.status.RobotLoopStatus)
     expected = {"state_rate_hz", "fresh_command_ratio", "fresh_ticks", "stale_ticks",
                 "missed_ticks", "round_trip_ms", "round_trips", "timeouts",
                 "rejected_commands", "states_published"}

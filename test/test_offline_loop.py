@@ -23,7 +23,7 @@ def paper_runs(model):
 @pytest.mark.parametrize("bias", [0.0, 0.05])
 def test_paper_scenario_converges_without_saturating_or_chattering(paper_runs, bias):
     run = paper_runs[bias].run
-    summary = summarize(run, PAPER.terminal_time_s, PAPER.clip_time_s)
+    summary = summarize(run, PAPER.terminal_time_s, PAPER.clip_time_s).to_dict()
     error_norm = np.linalg.norm(np.degrees(run.error), axis=1)
     assert error_norm[0] == pytest.approx(20.0 * np.sqrt(7), rel=1e-9)  # 20 deg on every joint
     # By zeta T = 2.4 s the gain is clipped and the 53-degree error norm is down by > 90 %.

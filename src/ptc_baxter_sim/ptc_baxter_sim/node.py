@@ -35,6 +35,7 @@ from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWr
 from ptc_msgs_util.ros.messages import set_stamp
 from ptc_msgs_util.ros.params import declare
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
+from ptc_msgs_util.status import ROBOT_STATUS, RobotLoopStatus
 
 STEP_PERIOD_NS = int(round(1e9 / baxter.MOTOR_LOOP_RATE_HZ))  # Baxter's motor loop
 STATISTICS_PERIOD_NS = 1_000_000_000
@@ -251,17 +252,18 @@ class BaxterSimNode(StoppableNode):
     def statistics_status(self) -> DiagnosticStatus:
         loop = self.stats.summary(self.arm.timeouts)
         rtt = loop.pop("round_trip_ms")
-        values = {**loop, "round_trip_p50_ms": rtt["p50"], "round_trip_p99_ms": rtt["p99"],
-                  "round_trip_max_ms": rtt["max"], "mode": self.arm.mode.value,
-                  "gravity_compensation": "suppressed"
-                  if self.arm.gravity_compensation_suppressed(self.plant_time_s) else "active",
-                  "plant_time_s": self.plant_time_s, "limit_hits": self.arm.plant.limit_hits,
-                  **{f"rejected_{kind}": count for kind, count in self._rejections.items()}}
-        level = DiagnosticStatus.OK if loop["timeouts"] == 0 else DiagnosticStatus.WARN
+        status = RobotLoopStatus(
+            **loop, round_trip_p50_ms=rtt["p50"], round_trip_p99_ms=rtt["p99"],
+            round_trip_max_ms=rtt["max"], mode=self.arm.mode.value,
+            gravity_compensation="suppressed"
+            if self.arm.gravity_compensation_suppressed(self.plant_time_s) else "active",
+            plant_time_s=self.plant_time_s, limit_hits=self.arm.plant.limit_hits,
+            rejections=dict(self._rejections))
+        level = DiagnosticStatus.OK if status.timeouts == 0 else DiagnosticStatus.WARN
         return DiagnosticStatus(
-            level=level, name="baxter_sim: loop", hardware_id="simulated_baxter_right_arm",
-            message=f"{self.arm.mode.value}; fresh {loop['fresh_command_ratio']:.4f}",
-            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+            level=level, name=ROBOT_STATUS, hardware_id="simulated_baxter_right_arm",
+            message=f"{status.mode}; fresh {status.fresh_command_ratio:.4f}",
+            values=[KeyValue(key=k, value=v) for k, v in status.key_values().items()])
 
     def finish(self) -> None:
         """Final statistics, so a recording holds the run's complete counts."""

@@ -18,6 +18,7 @@ import json
 import re
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -26,14 +27,14 @@ from ptc_controller.parameters import LAW_PARAMETERS
 from ptc_msgs_util.bag import BagReadError, read_run
 from ptc_msgs_util.metrics import (
     DEFAULT_SETTLING_BAND_DEG,
-    format_loop,
+    TrackingSummary,
     format_table,
     law_times,
-    loop_summary,
     summarize,
 )
 from ptc_msgs_util.parameters import defaults
 from ptc_msgs_util.run_data import RunData
+from ptc_msgs_util.status import LoopSummary
 from ptc_trajectory.waypoints import WaypointFileError, load_waypoints
 
 
@@ -54,19 +55,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="band of the settling time, deg (default %(default)s)")
 
 
-def run_summary(run: RunData, settling_band_deg: float) -> dict:
-    """The ``--json`` document of one recorded run."""
-    summary = summarize(run, *law_times(run), settling_band_deg)
-    summary.update({
-        "bag": run.extra["bag"],
-        "label": run.label,
-        "loop": loop_summary(run.extra["loop"]),
-        "statuses": run.extra["loop"],
-        "lost_messages": run.extra["lost_messages"],
-        "unanswered_states": run.extra["unanswered_states"],
-        "notes": run.extra["notes"],
-    })
-    return summary
+@dataclass(frozen=True)
+class RecordingSummary:
+    """What the analysis of one recorded run finds: the run's per-joint figures, the robot's
+    loop statistics, and what the recording says about itself."""
+
+    run: RunData
+    tracking: TrackingSummary
+    loop: LoopSummary
+
+    def to_dict(self) -> dict:
+        """The ``--json`` document."""
+        extra = self.run.extra
+        return {**self.tracking.to_dict(), "bag": extra["bag"], "label": self.run.label,
+                "loop": self.loop.to_dict(), "statuses": extra["loop"],
+                "lost_messages": extra["lost_messages"],
+                "unanswered_states": extra["unanswered_states"], "notes": extra["notes"]}
+
+
+def summarize_recording(run: RunData, settling_band_deg: float) -> RecordingSummary:
+    """The summary of one recorded run."""
+    return RecordingSummary(run, summarize(run, *law_times(run), settling_band_deg),
+                            LoopSummary.from_statuses(run.extra["loop"]))
 
 
 def csv_columns(run: RunData) -> tuple[list[str], np.ndarray]:
@@ -109,10 +119,11 @@ def _csv_name(label: str, taken: set[str]) -> str:
     return name
 
 
-def _print_run(run: RunData, summary: dict, read_time_s: float) -> None:
+def _print_run(summary: RecordingSummary, read_time_s: float) -> None:
+    run, tracking = summary.run, summary.tracking
     terminal, clip = law_times(run)
-    print(f"{run.label} ({run.extra['bag']}): {summary['samples']} samples over "
-          f"{summary['duration_s']:.3f} s, read in {read_time_s:.2f} s; T = {terminal:g} s, "
+    print(f"{run.label} ({run.extra['bag']}): {tracking.samples} samples over "
+          f"{tracking.duration_s:.3f} s, read in {read_time_s:.2f} s; T = {terminal:g} s, "
           f"zeta T = {clip:g} s")
     print(f"  reference: {run.extra['reference_source']}; task start: "
           f"{run.extra['task_start_source']}; commands: {run.extra['command_type']}")
@@ -120,8 +131,8 @@ def _print_run(run: RunData, summary: dict, read_time_s: float) -> None:
         print(f"  note: {note}")
     lost = ", ".join(f"{topic} {count}" for topic, count in run.extra["lost_messages"].items())
     print(f"  lost messages: {lost}")
-    print(f"  {format_loop(summary['loop'])}")
-    print(format_table(summary))
+    print(f"  {summary.loop.format()}")
+    print(format_table(tracking))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -136,12 +147,13 @@ def run(args: argparse.Namespace) -> int:
     except (BagReadError, WaypointFileError) as error:
         print(f"ptc analyze: error: {error}", file=sys.stderr)
         return 2
-    summaries = [run_summary(recorded, args.settling_band_deg) for recorded in runs]
-    for recorded, summary, read_time in zip(runs, summaries, read_times):
-        _print_run(recorded, summary, read_time)
+    summaries = [summarize_recording(recorded, args.settling_band_deg) for recorded in runs]
+    for summary, read_time in zip(summaries, read_times):
+        _print_run(summary, read_time)
     try:
         if args.json:
-            document = summaries[0] if len(summaries) == 1 else summaries
+            documents = [summary.to_dict() for summary in summaries]
+            document = documents[0] if len(documents) == 1 else documents
             Path(args.json).parent.mkdir(parents=True, exist_ok=True)
             Path(args.json).write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
             print(f"summary: {args.json}")

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ptc_bringup import launcher
-from ptc_bringup.analyze import run_summary
+from ptc_bringup.analyze import summarize_recording
 from ptc_bringup.launcher import Launch, NodeProcess, find_executable
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
 from ptc_baxter_sim.parameters import PARAMETERS as ROBOT_PARAMETERS
@@ -34,18 +34,25 @@ from ptc_controller.parameters import law_values
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.parameters import defaults, parameter_arguments
-from ptc_msgs_util.metrics import (
-    DEFAULT_SETTLING_BAND_DEG,
-    format_loop,
-    format_table,
-    law_times,
-    loop_summary,
+from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, law_times
+from ptc_msgs_util.status import (
+    CONTROLLER_STATUS,
+    ROBOT_STATUS,
+    RECORDER_STATUS,
+    ControllerStatus,
+    LoopSummary,
+    RecorderStatus,
+    RobotLoopStatus,
 )
 from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, use_suite_dds_profile
 
 #: Wall-clock allowance for start-up (discovery, model loading) before the loop must run.
 STARTUP_TIMEOUT_S = 60.0
 PROGRESS_PERIOD_S = 1.0
+#: What the recorder must be matched to before the robot starts (the robot itself waits for
+#: its own readers: controller and recorder).
+RECORDED_FROM_THE_START = (baxter.TOPIC_JOINT_COMMAND, baxter.TOPIC_REFERENCE_SAMPLE,
+                           baxter.TOPIC_CONTROLLER_DIAGNOSTICS, baxter.TOPIC_REFERENCE_TRAJECTORY)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -164,17 +171,20 @@ class Progress:
             self._executor.spin_once(timeout_sec=max(0.0, deadline - time.monotonic()))
 
     def line(self, duration_s: float) -> str:
-        robot = self.latest.get("baxter_sim: loop", {})
-        controller = self.latest.get("pt_controller: law", {})
-        if not robot:
+        if ROBOT_STATUS not in self.latest:
             return "waiting for the simulated robot ..."
-        tracking = json.loads(controller.get("tracking", "{}") or "{}")
-        window = tracking.get("window_max_abs_error_deg")
+        robot = RobotLoopStatus.parse(self.latest[ROBOT_STATUS])
+        controller = ControllerStatus.parse(self.latest.get(CONTROLLER_STATUS, {}))
+        window = controller.tracking.get("window_max_abs_error_deg")
         error = f"max|e| {window:6.2f} deg" if window is not None else "max|e|    n/a"
-        return (f"t = {float(robot.get('plant_time_s', 'nan')):6.2f} / {duration_s:.2f} s | "
-                f"{robot.get('mode', '?'):6s} | {controller.get('state', '?'):10s} | {error} | "
-                f"fresh {float(robot.get('fresh_command_ratio', 'nan')):7.2%} | "
-                f"rtt p99 {float(robot.get('round_trip_p99_ms', 'nan')):.2f} ms")
+
+        def number(value: float | None, fmt: str) -> str:
+            return format(value if value is not None else math.nan, fmt)
+
+        return (f"t = {number(robot.plant_time_s, '6.2f')} / {duration_s:.2f} s | "
+                f"{robot.mode or '?':6s} | {controller.state or '?':10s} | {error} | "
+                f"fresh {number(robot.fresh_command_ratio, '7.2%')} | "
+                f"rtt p99 {number(robot.round_trip_p99_ms, '.2f')} ms")
 
     def close(self) -> None:
         self._executor.shutdown()
@@ -183,7 +193,8 @@ class Progress:
 
 
 def format_live_table(summary: dict) -> str:
-    """Per-joint figures of the controller's live status (no recording to analyse)."""
+    """Per-joint figures of the controller's live status (no recording to analyse): its
+    ``tracking`` (:meth:`RunningSummary.snapshot`) with ``joints``."""
     errors = summary["max_abs_error_deg"]
 
     def number(value, fmt: str) -> str:
@@ -228,8 +239,10 @@ def run(args: argparse.Namespace) -> int:
     progress = None
     outcome = 0
     try:
-        progress = Progress(env)  # first: a participant joining later can stall publishers
+        progress = Progress(env)
         for node in nodes:
+            if node.name == "baxter_sim" and record:
+                _wait_for_recorder(progress, launch)
             launch.start(node)
             if node.realtime_priority and not node.realtime_applied:
                 print(f"ptc demo: note: {node.name} runs without SCHED_FIFO (not permitted)")
@@ -250,6 +263,22 @@ def run(args: argparse.Namespace) -> int:
     if outcome:
         return outcome
     return _report(args, run_dir, record, progress.latest if progress else {}, model)
+
+
+def _wait_for_recorder(progress: Progress, launch: Launch) -> None:
+    """Until the recorder has matched the publishers of the controller's and the reference's
+    topics: the robot, started next, closes the loop at once, and a volatile reader matched
+    later would miss the first messages."""
+    deadline = time.monotonic() + STARTUP_TIMEOUT_S
+    waiting = set(RECORDED_FROM_THE_START)
+    while time.monotonic() < deadline and not launch.dead():
+        matched = RecorderStatus.parse(progress.latest.get(RECORDER_STATUS, {})).publishers
+        waiting = {topic for topic in RECORDED_FROM_THE_START if matched.get(topic, 0) < 1}
+        if not waiting:
+            return
+        progress.spin(0.1)
+    print(f"ptc demo: note: the recorder has no publisher of {sorted(waiting)} yet; the "
+          "recording may miss their first messages", file=sys.stderr)
 
 
 def _follow(launch: Launch, progress: Progress, duration_s: float, lockstep: bool) -> int:
@@ -288,18 +317,19 @@ def _report(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) 
             print(f"ptc demo: error: {error}", file=sys.stderr)
             return 1
         statuses = {**statuses, **run_data.extra.get("loop", {})}
-        summary = run_summary(run_data, args.settling_band_deg)  # as `ptc analyze --json`
+        recording = summarize_recording(run_data, args.settling_band_deg)
+        summary = recording.to_dict()  # as `ptc analyze --json`
+        print(format_table(recording.tracking))
     else:
-        tracking = json.loads(statuses.get("pt_controller: law", {}).get("tracking", "{}"))
+        tracking = ControllerStatus.parse(statuses.get(CONTROLLER_STATUS, {})).tracking
         summary = {"joints": list(baxter.RIGHT_ARM_JOINTS), **tracking,
                    "torque_limit_nm": model.torque_limit.tolist(),
                    "note": "no recording: figures from the controller's live status"}
-    summary["loop"] = loop_summary(statuses)
-    if record:
-        print(format_table(summary))
-    elif "max_abs_error_deg" in summary:
-        print(format_live_table(summary))
-    print(format_loop(summary["loop"]))
+        if "max_abs_error_deg" in summary:
+            print(format_live_table(summary))
+    loop = LoopSummary.from_statuses(statuses)
+    summary["loop"] = loop.to_dict()
+    print(loop.format())
     if record:
         print(f"recording: {summary['bag']}; lost messages (published - recorded): "
               f"{summary['lost_messages']}")

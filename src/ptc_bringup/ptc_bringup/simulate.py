@@ -8,7 +8,13 @@ import sys
 from pathlib import Path
 
 from ptc_msgs_util.bag import write_offline_bag
-from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, law_times, summarize
+from ptc_msgs_util.metrics import (
+    DEFAULT_SETTLING_BAND_DEG,
+    TrackingSummary,
+    format_table,
+    law_times,
+    summarize,
+)
 
 from ptc_bringup.offline_loop import OfflineResult, run_offline
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
@@ -25,12 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="band of the settling time, deg (default %(default)s)")
 
 
-def result_summary(result: OfflineResult, settling_band_deg: float) -> dict:
+def result_summary(result: OfflineResult, tracking: TrackingSummary) -> dict:
     """The ``--json`` document of an offline run."""
-    summary = summarize(result.run, *law_times(result.run), settling_band_deg)
-    summary["real_time_factor"] = result.real_time_factor
-    summary["plant_limit_hits"] = result.plant_limit_hits
-    return summary
+    return {**tracking.to_dict(), "real_time_factor": result.real_time_factor,
+            "plant_limit_hits": result.plant_limit_hits}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -43,14 +47,15 @@ def run(args: argparse.Namespace) -> int:
         return 2
     scenario, model, reference = prepared
     result = run_offline(scenario, reference, model)
-    summary = result_summary(result, args.settling_band_deg)
+    tracking = summarize(result.run, *law_times(result.run), args.settling_band_deg)
+    summary = result_summary(result, tracking)
     law = scenario.law
     print(f"offline loop: T = {law.terminal_time_s} s, k+theta = {law.k_plus_theta}, "
           f"eta = {law.eta}, alpha = {law.alpha}, zeta = {law.zeta} ({law.schedule.value}), "
           f"offset {scenario.initial_offset_deg} deg, D = {scenario.disturbance.amplitude_nm} "
           f"sin({scenario.disturbance.frequency_rad_s} t) + {scenario.disturbance.bias_nm} Nm, "
           f"delay {scenario.delay_ticks} tick(s), dt = {scenario.dt_s * 1e3:g} ms")
-    print(format_table(summary))
+    print(format_table(tracking))
     print(f"{summary['samples']} ticks in {result.wall_time_s:.2f} s: "
           f"{result.real_time_factor:.1f}x real time")
     if args.json:

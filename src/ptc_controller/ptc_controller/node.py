@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import gc
 import importlib
-import json
 import math
 import sys
 import time
@@ -45,6 +44,7 @@ from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWr
 from ptc_msgs_util.ros.messages import reference_sample_message, spline_from_trajectory
 from ptc_msgs_util.ros.params import declare, validating_callback
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
+from ptc_msgs_util.status import CONTROLLER_STATUS, ControllerStatus
 
 STATUS_PERIOD_S = 1.0
 
@@ -212,17 +212,15 @@ class PrescribedTimeControllerNode(StoppableNode):
 
     def _publish_status(self) -> None:
         answered = self.counts["answered"]
-        state = self.controller.state.value
-        values = {**self.counts,
-                  "state": state,
-                  "task_start_stamp_ns": self.controller.task_start_ns,
-                  "compute_mean_ms": self._compute_ns_sum / answered * 1e-6 if answered else None,
-                  "compute_max_ms": self._compute_ns_max * 1e-6,
-                  "tracking": json.dumps(self.tracking.snapshot())}
+        values = ControllerStatus(
+            state=self.controller.state.value, counts=dict(self.counts),
+            task_start_stamp_ns=self.controller.task_start_ns,
+            compute_mean_ms=self._compute_ns_sum / answered * 1e-6 if answered else None,
+            compute_max_ms=self._compute_ns_max * 1e-6, tracking=self.tracking.snapshot())
         status = DiagnosticStatus(
-            level=DiagnosticStatus.OK, name="pt_controller: law", hardware_id="pt_controller",
-            message=state,
-            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+            level=DiagnosticStatus.OK, name=CONTROLLER_STATUS, hardware_id="pt_controller",
+            message=values.state,
+            values=[KeyValue(key=k, value=v) for k, v in values.key_values().items()])
         message = DiagnosticArray(status=[status])
         message.header.stamp = self.get_clock().now().to_msg()
         self._status_publisher.publish(message)

@@ -6,6 +6,7 @@ All errors are the true tracking error at every sample (eq. (8)), in degrees.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -46,9 +47,57 @@ def law_times(run: RunData) -> tuple[float, float]:
     return law["terminal_time_s"], law["zeta"] * law["terminal_time_s"]
 
 
+@dataclass(frozen=True)
+class TrackingSummary:
+    """The per-joint figures of one run (lists in joint order; errors in deg, torques in Nm).
+
+    Attributes:
+        joints: the arm's joints.
+        params: the run's law parameters and scenario, as recorded.
+        duration_s: first to last sample, s.
+        samples: number of samples.
+        max_abs_error_after_zeta_t_deg: max |e| from zeta T on (None: the run ends before).
+        max_abs_error_after_t_deg: max |e| from T on (None: the run ends before).
+        settling_time_s: first time after which |e| stays inside the band (None: never).
+        settling_band_deg: that band.
+        peak_abs_torque_nm: max |tau| commanded.
+        torque_limit_nm: the limits.
+        saturated_fraction: share of commands at the limit.
+        max_torque_step_nm: max |tau(k+1) - tau(k)|: chattering shows here.
+    """
+
+    joints: list[str]
+    params: dict
+    duration_s: float
+    samples: int
+    max_abs_error_after_zeta_t_deg: list[float | None]
+    max_abs_error_after_t_deg: list[float | None]
+    settling_time_s: list[float | None]
+    settling_band_deg: float
+    peak_abs_torque_nm: list[float]
+    torque_limit_nm: list[float]
+    saturated_fraction: list[float]
+    max_torque_step_nm: list[float]
+
+    def to_dict(self) -> dict:
+        """The JSON form (``ptc simulate --json``, ``ptc analyze --json``)."""
+        return {
+            "joints": self.joints, "params": self.params, "duration_s": self.duration_s,
+            "samples": self.samples,
+            "max_abs_error_deg": {"after_zeta_T": self.max_abs_error_after_zeta_t_deg,
+                                  "after_T": self.max_abs_error_after_t_deg},
+            "settling_time_s": self.settling_time_s,
+            "settling_band_deg": self.settling_band_deg,
+            "peak_abs_torque_nm": self.peak_abs_torque_nm,
+            "torque_limit_nm": self.torque_limit_nm,
+            "saturated_fraction": self.saturated_fraction,
+            "max_torque_step_nm": self.max_torque_step_nm,
+        }
+
+
 def summarize(run: RunData, terminal_time_s: float, clip_time_s: float,
-              settling_band_deg: float = DEFAULT_SETTLING_BAND_DEG) -> dict:
-    """The summary of ``ptc simulate --json`` / ``ptc analyze --json`` for one run.
+              settling_band_deg: float = DEFAULT_SETTLING_BAND_DEG) -> TrackingSummary:
+    """The per-joint figures of one run.
 
     Args:
         run: the aligned series.
@@ -68,26 +117,24 @@ def summarize(run: RunData, terminal_time_s: float, clip_time_s: float,
         max_step = steps.max(axis=0) if steps.size else np.zeros(limit.size)
     else:
         peak = saturated = max_step = np.full(limit.size, math.nan)
-    return {
-        "joints": list(run.joint_names),
-        "params": run.params,
-        "duration_s": float(run.time_s[-1] - run.time_s[0]) if run.num_samples else 0.0,
-        "samples": run.num_samples,
-        "max_abs_error_deg": {
-            "after_zeta_T": _max_abs_after(run.time_s, error_deg, clip_time_s),
-            "after_T": _max_abs_after(run.time_s, error_deg, terminal_time_s),
-        },
-        "settling_time_s": settling_times(run.time_s, error_deg, settling_band_deg),
-        "settling_band_deg": settling_band_deg,
-        "peak_abs_torque_nm": [float(x) for x in peak],
-        "torque_limit_nm": [float(x) for x in limit],
-        "saturated_fraction": [float(x) for x in saturated],
-        "max_torque_step_nm": [float(x) for x in max_step],
-    }
+    return TrackingSummary(
+        joints=list(run.joint_names),
+        params=run.params,
+        duration_s=float(run.time_s[-1] - run.time_s[0]) if run.num_samples else 0.0,
+        samples=run.num_samples,
+        max_abs_error_after_zeta_t_deg=_max_abs_after(run.time_s, error_deg, clip_time_s),
+        max_abs_error_after_t_deg=_max_abs_after(run.time_s, error_deg, terminal_time_s),
+        settling_time_s=settling_times(run.time_s, error_deg, settling_band_deg),
+        settling_band_deg=settling_band_deg,
+        peak_abs_torque_nm=[float(x) for x in peak],
+        torque_limit_nm=[float(x) for x in limit],
+        saturated_fraction=[float(x) for x in saturated],
+        max_torque_step_nm=[float(x) for x in max_step],
+    )
 
 
-def format_table(summary: dict) -> str:
-    """The per-joint table printed by ``ptc simulate`` and ``ptc analyze``."""
+def format_table(summary: TrackingSummary) -> str:
+    """The per-joint table printed by ``ptc simulate``, ``ptc analyze`` and ``ptc demo``."""
     header = (f"{'joint':<10} {'max|e| >=zT':>12} {'max|e| >=T':>11} {'settle':>8} "
               f"{'peak|tau|':>10} {'limit':>6} {'sat %':>6} {'max dtau':>9}")
     lines = [header, "-" * len(header)]
@@ -96,18 +143,18 @@ def format_table(summary: dict) -> str:
         return "n/a" if value is None or (isinstance(value, float) and math.isnan(value)) \
             else format(value, fmt)
 
-    for j, name in enumerate(summary["joints"]):
+    for j, name in enumerate(summary.joints):
         lines.append(
             f"{name:<10} "
-            f"{number(summary['max_abs_error_deg']['after_zeta_T'][j], '.4f'):>12} "
-            f"{number(summary['max_abs_error_deg']['after_T'][j], '.4f'):>11} "
-            f"{number(summary['settling_time_s'][j], '.3f'):>8} "
-            f"{number(summary['peak_abs_torque_nm'][j], '.2f'):>10} "
-            f"{summary['torque_limit_nm'][j]:>6.0f} "
-            f"{number(100.0 * summary['saturated_fraction'][j], '.2f'):>6} "
-            f"{number(summary['max_torque_step_nm'][j], '.3f'):>9}"
+            f"{number(summary.max_abs_error_after_zeta_t_deg[j], '.4f'):>12} "
+            f"{number(summary.max_abs_error_after_t_deg[j], '.4f'):>11} "
+            f"{number(summary.settling_time_s[j], '.3f'):>8} "
+            f"{number(summary.peak_abs_torque_nm[j], '.2f'):>10} "
+            f"{summary.torque_limit_nm[j]:>6.0f} "
+            f"{number(100.0 * summary.saturated_fraction[j], '.2f'):>6} "
+            f"{number(summary.max_torque_step_nm[j], '.3f'):>9}"
         )
-    lines.append(f"errors in deg; settle = time after which |e| < {summary['settling_band_deg']} deg;"
+    lines.append(f"errors in deg; settle = time after which |e| < {summary.settling_band_deg} deg;"
                  " torques in Nm")
     return "\n".join(lines)
 
@@ -159,45 +206,3 @@ class RunningSummary:
             "saturated_fraction": (self._saturated / samples).tolist(),
             "window_max_abs_error_deg": math.degrees(window),
         }
-
-
-def _number(value) -> float | int | None:
-    """A status value (a string on /diagnostics) as a number, None if absent."""
-    if value is None or value == "None":
-        return None
-    number = float(value)
-    return int(number) if number.is_integer() and "." not in str(value) else number
-
-
-def loop_summary(statuses: dict) -> dict:
-    """The ``loop`` object of the summaries, from the robot's last ``/diagnostics`` status
-    (``statuses``: status name -> key -> value, as recorded)."""
-    robot = statuses.get("baxter_sim: loop", {})
-    get = robot.get
-    return {
-        "state_rate_hz": _number(get("state_rate_hz")),
-        "fresh_command_ratio": _number(get("fresh_command_ratio")),
-        "stale_ticks": _number(get("stale_ticks")),
-        "missed_ticks": _number(get("missed_ticks")),
-        "round_trip_ms": {"p50": _number(get("round_trip_p50_ms")),
-                          "p99": _number(get("round_trip_p99_ms")),
-                          "max": _number(get("round_trip_max_ms"))},
-        "timeouts": _number(get("timeouts")),
-        "rejected_commands": _number(get("rejected_commands")),
-        "states_published": _number(get("states_published")),
-    }
-
-
-def format_loop(loop: dict) -> str:
-    """One line of loop statistics (or why there are none)."""
-    if loop.get("state_rate_hz") is None:
-        return "loop: no statistics of the simulated robot in this run"
-    rtt = loop["round_trip_ms"]
-
-    def ms(value) -> str:
-        return "n/a" if value is None or math.isnan(value) else f"{value:.2f}"
-
-    return (f"loop: joint states at {loop['state_rate_hz']:.1f} Hz, fresh commands "
-            f"{100 * loop['fresh_command_ratio']:.2f}%, stale ticks {loop['stale_ticks']}, "
-            f"missed ticks {loop['missed_ticks']}, round trip p50 {ms(rtt['p50'])} / p99 "
-            f"{ms(rtt['p99'])} / max {ms(rtt['max'])} ms, timeouts {loop['timeouts']}")

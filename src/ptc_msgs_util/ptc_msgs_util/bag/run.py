@@ -54,6 +54,7 @@ from ptc_msgs_util.baxter import (
 from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_command_map, arm_state_map
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.spline import PiecewiseQuintic
+from ptc_msgs_util.status import PUBLISHED_COUNTS
 
 #: The law's parameters the analysis needs (T, and zeta for zeta T).
 REQUIRED_LAW_PARAMETERS = ("terminal_time_s", "zeta")
@@ -292,15 +293,6 @@ def _reference_spline(bag: RawBag) -> PiecewiseQuintic | None:
                            f"({error})") from None
 
 
-#: Which publisher's final count (status name, key) tells how many messages a topic got.
-_PUBLISHED_COUNTS = {
-    TOPIC_JOINT_STATES: ("baxter_sim: loop", "states_published"),
-    TOPIC_JOINT_COMMAND: ("pt_controller: law", "answered"),
-    TOPIC_REFERENCE_SAMPLE: ("pt_controller: law", "answered"),
-    TOPIC_CONTROLLER_DIAGNOSTICS: ("pt_controller: law", "answered"),
-}
-
-
 def _lost_per_topic(stamped: dict[str, np.ndarray], loop: dict) -> dict[str, int]:
     """Per topic: published minus recorded when the publisher's final count is in the bag
     (the suite's nodes report theirs on /diagnostics); else the gaps in the stamp sequence.
@@ -308,7 +300,7 @@ def _lost_per_topic(stamped: dict[str, np.ndarray], loop: dict) -> dict[str, int
     (``unanswered_states``), not losses, once its own count says how many it sent."""
     lost = {}
     for topic, stamps in stamped.items():
-        reporter, key = _PUBLISHED_COUNTS.get(topic, ("", ""))
+        reporter, key = PUBLISHED_COUNTS.get(topic, ("", ""))
         published = loop.get(reporter, {}).get(key)
         if published is not None and str(published).isdigit():
             lost[topic] = int(published) - int(stamps.size)

@@ -20,6 +20,7 @@ from pathlib import Path
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.serialization import serialize_message
+from rclpy.subscription import Subscription
 from std_msgs.msg import String
 
 from ptc_msgs_util import baxter
@@ -30,6 +31,7 @@ from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.ros.params import declare
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
+from ptc_msgs_util.status import RECORDER_STATUS, RecorderStatus
 
 PARAMETERS = (
     ParameterSpec("output_dir", "", "bag directory to create (default bags/run-<time>)",
@@ -69,13 +71,13 @@ class RecorderNode(StoppableNode):
         if unknown:
             raise ValueError(f"no known type for topics {unknown}; known: {sorted(types)}")
         self.bag = BagWriter(output, values["chunk_kib"] * 1024, values["compression"])
-        subscriptions = []
+        self._recorded: dict[str, Subscription] = {}
         for topic in values["topics"]:
             latched = topic in LATCHED_TOPICS
             self.bag.add_topic(topic, types[topic], latched=latched)
-            subscriptions.append(self.create_subscription(
+            self._recorded[topic] = self.create_subscription(
                 message_class(types[topic]), topic, self._writer_for(topic),
-                qos.LATCHED if latched else qos.RECORDER_READER, raw=True))
+                qos.LATCHED if latched else qos.RECORDER_READER, raw=True)
         if values["run_info"]:
             self.bag.add_topic(baxter.TOPIC_RUN_INFO, SUITE_TOPIC_TYPES[baxter.TOPIC_RUN_INFO],
                                latched=True)
@@ -85,8 +87,9 @@ class RecorderNode(StoppableNode):
                                                        qos.CONTROL)
         self.executor_for_others = SingleThreadedExecutor()
         self.executor_for_others.add_node(self)
-        self._hot = HotSubscriptions(self, subscriptions, self.executor_for_others)
-        self.get_logger().info(f"recording {len(subscriptions)} topics into {output}")
+        self._hot = HotSubscriptions(self, list(self._recorded.values()),
+                                     self.executor_for_others)
+        self.get_logger().info(f"recording {len(self._recorded)} topics into {output}")
 
     def _writer_for(self, topic: str):
         write = self.bag.write_serialized
@@ -97,11 +100,15 @@ class RecorderNode(StoppableNode):
         return record
 
     def status(self) -> DiagnosticStatus:
+        """Messages recorded and publishers matched, per topic."""
+        values = RecorderStatus(
+            messages=dict(self.bag.counts),
+            publishers={topic: subscription.get_publisher_count()
+                        for topic, subscription in self._recorded.items()})
         return DiagnosticStatus(
-            level=DiagnosticStatus.OK, name="recorder", hardware_id=str(self.bag.path),
+            level=DiagnosticStatus.OK, name=RECORDER_STATUS, hardware_id=str(self.bag.path),
             message=f"{sum(self.bag.counts.values())} messages",
-            values=[KeyValue(key=topic, value=str(count))
-                    for topic, count in self.bag.counts.items()])
+            values=[KeyValue(key=k, value=v) for k, v in values.key_values().items()])
 
     def run(self) -> None:
         """Record until asked to stop, then drain briefly and close the bag."""
