@@ -135,8 +135,10 @@ class Probe:
             self._spin_once(0.01)
 
     def client(self, service_type, name: str):
-        """A client, created once: create them before the loop runs (a new endpoint makes
-        every participant match it, which can stall a running loop's publishers)."""
+        """A client, created once.
+
+        Create them before the loop runs: a new endpoint makes every participant match it.
+        """
         key = (service_type, name)
         if key not in self._clients:
             self._clients[key] = self.node.create_client(service_type, name)

@@ -11,9 +11,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Empty
 
 from ptc_msgs_util import baxter
-from ptc_msgs_util.ros import qos
-from ptc_msgs_util.joint_map import arm_state_map
 from ptc_msgs_util.cdr import JointStateReader, encode_joint_state
+from ptc_msgs_util.joint_map import arm_state_map
+from ptc_msgs_util.ros import qos
 from ptc_msgs_util.status import CONTROLLER_STATUS, ROBOT_STATUS
 
 
@@ -80,7 +80,7 @@ class Commands:
         self.torques.append(self._map.gather(message.names, message.effort, "effort"))
 
     def answer_to(self, stamp: int) -> np.ndarray | None:
-        for answered, torque in zip(self.stamps, self.torques):
+        for answered, torque in zip(self.stamps, self.torques, strict=True):
             if answered == stamp:
                 return torque
         return None

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag1 import Writer as Rosbag1Writer
-from rosbags.rosbag2 import StoragePlugin, Writer as Rosbag2Writer
+from rosbags.rosbag2 import StoragePlugin
+from rosbags.rosbag2 import Writer as Rosbag2Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from ptc_bringup.cli import main
@@ -24,9 +25,8 @@ from ptc_msgs_util.bag.layout import (
     JOINT_STATE_TYPE,
 )
 from ptc_msgs_util.bag.source import open_bag
-from ptc_msgs_util.bag.writer import BagWriter, joint_state_message
 from ptc_msgs_util.bag.writer import TYPESTORE as BAG_TYPES
-from ptc_msgs_util.parameters import defaults
+from ptc_msgs_util.bag.writer import BagWriter, joint_state_message
 from ptc_msgs_util.baxter import (
     BAXTER_JOINT_STATE_ORDER,
     POSITION_MODE,
@@ -36,6 +36,7 @@ from ptc_msgs_util.baxter import (
     TORQUE_MODE,
 )
 from ptc_msgs_util.cdr import walk
+from ptc_msgs_util.parameters import defaults
 from ptc_msgs_util.spline import PiecewiseQuintic
 from ptc_trajectory.waypoints import load_waypoints
 

@@ -10,7 +10,6 @@ import textwrap
 from pathlib import Path
 
 import pytest
-
 from baxter_msgs_fixture import FIXTURE_DIR
 
 #: Runs in a subprocess with the fixture's environment; prints one JSON line of results.

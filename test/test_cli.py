@@ -82,7 +82,7 @@ def test_bag_reads_back_through_rosbags_and_mcap(simulated):
     assert np.all(np.diff(stamps) == 1_000_000)  # every 1 kHz sample, none lost
     with open(next(bag.glob("*.mcap")), "rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-        for schema, channel, _, decoded in reader.iter_decoded_messages(
+        for schema, _channel, _, decoded in reader.iter_decoded_messages(
                 topics=["/ptc/reference"]):
             assert schema.encoding == "ros2msg"
             assert list(decoded.joint_names) == list(RIGHT_ARM_JOINTS)

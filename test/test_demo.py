@@ -40,7 +40,9 @@ def _nodes_on_domain(domain: int) -> dict[str, int]:
 @contextlib.contextmanager
 def running_demo(tmp_path: Path):
     """A 60 s ``ptc demo`` on its own domain, once its loop runs: (process, domain).
-    Whatever the test does, the demo does not outlive it."""
+
+    Whatever the test does, the demo does not outlive it.
+    """
     domain = random.randint(1, 101)
     demo = subprocess.Popen(
         [PTC, "demo", "--duration", "60", "--no-plots", "--domain-id", str(domain),

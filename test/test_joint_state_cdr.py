@@ -158,8 +158,10 @@ def test_encoding_equals_rosbags_byte_for_byte():
 
 
 def test_encoding_equals_rclpy_except_in_padding():
-    """Every byte where rclpy differs is one that both zero-padding serialisers leave zero;
-    rclpy's extra bytes (if any) come after the end of the message."""
+    """Where rclpy's bytes differ, both zero-padding serialisers leave zeros.
+
+    rclpy's extra bytes (if any) come after the end of the message.
+    """
     for case in CASES:
         ours, reference = encode(case), serialize_message(ros_message(case))
         zero_padded = rosbags_bytes(case)
@@ -288,7 +290,8 @@ def test_reader_follows_a_change_of_array_lengths_with_the_same_names():
             "velocity": arrays[1], "effort": arrays[2]})))
         assert decoded.names == tuple(names)
         assert decoded.stamp_ns == k * NANOSECONDS + 1
-        for got, want in zip((decoded.position, decoded.velocity, decoded.effort), arrays):
+        for got, want in zip((decoded.position, decoded.velocity, decoded.effort), arrays,
+                             strict=True):
             np.testing.assert_array_equal(got, want)
 
 
@@ -302,7 +305,7 @@ def test_reader_on_a_mixed_stream_equals_a_fresh_reader_each_time():
         assert_decoded(reader.read(data), case)
 
 
-# --- malformed input ---------------------------------------------------------------------------------
+# --- malformed input -----------------------------------------------------------------------------
 def _assert_rejected(reader: JointStateReader, data: bytes) -> None:
     with pytest.raises(JointStateCdrError):
         reader.read(data)
@@ -382,8 +385,11 @@ def test_absurd_counts_and_lengths_are_rejected():
 
 
 def test_a_zero_length_string_is_rejected():
-    """A CDR string's length counts its terminating NUL, so 0 is never valid, even where the
-    rest would parse (frame_id length 0, then an empty name list and three empty arrays)."""
+    """A CDR string's length counts its terminating NUL, so 0 is never valid.
+
+    Even where the rest would parse (frame_id length 0, then an empty name list and three
+    empty arrays).
+    """
     zero = struct.pack("<I", 0)
     well_formed = b"\x00\x01\x00\x00" + struct.pack("<iI", 1, 2) + struct.pack("<I", 1) + \
         b"\x00\x00\x00\x00" + zero * 4

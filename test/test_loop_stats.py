@@ -24,7 +24,7 @@ def test_histogram_geometry_is_10_us_bins_up_to_100_ms():
     assert RTT_BIN_NS * RTT_BINS == 100_000_000
 
 
-# --- fresh / stale ---------------------------------------------------------------------------------
+# --- fresh / stale -------------------------------------------------------------------------------
 def test_fresh_state_is_nan_and_empty():
     stats = LoopStatistics()
     assert not stats.loop_closed
@@ -68,7 +68,7 @@ def test_all_stale_is_a_zero_ratio_not_nan():
     assert stats.fresh_ratio == 0.0
 
 
-# --- state rate --------------------------------------------------------------------------------------
+# --- state rate ----------------------------------------------------------------------------------
 def test_state_rate_from_publish_times_1_khz():
     stats = LoopStatistics()
     start = 1_700_000_000_000_000_000  # an absolute wall time, ns
@@ -172,7 +172,7 @@ def test_commands_without_round_trip_are_not_samples():
     assert stats.round_trip_ms()["max"] == pytest.approx(0.4)
 
 
-# --- summary ---------------------------------------------------------------------------------------
+# --- summary -------------------------------------------------------------------------------------
 def test_summary_carries_what_the_demo_reads():
     stats = LoopStatistics()
     for k in range(11):

@@ -1,4 +1,4 @@
-"""Node parameter tables (ptc_msgs_util.parameters, ptc_msgs_util.ros.params) and the controller's ``law_params``.
+"""Node parameter tables (ptc_msgs_util.parameters, .ros.params) and ``law_params``.
 
 What must hold: a spec's descriptor carries a range of the parameter's own type (floating
 point for a float default, integer for an int default, none for bool/str/list), with the
@@ -47,7 +47,7 @@ def _defaults(specs=PARAMETERS) -> dict:
     return {spec.name: spec.default for spec in specs}
 
 
-# --- descriptors -----------------------------------------------------------------------------------
+# --- descriptors ---------------------------------------------------------------------------------
 @pytest.mark.parametrize("node,spec", ALL_SPECS, ids=[f"{n}.{s.name}" for n, s in ALL_SPECS])
 def test_descriptor_range_has_the_parameters_type(node, spec):
     described = descriptor(spec)
@@ -120,7 +120,7 @@ def test_one_sided_integer_range_is_a_valid_message(bounds):
     serialize_message(described)
 
 
-# --- law_params ---------------------------------------------------------------------------------------
+# --- law_params ----------------------------------------------------------------------------------
 def test_law_parameter_defaults_are_the_papers():
     assert law_params(_defaults()) == PAPER
     assert {spec.name for spec in LAW_PARAMETERS} == {

@@ -39,8 +39,11 @@ def test_paper_scenario_converges_without_saturating_or_chattering(paper_runs, b
 
 
 def test_bias_shifts_the_error_by_the_clipped_pd_static_deflection(paper_runs, model):
-    """After zeta T the law is a PD with Kp = K mu1^2 (alpha + 2 mu1 / T), so a constant
-    disturbance b deflects the error by -M(q)^-1 b / Kp (quasi-static)."""
+    """A constant disturbance deflects the error as the clipped PD predicts.
+
+    After zeta T the law is a PD with Kp = K mu1^2 (alpha + 2 mu1 / T), so a constant
+    disturbance b deflects the error by -M(q)^-1 b / Kp (quasi-static).
+    """
     mu1 = PAPER.mu1_max
     stiffness = PAPER.k_plus_theta * mu1**2 * (PAPER.alpha + 2 * mu1 / PAPER.terminal_time_s)
     with_bias, without = paper_runs[0.05].run, paper_runs[0.0].run
@@ -62,8 +65,10 @@ def test_delay_of_one_tick_changes_little(model):
 
 def test_model_mismatch_leaves_a_residual_proportional_to_it(model):
     """Assumption 1: the law does not cancel a model error, it bounds its effect (ISS).
+
     Heavier links leave a gravity error G - G_hat that the clipped PD deflects against, so
-    the extra residual grows linearly with the mismatch and nothing saturates."""
+    the extra residual grows linearly with the mismatch and nothing saturates.
+    """
     from ptc_msgs_util.arm_model import ModelMismatch
 
     def extra_error(mass_scale):

@@ -20,9 +20,9 @@ from rosbags.highlevel import AnyReader
 from trajectory_msgs.msg import JointTrajectory
 
 from ptc_msgs_util import baxter
-from ptc_msgs_util.ros import qos
 from ptc_msgs_util.bag import read_run
 from ptc_msgs_util.cdr import encode_joint_state
+from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.messages import trajectory_from_spline
 from ptc_trajectory.pick_and_place import pick_and_place_reference
 
@@ -83,7 +83,7 @@ def test_recorder_round_trip_message_for_message(ros, rng):
                          reader.messages(connections=knots)]
     assert counts[baxter.TOPIC_JOINT_STATES] == len(sent)
     assert counts[baxter.TOPIC_RUN_INFO] == 1
-    for (stamp, position), message in zip(sent, received):
+    for (stamp, position), message in zip(sent, received, strict=True):
         assert message.header.stamp.sec * 10**9 + message.header.stamp.nanosec == stamp
         assert list(message.name) == NAMES
         np.testing.assert_array_equal(message.position, position)

@@ -59,7 +59,7 @@ def test_derivatives_match_finite_differences_and_are_continuous(make, rng):
     for knot in reference.times_s[1:-1]:
         left = reference.sample_many(np.array([knot - 1e-9]))
         right = reference.sample_many(np.array([knot + 1e-9]))
-        for a, b in zip(left, right):
+        for a, b in zip(left, right, strict=True):
             np.testing.assert_allclose(a, b, atol=1e-6)
 
 
@@ -89,7 +89,8 @@ def test_waypoint_file_is_loaded_as_rest_to_rest_quintics(tmp_path, model):
     path = tmp_path / "task.yaml"
     path.write_text(GOOD)
     reference = load_waypoints(path, model)
-    np.testing.assert_allclose(reference.sample(3.0).position, [0.5, -0.35, 0.2, 1.0, -0.2, 1.0, 0.3])
+    np.testing.assert_allclose(reference.sample(3.0).position,
+                               [0.5, -0.35, 0.2, 1.0, -0.2, 1.0, 0.3])
     # Minimum jerk: halfway through a segment the position is halfway.
     np.testing.assert_allclose(reference.sample(1.5).position[0], 0.25)
     np.testing.assert_allclose(reference.sample(3.5).velocity, 0.0)  # a dwell

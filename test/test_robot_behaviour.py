@@ -82,8 +82,8 @@ def test_torque_command_is_applied_on_top_of_gravity(model, rng):
         arm.command_torque(t, command)
         result = arm.step(t)
         np.testing.assert_allclose(result.motor_torque, command + model.gravity(q), atol=1e-12)
-        np.testing.assert_allclose(result.applied_torque, model.saturate(command + model.gravity(q)),
-                                   atol=1e-12)
+        np.testing.assert_allclose(result.applied_torque,
+                                   model.saturate(command + model.gravity(q)), atol=1e-12)
 
 
 def test_newest_command_is_held_between_commands(model):
@@ -204,8 +204,11 @@ def test_after_a_timeout_the_arm_holds_under_the_papers_disturbance(model):
 
 
 def test_without_the_hold_the_disturbance_would_move_the_arm(model):
-    """Control for the test above: the same 2 s with a zero (compensated) torque command drift
-    further than the hold allows, so the hold servo is what keeps the arm there."""
+    """Control for the test above: without the hold servo the arm drifts further.
+
+    The same 2 s with a zero (compensated) torque command drift further than the hold
+    allows, so the hold servo is what keeps the arm there.
+    """
     arm = make_arm(model, disturbance=PAPER_DISTURBANCE)
     run_commanding(arm, ZERO, 2.3)
     assert np.abs(arm.plant.q - HOME).max() > math.radians(0.5)
@@ -226,10 +229,13 @@ def test_hold_position_is_the_one_at_the_timeout_not_at_the_last_command(model):
 
 
 def test_hold_servo_stops_a_moving_arm_quickly_and_without_much_overshoot(model):
-    """Unsaturated, each joint of the PD + G servo is a critically damped second-order loop
+    """The hold servo is critically damped at hold_frequency_rad_s.
+
+    Unsaturated, each joint of the PD + G servo is a critically damped second-order loop
     at w = hold_frequency_rad_s if it were alone: the excursion from the hold position peaks
     at |v0| / (w e).  The joints are coupled through M(q), so allow twice that (in norm), and
-    require the error to be gone (< 1 % of the peak) after 10 / w."""
+    require the error to be gone (< 1 % of the peak) after 10 / w.
+    """
     omega = RobotConfig().hold_frequency_rad_s
     arm = make_arm(model, command_timeout_s=0.02)
     run_commanding(arm, np.array([0.3, 0.5, -0.3, 0.3, 0.03, 0.03, -0.03]), 0.05)

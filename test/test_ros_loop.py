@@ -1,5 +1,8 @@
-"""The closed loop over ROS: timeout and re-arm, gravity compensation, agreement with the
-offline loop, lock-step determinism, Baxter's own command message."""
+"""The closed loop over ROS.
+
+Timeout and re-arm, gravity compensation, agreement with the offline loop, lock-step
+determinism, Baxter's own command message.
+"""
 
 from __future__ import annotations
 
@@ -18,9 +21,9 @@ from std_msgs.msg import Empty
 from std_srvs.srv import Trigger
 
 from ptc_msgs_util import baxter
-from ptc_msgs_util.ros import qos
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.cdr import JointStateReader
+from ptc_msgs_util.ros import qos
 
 pytestmark = pytest.mark.ros
 
@@ -29,9 +32,12 @@ PTC = str(Path(sys.executable).parent / "ptc")
 
 
 def _start_loop(ros, readers: int = 1, **sim_parameters):
-    """Start the loop.  The robot starts once its joint states have the controller and the
-    probe's ``readers`` as subscribers, as ``ptc demo`` does: a reader still being matched
-    when samples flow can be left without them for seconds (see README, known limits)."""
+    """Start the loop.
+
+    The robot starts once its joint states have the controller and the probe's ``readers``
+    as subscribers, as ``ptc demo`` does: a reader still being matched
+    when samples flow can be left without them for seconds (see README, known limits).
+    """
     statuses = Statuses(ros.probe)
     ros.nodes.start("pick_and_place", "pick_and_place")
     ros.nodes.start("pt_controller", "pt_controller")

@@ -64,9 +64,11 @@ def test_nodes_talk_on_the_documented_topics_with_the_documented_types(ros):
         baxter.TOPIC_JOINT_STATE_PUBLISH_RATE: ("baxter_sim", "std_msgs/msg/UInt16"),
     }
     for topic, entry in expected_publishers.items():
-        probe.wait_for(lambda: entry in _publishers(probe, topic), what=f"publisher {entry}")
+        probe.wait_for(lambda entry=entry, topic=topic: entry in _publishers(probe, topic),
+                       what=f"publisher {entry}")
     for topic, entry in expected_subscribers.items():
-        probe.wait_for(lambda: entry in _subscribers(probe, topic), what=f"subscriber {entry}")
+        probe.wait_for(lambda entry=entry, topic=topic: entry in _subscribers(probe, topic),
+                       what=f"subscriber {entry}")
     services = dict(probe.node.get_service_names_and_types())
     for name in ("start", "stop", "rearm"):
         assert services[f"/pt_controller/{name}"] == ["std_srvs/srv/Trigger"]
@@ -142,8 +144,8 @@ def test_controller_maps_joints_by_name_and_answers_a_shuffled_order_the_same(ro
     arm_dq = rng.normal(scale=0.1, size=7)
     others = {name: 0.3 for name in baxter.BAXTER_JOINT_STATE_ORDER if name not in ARM}
     names = list(baxter.BAXTER_JOINT_STATE_ORDER)
-    values = {**others, **dict(zip(ARM, arm_q))}
-    speeds = {**{n: 0.0 for n in others}, **dict(zip(ARM, arm_dq))}
+    values = {**others, **dict(zip(ARM, arm_q, strict=True))}
+    speeds = {**{n: 0.0 for n in others}, **dict(zip(ARM, arm_dq, strict=True))}
     in_order = _answer(probe, talker, commands, names, [values[n] for n in names],
                        [speeds[n] for n in names])
     assert probe.call(Trigger, "/pt_controller/rearm").success  # the task restarts at t = 0
@@ -160,7 +162,7 @@ def test_controller_maps_joints_by_name_and_answers_a_shuffled_order_the_same(ro
 
 BAD_STATES = {
     "nan position": lambda names, q: (names, [math.nan if n in ARM else x for n, x in
-                                              zip(names, q)], [0.0] * len(names)),
+                                              zip(names, q, strict=True)], [0.0] * len(names)),
     "inf velocity": lambda names, q: (names, q, [math.inf if n == "right_w2" else 0.0
                                                  for n in names]),
     "wrong length": lambda names, q: (names, q[:-1], [0.0] * len(names)),

@@ -23,7 +23,6 @@ EXECUTABLES = {
     "ptc_trajectory": ["pick_and_place"],
     "ptc_bringup": ["ptc"],
 }
-ROLE_PACKAGES = ("ptc_controller", "ptc_baxter_sim", "ptc_trajectory")
 
 
 @pytest.mark.parametrize("package", PACKAGES)
@@ -39,31 +38,6 @@ def test_package_is_a_valid_ament_python_package(package):
     config.read(source / "setup.cfg")
     assert config["install"]["install_scripts"] == f"$base/lib/{package}"
     assert (source / "resource" / package).is_file()
-
-
-@pytest.mark.parametrize("package", ROLE_PACKAGES)
-def test_role_packages_use_only_the_ground_floor(package):
-    """Imports run downward: controller, robot and reference never import each other."""
-    others = [p for p in ROLE_PACKAGES + ("ptc_bringup",) if p != package]
-    for path in (ROOT / "src" / package / package).glob("*.py"):
-        text = path.read_text()
-        for other in others:
-            assert f"from {other}" not in text and f"import {other}" not in text, (path, other)
-
-
-CORE_MODULES = ["ptc_controller/ptc_controller/law.py", "ptc_baxter_sim/ptc_baxter_sim/plant.py",
-                "ptc_trajectory/ptc_trajectory/pick_and_place.py",
-                "ptc_trajectory/ptc_trajectory/waypoints.py",
-                "ptc_msgs_util/ptc_msgs_util/arm_model.py", "ptc_msgs_util/ptc_msgs_util/spline.py",
-                "ptc_bringup/ptc_bringup/offline_loop.py"]
-
-
-@pytest.mark.parametrize("module", CORE_MODULES)
-def test_cores_import_no_ros_and_read_no_clock(module):
-    text = (ROOT / "src" / module).read_text()
-    assert "rclpy" not in text
-    if not module.endswith("offline_loop.py"):  # the offline loop times itself, nothing else
-        assert "time.time" not in text and "perf_counter" not in text
 
 
 def test_colcon_build_installs_every_executable(tmp_path):

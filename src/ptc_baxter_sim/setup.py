@@ -19,7 +19,8 @@ setup(
     zip_safe=True,
     maintainer="PTC Robotics",
     maintainer_email="engineering@ptc-robotics.example.com",
-    description="Simulated Baxter right arm with the real robot's joint-command topics and behaviours, stepped at 1 kHz.",
+    description=("Simulated Baxter right arm with the real robot's joint-command topics"
+                 " and behaviours, stepped at 1 kHz."),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

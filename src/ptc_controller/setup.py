@@ -19,7 +19,8 @@ setup(
     zip_safe=True,
     maintainer="PTC Robotics",
     maintainer_email="engineering@ptc-robotics.example.com",
-    description="Clipped prescribed-time trajectory-tracking controller node for Baxter's right arm (Pinocchio dynamics).",
+    description=("Clipped prescribed-time trajectory-tracking controller node for"
+                 " Baxter's right arm (Pinocchio dynamics)."),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

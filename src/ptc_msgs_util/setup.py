@@ -19,7 +19,8 @@ setup(
     zip_safe=True,
     maintainer="PTC Robotics",
     maintainer_email="engineering@ptc-robotics.example.com",
-    description="Shared Baxter description, arm model, message conversions, MCAP recording and offline analysis for the prescribed-time controller suite.",
+    description=("Shared Baxter description, arm model, message conversions, MCAP"
+                 " recording and offline analysis for the prescribed-time controller suite."),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -19,7 +19,8 @@ setup(
     zip_safe=True,
     maintainer="PTC Robotics",
     maintainer_email="engineering@ptc-robotics.example.com",
-    description="Pick-and-place joint reference for Baxter's right arm, as C2 piecewise-quintic trajectory_msgs.",
+    description=("Pick-and-place joint reference for Baxter's right arm, as C2"
+                 " piecewise-quintic trajectory_msgs."),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

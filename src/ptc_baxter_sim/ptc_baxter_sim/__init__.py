@@ -1,1 +1,1 @@
-"""Simulated Baxter right arm with the real robot's joint-command topics and behaviours, stepped at 1 kHz."""
+"""Simulated Baxter right arm on the real robot's topics and behaviours, stepped at 1 kHz."""

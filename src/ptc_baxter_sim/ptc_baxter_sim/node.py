@@ -28,11 +28,11 @@ from ptc_baxter_sim.parameters import PARAMETERS, arm_model, disturbance
 from ptc_baxter_sim.plant import ArmPlant
 from ptc_baxter_sim.robot import ArmMode, RobotConfig, SimulatedRightArm
 from ptc_msgs_util import baxter
-from ptc_msgs_util.ros import qos
-from ptc_msgs_util.joint_map import JointMapError, arm_command_map
-from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWriter
+from ptc_msgs_util.joint_map import JointMapError, arm_command_map
+from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.messages import set_stamp
+from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
 from ptc_msgs_util.status import ROBOT_STATUS, RobotLoopStatus
@@ -42,10 +42,14 @@ STATISTICS_PERIOD_NS = 1_000_000_000
 GRAVITY_TOPIC_PERIOD_NS = 10_000_000  # 100 Hz
 LOCKSTEP_EPOCH_NS = 1_000_000_000  # simulated time starts at 1 s (0 reads as "unset")
 RESEND_WHILE_WAITING_NS = 100_000_000  # lock-step, before the loop closes
-SERVICE_SLACK_NS = 700_000  # run the executor's other work (it takes up to ~0.6 ms) only with this much time left
+#: Wall clock: the executor's other work (services, parameters) runs only when a tick has
+#: this much time left.
+SERVICE_SLACK_NS = 700_000
 DISCOVERY_SETTLE_S = 0.5
+#: Ticks whose state publish times are kept for the round-trip measurement.
 SENT_RING = 4096
-FINAL_ACK_TIMEOUT = Duration(seconds=2)  # at exit: let readers (the recorder) take the last  # ticks of state publish times kept for round-trip measurement
+#: At exit: time the readers (the recorder) get to acknowledge the last messages.
+FINAL_ACK_TIMEOUT = Duration(seconds=2)
 
 
 def load_joint_command_type():
@@ -270,7 +274,8 @@ class BaxterSimNode(StoppableNode):
         self._publish_statistics(self._last_state_stamp or 0)
         self._diagnostics_publisher.wait_for_all_acked(FINAL_ACK_TIMEOUT)
         self._state_publisher.wait_for_all_acked(FINAL_ACK_TIMEOUT)
-        self.get_logger().info(f"stopped at t = {self.plant_time_s:.3f} s: {self.stats.summary(self.arm.timeouts)}")
+        self.get_logger().info(f"stopped at t = {self.plant_time_s:.3f} s: "
+                               f"{self.stats.summary(self.arm.timeouts)}")
 
     def close(self) -> None:
         self.executor_for_others.shutdown()
@@ -306,48 +311,74 @@ class BaxterSimNode(StoppableNode):
         while not self.stop_requested and \
                 self._state_publisher.get_subscription_count() < wanted:
             self.executor_for_others.spin_once(timeout_sec=0.05)
-        if wanted:  # let discovery settle: matching can stall a publisher for ~0.3 s
+        if wanted:  # let discovery settle before the first state
             settle = time.monotonic() + DISCOVERY_SETTLE_S
             while not self.stop_requested and time.monotonic() < settle:
                 self.executor_for_others.spin_once(timeout_sec=0.05)
 
     def run(self) -> None:
-        """The 1 kHz loop: apply the newest command, publish the state, step, wait."""
+        """The 1 kHz loop, on the wall clock or in lock-step, until ``duration_s``."""
         self._wait_for_subscribers()
-        start_wall_ns = time.time_ns()
+        self._epoch_ns = LOCKSTEP_EPOCH_NS if self.lockstep else time.time_ns()
+        self._end_step = int(round(self.values["duration_s"] * 1e9 / STEP_PERIOD_NS)) or None
+        self._next_gravity_ns = time.monotonic_ns()
+        gc.freeze()  # start-up objects leave the collector's scans: no long pauses in the loop
+        if self.lockstep:
+            self._run_lockstep()
+        else:
+            self._run_wall_clock()
+
+    def _running(self) -> bool:
+        return not self.stop_requested and self.context.ok() and \
+            self.step_index != self._end_step
+
+    def _step(self) -> tuple[int, bool]:
+        """One motor-loop step: newest command in, state out, plant advanced.
+
+        Returns:
+            The stamp of the step's state, and whether it was published.
+        """
+        self._hot.wait(0)  # a command that arrived at the last moment
+        self._apply_newest_command()
+        stamp = self._epoch_ns + self.step_index * STEP_PERIOD_NS
+        decision = self.arm.decide(self.plant_time_s)
+        publish = self.step_index % self.publish_every == 0
+        if publish:
+            self._publish_state(stamp, decision.applied_torque)
+        self.arm.plant.step(decision.motor_torque)
+        self.step_index += 1
+        now = time.monotonic_ns()
+        if now >= self._next_gravity_ns:
+            self._next_gravity_ns = now + GRAVITY_TOPIC_PERIOD_NS
+            self._publish_gravity(stamp, decision.gravity_torque)
+        return stamp, publish
+
+    def _run_lockstep(self) -> None:
+        """Step, then wait for the command answering the state (simulated time, /clock)."""
+        next_statistics = time.monotonic_ns() + STATISTICS_PERIOD_NS
+        while self._running():
+            stamp, published = self._step()
+            now = time.monotonic_ns()
+            if now >= next_statistics:
+                next_statistics = now + STATISTICS_PERIOD_NS
+                self._publish_statistics(stamp)
+            if published:
+                self._await_answer(stamp)
+
+    def _run_wall_clock(self) -> None:
+        """Step every STEP_PERIOD_NS of the monotonic clock.
+
+        The slow, non-urgent work (statistics, the executor's services and parameters) runs
+        only where a tick has room for it.
+        """
         next_tick = time.monotonic_ns()
         next_statistics = next_tick + STATISTICS_PERIOD_NS
-        next_gravity = next_tick
-        epoch = LOCKSTEP_EPOCH_NS if self.lockstep else start_wall_ns
-        self._epoch_ns = epoch
-        gc.freeze()  # start-up objects leave the collector's scans: no long pauses in the loop
-        end_step = int(round(self.values["duration_s"] * 1e9 / STEP_PERIOD_NS)) or None
-        while not self.stop_requested and self.context.ok() and self.step_index != end_step:
-            self._hot.wait(0)  # a command that arrived at the last moment
-            self._apply_newest_command()
-            stamp = epoch + self.step_index * STEP_PERIOD_NS
-            decision = self.arm.decide(self.plant_time_s)
-            publish = self.step_index % self.publish_every == 0
-            if publish:
-                self._publish_state(stamp, decision.applied_torque)
-            self.arm.plant.step(decision.motor_torque)
-            self.step_index += 1
+        while self._running():
+            stamp, _ = self._step()
             now = time.monotonic_ns()
-            if now >= next_gravity:
-                next_gravity = now + GRAVITY_TOPIC_PERIOD_NS
-                self._publish_gravity(stamp, decision.gravity_torque)
-            if self.lockstep:
-                if now >= next_statistics:
-                    next_statistics = now + STATISTICS_PERIOD_NS
-                    self._publish_statistics(stamp)
-                if publish:
-                    self._await_answer(stamp)
-                continue
             next_tick += STEP_PERIOD_NS
             if now - next_tick > STEP_PERIOD_NS:  # more than a period late: count, catch up
                 self.stats.missed_ticks += 1
-            # The slow, non-urgent work (statistics, the executor's services and parameters)
-            # only where the tick leaves room for it.
             if next_tick - now > SERVICE_SLACK_NS:
                 if now >= next_statistics:
                     next_statistics = now + STATISTICS_PERIOD_NS

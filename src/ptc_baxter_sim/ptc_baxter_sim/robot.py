@@ -1,12 +1,12 @@
 """Baxter's right-arm behaviours around the plant, as the real robot shows them (pure).
 
-What the real robot does with a torque command (Rethink SDK; DESIGN.md section 1):
+What the real robot does with a torque command (Rethink SDK, the Baxter wiki):
 - TORQUE mode: the newest command is applied (zero-order hold) *plus the robot's own
   gravity compensation*, unless ``suppress_gravity_compensation`` messages arrive at more
   than 5 Hz (i.e. the last one is less than 0.2 s old).
 - Command timeout (default 0.2 s): with no new command in time the arm leaves torque mode
   and holds the position it has at that moment (a stiff position servo with its own
-  gravity compensation, here computed-torque on the robot's model).
+  gravity compensation: here a PD + gravity servo on the robot's model).
 - Disabled (``set_super_enable`` false): no motor torque at all; the arm sags onto its stops.
 - Torque limits (50/15 Nm) and joint stops: in the plant.
 Time is an argument (seconds of plant time); nothing here reads a clock.
@@ -133,17 +133,22 @@ class SimulatedRightArm:
         self._hold_inertia = np.diag(self.model.mass_matrix(self._hold_position))
 
     def _hold_torque(self) -> np.ndarray:
-        """PD + gravity servo to the hold position: tau = G(q) + F(dq) + m_i (w^2 e - 2 w dq)
-        per joint, m_i the joint's own inertia M_ii at the hold position.  Unlike computed
-        torque it stays stable when the motors saturate (PD + G is passive)."""
+        """PD + gravity servo to the hold position, Nm.
+
+        tau = G(q) + F(dq) + m_i (w^2 e - 2 w dq) per joint, m_i the joint's own inertia M_ii
+        at the hold position.  Unlike computed
+        torque it stays stable when the motors saturate (PD + G is passive).
+        """
         omega = self.config.hold_frequency_rad_s
         q, dq = self.plant.q, self.plant.dq
         servo = self._hold_inertia * (omega * omega * (self._hold_position - q) - 2.0 * omega * dq)
         return self.model.gravity(q) + self.model.friction(dq) + servo
 
     def decide(self, t_s: float) -> TickResult:
-        """The motor torque for the step starting at ``t_s`` (mode logic, timeout, gravity
-        compensation), before the plant moves: what the robot reports as its effort."""
+        """The motor torque for the step starting at ``t_s``, before the plant moves.
+
+        Mode logic, timeout and gravity compensation: what the robot reports as its effort.
+        """
         timed_out = False
         gravity = self._zero
         if self.mode is ArmMode.TORQUE and t_s - self._command_time_s > self.command_timeout_s:

@@ -57,8 +57,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 @dataclass(frozen=True)
 class RecordingSummary:
-    """What the analysis of one recorded run finds: the run's per-joint figures, the robot's
-    loop statistics, and what the recording says about itself."""
+    """What the analysis of one recorded run finds.
+
+    The run's per-joint figures, the robot's loop statistics, and what the recording says
+    about itself.
+    """
 
     run: RunData
     tracking: TrackingSummary
@@ -106,7 +109,7 @@ def _labels(bags: list[str]) -> list[str]:
     """Legend names: the bags' names, or their paths where names repeat."""
     names = [Path(bag).stem if Path(bag).is_file() else Path(bag.rstrip("/")).name
              for bag in bags]
-    return [name if names.count(name) == 1 else bag for name, bag in zip(names, bags)]
+    return [name if names.count(name) == 1 else bag for name, bag in zip(names, bags, strict=True)]
 
 
 def _csv_name(label: str, taken: set[str]) -> str:
@@ -139,7 +142,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         waypoints = load_waypoints(args.waypoints) if args.waypoints else None
         runs, read_times = [], []
-        for bag, label in zip(args.bags, _labels(args.bags)):
+        for bag, label in zip(args.bags, _labels(args.bags), strict=True):
             started = time.perf_counter()
             runs.append(read_run(bag, waypoints, args.task_start, label,
                                  law_defaults=defaults(LAW_PARAMETERS)))
@@ -148,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"ptc analyze: error: {error}", file=sys.stderr)
         return 2
     summaries = [summarize_recording(recorded, args.settling_band_deg) for recorded in runs]
-    for summary, read_time in zip(summaries, read_times):
+    for summary, read_time in zip(summaries, read_times, strict=True):
         _print_run(summary, read_time)
     try:
         if args.json:

@@ -23,12 +23,11 @@ import numpy as np
 import pinocchio as pin
 
 from ptc_baxter_sim.plant import ArmPlant, Disturbance
+from ptc_bringup import launcher
+from ptc_bringup.offline_loop import Scenario, run_offline
 from ptc_controller.law import PrescribedTimeLaw, PrescribedTimeParams
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_trajectory.pick_and_place import pick_and_place_reference
-
-from ptc_bringup import launcher
-from ptc_bringup.offline_loop import Scenario, run_offline
 
 
 def _per_call_us(function, calls: int) -> float:

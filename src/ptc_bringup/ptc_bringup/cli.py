@@ -1,8 +1,8 @@
 """``ptc``: the suite's command line.
 
-    ptc simulate   offline closed loop (law + plant + reference, no ROS), summary/figures/bag
-    ptc demo       the closed-loop pick-and-place demo, recorded and analysed
-    ptc bench      benchmarks that print numbers (real-time factor, per-step costs)
+ptc simulate   offline closed loop (law + plant + reference, no ROS), summary/figures/bag
+ptc demo       the closed-loop pick-and-place demo, recorded and analysed
+ptc bench      benchmarks that print numbers (real-time factor, per-step costs)
 """
 
 from __future__ import annotations
@@ -10,8 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ptc_bringup import bench, demo, simulate
-from ptc_bringup import analyze, bag_check
+from ptc_bringup import analyze, bag_check, bench, demo, simulate
 
 COMMANDS = {
     "simulate": (simulate, "run the offline closed loop (the paper's scenario by default)"),

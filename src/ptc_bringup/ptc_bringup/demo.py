@@ -22,29 +22,29 @@ from pathlib import Path
 
 import numpy as np
 
+from ptc_baxter_sim.parameters import PARAMETERS as ROBOT_PARAMETERS
+from ptc_baxter_sim.parameters import plant_values
 from ptc_bringup import launcher
 from ptc_bringup.analyze import summarize_recording
 from ptc_bringup.launcher import Launch, NodeProcess, find_executable
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
-from ptc_baxter_sim.parameters import PARAMETERS as ROBOT_PARAMETERS
-from ptc_baxter_sim.parameters import plant_values
 from ptc_controller import default_config_path
 from ptc_controller.parameters import PARAMETERS as CONTROLLER_PARAMETERS
 from ptc_controller.parameters import law_values
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
-from ptc_msgs_util.parameters import defaults, parameter_arguments
 from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, law_times
+from ptc_msgs_util.parameters import defaults, parameter_arguments
+from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, use_suite_dds_profile
 from ptc_msgs_util.status import (
     CONTROLLER_STATUS,
-    ROBOT_STATUS,
     RECORDER_STATUS,
+    ROBOT_STATUS,
     ControllerStatus,
     LoopSummary,
     RecorderStatus,
     RobotLoopStatus,
 )
-from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, use_suite_dds_profile
 
 #: Wall-clock allowance for start-up (discovery, model loading) before the loop must run.
 STARTUP_TIMEOUT_S = 60.0
@@ -193,8 +193,10 @@ class Progress:
 
 
 def format_live_table(summary: dict) -> str:
-    """Per-joint figures of the controller's live status (no recording to analyse): its
-    ``tracking`` (:meth:`RunningSummary.snapshot`) with ``joints``."""
+    """Per-joint figures of the controller's live status (no recording to analyse).
+
+    ``summary``: its ``tracking`` (:meth:`RunningSummary.snapshot`) with ``joints``.
+    """
     errors = summary["max_abs_error_deg"]
 
     def number(value, fmt: str) -> str:
@@ -266,9 +268,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _wait_for_recorder(progress: Progress, launch: Launch) -> None:
-    """Until the recorder has matched the publishers of the controller's and the reference's
-    topics: the robot, started next, closes the loop at once, and a volatile reader matched
-    later would miss the first messages."""
+    """Wait until the recorder has matched the publishers of the topics it records.
+
+    The robot, started next, closes the loop at once, and a volatile reader matched later
+    would miss the first messages.
+    """
     deadline = time.monotonic() + STARTUP_TIMEOUT_S
     waiting = set(RECORDED_FROM_THE_START)
     while time.monotonic() < deadline and not launch.dead():

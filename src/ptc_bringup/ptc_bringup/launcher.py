@@ -14,7 +14,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -41,8 +40,10 @@ def find_executable(package: str, name: str) -> str:
 
 
 def ros_environment(domain_id: int, localhost_only: bool) -> dict[str, str]:
-    """The environment of the nodes: an explicit domain, and discovery kept on this
-    machine unless asked otherwise (a demo must never reach a real robot by accident)."""
+    """The environment of the nodes: an explicit domain, discovery kept on this machine.
+
+    Unless asked otherwise: a demo must never reach a real robot by accident.
+    """
     env = user_environment(os.environ)
     env.update(ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED="1")
     if localhost_only:
@@ -114,8 +115,10 @@ class Launch:
         return [n for n in self.nodes if not n.stopped_by_us and n.returncode() is not None]
 
     def stop(self, names: list[str] | None = None, grace_s: float = 5.0) -> None:
-        """SIGINT the named nodes (all, in reverse start order, by default) one after the
-        other, each given ``grace_s`` to exit; SIGKILL whatever is still alive."""
+        """SIGINT the named nodes one after the other; SIGKILL whatever is still alive.
+
+        By default all of them, in reverse start order; each is given ``grace_s`` to exit.
+        """
         order = [n for n in reversed(self.nodes)] if names is None else \
             [n for name in names for n in self.nodes if n.name == name]
         for node in order:
@@ -147,12 +150,3 @@ def _signal(node: NodeProcess, signum: int) -> None:
         return
     except PermissionError:
         os.kill(node.pid, signum)
-
-
-def wait_for(predicate, timeout_s: float, poll_s: float = 0.05) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(poll_s)
-    return predicate()

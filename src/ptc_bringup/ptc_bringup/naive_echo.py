@@ -1,6 +1,6 @@
 """The naive 1 kHz loop, as a baseline measured in the same run as the suite's loop.
 
-What a first rclpy implementation does (DESIGN.md section 2): a 1 kHz timer publishes a
+What a first rclpy implementation does: a 1 kHz timer publishes a
 17-joint ``sensor_msgs/JointState``; a second process answers each with a 7-joint effort
 ``JointState`` from a subscription callback; both spin a ``SingleThreadedExecutor``;
 best-effort, depth 1.  ``python -m ptc_bringup.naive_echo robot SECONDS`` prints its loop

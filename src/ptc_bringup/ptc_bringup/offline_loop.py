@@ -124,7 +124,8 @@ def run_offline(
     dt_ns = int(round(scenario.dt_s * NS_PER_S))
     num_ticks = int(round(duration / scenario.dt_s)) + 1
     stamps = np.arange(num_ticks, dtype=np.int64) * dt_ns
-    grid = GridSampledReference(reference, dt_ns / NS_PER_S, num_ticks)
+    times = stamps * 1e-9  # the task time the controller gives each state (task start 0)
+    grid = GridSampledReference(reference, times)
     controller.set_reference(grid)
     if q0 is None:
         q0 = grid.position[0] + np.radians(scenario.initial_offset_deg)
@@ -144,7 +145,7 @@ def run_offline(
 
     started = time.perf_counter()
     for k, stamp in enumerate(stamps.tolist()):
-        t = stamp / NS_PER_S
+        t = times[k]
         q, dq = plant.q, plant.dq
         position[k] = q
         velocity[k] = dq
@@ -167,7 +168,7 @@ def run_offline(
     run = RunData(
         label="offline",
         joint_names=estimate.joint_names,
-        time_s=stamps / NS_PER_S,
+        time_s=times,
         position=position,
         velocity=velocity,
         reference_position=grid.position,

@@ -10,6 +10,7 @@ import argparse
 import sys
 
 from ptc_baxter_sim.plant import Disturbance
+from ptc_bringup.offline_loop import Scenario
 from ptc_controller.law import GainSchedule, PrescribedTimeParams
 from ptc_controller.parameters import LAW_PARAMETERS
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
@@ -17,8 +18,6 @@ from ptc_msgs_util.parameters import defaults
 from ptc_msgs_util.spline import PiecewiseQuintic
 from ptc_trajectory.pick_and_place import check_admissible, pick_and_place_reference
 from ptc_trajectory.waypoints import load_waypoints
-
-from ptc_bringup.offline_loop import Scenario
 
 #: The controller node's defaults (the paper's Sec. 6): the flags start where the node does.
 _LAW = defaults(LAW_PARAMETERS)
@@ -28,7 +27,8 @@ _DISTURBANCE = Disturbance()
 def add_scenario_arguments(parser: argparse.ArgumentParser, offline: bool = True) -> None:
     """Flags for every parameter of a run; defaults reproduce the paper's scenario.
 
-    ``offline``: also the offline loop's own flags (step, delay, URDF)."""
+    ``offline``: also the offline loop's own flags (step, delay, URDF).
+    """
     law = parser.add_argument_group("law (eqs. 9-22, 46)")
     law.add_argument("--terminal-time", "-T", type=float, default=_LAW["terminal_time_s"],
                      metavar="S", help="prescribed time T, s (default %(default)s)")
@@ -99,8 +99,11 @@ def reference_from_args(args: argparse.Namespace, model: ArmModel) -> tuple[Piec
 
 def prepare_run(args: argparse.Namespace, command: str
                 ) -> tuple[Scenario, ArmModel, PiecewiseQuintic] | None:
-    """Scenario, model and reference from the flags; on a bad value, says why on stderr
-    (``ptc <command>: error: ...``) and returns None.  Reference warnings are printed."""
+    """Scenario, model and reference from the flags.
+
+    On a bad value, says why on stderr (``ptc <command>: error: ...``) and returns None.
+    Reference warnings are printed.
+    """
     try:
         scenario = scenario_from_args(args)
         model = ArmModel(getattr(args, "urdf", None))

@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from ptc_bringup.offline_loop import OfflineResult, run_offline
+from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
 from ptc_msgs_util.bag import write_offline_bag
 from ptc_msgs_util.metrics import (
     DEFAULT_SETTLING_BAND_DEG,
@@ -15,9 +17,6 @@ from ptc_msgs_util.metrics import (
     law_times,
     summarize,
 )
-
-from ptc_bringup.offline_loop import OfflineResult, run_offline
-from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -1,4 +1,4 @@
-"""Clipped prescribed-time trajectory-tracking controller node for Baxter's right arm (Pinocchio dynamics)."""
+"""Clipped prescribed-time trajectory-tracking controller for Baxter's right arm (Pinocchio)."""
 
 from pathlib import Path
 

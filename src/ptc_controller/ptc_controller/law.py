@@ -75,7 +75,8 @@ class PrescribedTimeParams:
     def __post_init__(self) -> None:
         for name in ("terminal_time_s", "k_plus_theta", "eta", "alpha", "zeta"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+                    or not math.isfinite(value):
                 raise ValueError(f"{name} must be a finite number, got {value!r}")
         for name in ("terminal_time_s", "k_plus_theta", "eta", "alpha"):
             if getattr(self, name) <= 0.0:
@@ -92,7 +93,7 @@ class PrescribedTimeParams:
 
     @property
     def clip_time_s(self) -> float:
-        """zeta T: the time at which the clipped gain stops growing."""
+        """Zeta T: the time at which the clipped gain stops growing."""
         return self.zeta * self.terminal_time_s
 
 

@@ -35,13 +35,13 @@ from ptc_controller.law import PrescribedTimeLaw
 from ptc_controller.parameters import PARAMETERS, law_params
 from ptc_controller.tracking import Command, Rejection, TrackingController, TrackingPolicy
 from ptc_msgs_util import baxter
-from ptc_msgs_util.ros import qos
 from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWriter
 from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_state_map
 from ptc_msgs_util.metrics import RunningSummary
-from ptc_msgs_util.ros.node_main import StoppableNode, node_main
-from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWriter
+from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.messages import reference_sample_message, spline_from_trajectory
+from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare, validating_callback
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
 from ptc_msgs_util.status import CONTROLLER_STATUS, ControllerStatus
@@ -50,8 +50,10 @@ STATUS_PERIOD_S = 1.0
 
 
 class PrescribedTimeControllerNode(StoppableNode):
-    """The controller: ROS in and out around :class:`TrackingController`; :meth:`run`
-    serves the state input with a lean wait."""
+    """The controller: ROS in and out around :class:`TrackingController`.
+
+    :meth:`run` serves the state input with a lean wait.
+    """
 
     def __init__(self) -> None:
         super().__init__("pt_controller")
@@ -113,7 +115,7 @@ class PrescribedTimeControllerNode(StoppableNode):
     def _policy(values: dict) -> TrackingPolicy:
         return TrackingPolicy(
             auto_start=values["auto_start"],
-            stale_after_ns=int(values["stale_after_periods"] * values["state_period_s"] * 1e9))
+            stale_after_ns=values["stale_after_periods"] * values["state_period_s"] * 1e9)
 
     def _new_tracking_summary(self) -> RunningSummary:
         params = self.controller.law.params

@@ -31,8 +31,6 @@ import numpy as np
 from ptc_controller.law import LawOutput, PrescribedTimeExpired, PrescribedTimeLaw
 from ptc_msgs_util.spline import PiecewiseQuintic, ReferenceSample
 
-NS_PER_S = 1_000_000_000
-
 
 @dataclass(frozen=True)
 class TrackingPolicy:
@@ -46,7 +44,7 @@ class TrackingPolicy:
     """
 
     auto_start: bool = True
-    stale_after_ns: int | None = None
+    stale_after_ns: float | None = None
     suppression_period_ns: int = 100_000_000  # 10 Hz, twice the robot's 5 Hz threshold
 
 
@@ -117,8 +115,10 @@ class TrackingController:
         self.reference = reference
 
     def start(self) -> tuple[bool, str]:
-        """Start the task at the next state; after :meth:`stop`, resume it (its clock runs
-        on).  Returns whether that was done, and a message saying what happens."""
+        """Start the task at the next state; after :meth:`stop`, resume it.
+
+        Its clock runs on.  Returns whether that was done, and a message saying what happens.
+        """
         if self.reference is None:
             return False, "no reference yet"
         if self.commanding and self.task_start_ns is not None:
@@ -144,7 +144,7 @@ class TrackingController:
                 return None
             self.task_start_ns = stamp_ns
             self._start_requested = False
-        return (stamp_ns - self.task_start_ns) / NS_PER_S
+        return (stamp_ns - self.task_start_ns) * 1e-9
 
     def answer(self, stamp_ns: int, now_ns: int, q: np.ndarray, dq: np.ndarray
                ) -> Command | Rejection | None:

@@ -1,1 +1,1 @@
-"""Shared Baxter description, arm model, message conversions, MCAP recording and offline analysis for the prescribed-time controller suite."""
+"""Ground floor of the suite: Baxter description, arm model, conversions, recording, analysis."""

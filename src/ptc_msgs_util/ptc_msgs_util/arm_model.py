@@ -161,13 +161,13 @@ class ArmModel:
         return float(pin.computePotentialEnergy(self.pin_model, self._data, q))
 
     def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
-        """tau of eq. (1) without disturbance: M ddq + C dq + G + F, Nm (RNEA)."""
+        """Tau of eq. (1) without disturbance: M ddq + C dq + G + F, Nm (RNEA)."""
         return pin.rnea(self.pin_model, self._data, q, dq, ddq).copy() + self.friction(dq)
 
     def forward_dynamics(
         self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray, disturbance: np.ndarray | None = None
     ) -> np.ndarray:
-        """ddq solving eq. (1) for the given tau and D(t), rad/s^2 (ABA)."""
+        """Ddq solving eq. (1) for the given tau and D(t), rad/s^2 (ABA)."""
         net = tau - self.friction(dq)
         if disturbance is not None:
             net = net - disturbance

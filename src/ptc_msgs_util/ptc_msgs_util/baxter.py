@@ -61,7 +61,6 @@ TOPIC_COMMAND_TIMEOUT = "/robot/limb/right/joint_command_timeout"
 TOPIC_SUPPRESS_GRAVITY = "/robot/limb/right/suppress_gravity_compensation"
 TOPIC_GRAVITY_TORQUES = "/robot/limb/right/gravity_compensation_torques"
 TOPIC_SUPER_ENABLE = "/robot/set_super_enable"
-TOPIC_ROBOT_STATE = "/robot/state"
 
 # --- topics of this suite ---------------------------------------------------------------------
 #: The whole reference as knots (trajectory_msgs/JointTrajectory, latched).

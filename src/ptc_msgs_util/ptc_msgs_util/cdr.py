@@ -136,6 +136,7 @@ def walk(fielddefs: Mapping, msgtype: str, raw: bytes | memoryview, cdr: bool = 
 
     Args:
         fielddefs: the definitions of ``msgtype`` and of every type it contains.
+        msgtype: the message type, ``pkg/msg/Name``.
         raw: the message's bytes (bytes after its end are ignored).
         cdr: ROS 2 CDR (either byte order); False: ROS 1.
 
@@ -155,6 +156,7 @@ def serialize(fielddefs: Mapping, msgtype: str, message: Mapping) -> tuple[bytes
 
     Args:
         fielddefs: the definitions of ``msgtype`` and of every type it contains.
+        msgtype: the message type, ``pkg/msg/Name``.
         message: field name -> value: a mapping for a nested message, a str for a string, a
             sequence for an array; a field left out is zero (or empty).
     """
@@ -319,7 +321,7 @@ class _Placement:
         if len(data) < self.size:
             return False
         return all(_UINT32.unpack_from(data, offset)[0] == n
-                   for n, offset in zip(self.counts, self.count_offsets))
+                   for n, offset in zip(self.counts, self.count_offsets, strict=True))
 
 
 def _walk_joint_state(data: bytes) -> _Placement:
@@ -357,7 +359,7 @@ class JointStateReader:
             placement = self._placement = _walk_joint_state(data)
         sec, nanosec = _STAMP.unpack_from(data, placement.stamp_offset)
         arrays = [np.frombuffer(data, "<f8", n, offset)
-                  for n, offset in zip(placement.counts, placement.data_offsets)]
+                  for n, offset in zip(placement.counts, placement.data_offsets, strict=True)]
         return DecodedJointState(sec * NANOSECONDS + nanosec, placement.names, *arrays)
 
 
@@ -385,7 +387,7 @@ class JointStateWriter:
         placement = self._placement
         _STAMP.pack_into(buffer, placement.stamp_offset, *divmod(int(stamp_ns), NANOSECONDS))
         for values, n, offset in zip((position, velocity, effort), placement.counts,
-                                     placement.data_offsets):
+                                     placement.data_offsets, strict=True):
             if n:
                 if values is None or len(values) != n:
                     raise ValueError(f"expected {n} values, got "

@@ -160,8 +160,10 @@ def format_table(summary: TrackingSummary) -> str:
 
 
 class RunningSummary:
-    """The per-joint figures of :func:`summarize`, kept up to date one sample at a time
-    (for a controller's live status; a few numpy operations per sample)."""
+    """The per-joint figures of :func:`summarize`, kept up to date one sample at a time.
+
+    For a controller's live status: a few numpy operations per sample.
+    """
 
     def __init__(self, torque_limit_nm: np.ndarray, terminal_time_s: float,
                  clip_time_s: float) -> None:

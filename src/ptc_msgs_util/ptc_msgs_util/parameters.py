@@ -1,5 +1,7 @@
-"""Node parameters as data: one table per node, the single place their names, defaults,
-meanings and limits are written.
+"""Node parameters as data: one table per node.
+
+The table is the single place a node's parameter names, defaults, meanings and limits are
+written.
 
 The nodes declare their tables with ROS (:mod:`ptc_msgs_util.ros.params`: descriptors with
 ranges, validation at every set); the command line (``ptc demo``) turns values into the
@@ -42,17 +44,11 @@ def defaults(specs: Iterable[ParameterSpec]) -> dict[str, Any]:
     return {spec.name: spec.default for spec in specs}
 
 
-def spec_named(specs: Iterable[ParameterSpec], name: str) -> ParameterSpec:
-    """The spec called ``name`` (KeyError if the table has none)."""
-    for spec in specs:
-        if spec.name == name:
-            return spec
-    raise KeyError(f"no parameter '{name}'")
-
-
 def yaml_value(value: Any) -> str:
-    """``value`` as ROS reads a ``-p name:=value`` value (YAML): strings quoted, booleans
-    true/false, lists in brackets."""
+    """``value`` as ROS reads a ``-p name:=value`` value (YAML).
+
+    Strings quoted, booleans true/false, lists in brackets.
+    """
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):

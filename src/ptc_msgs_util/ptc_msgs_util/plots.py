@@ -39,7 +39,8 @@ def _every(time_s: np.ndarray, step_s: float) -> np.ndarray:
 
 def _mark_times(ax, terminal_time_s: float | None, clip_time_s: float | None) -> None:
     """Vertical dotted lines at T and zeta*T, labelled at the top of the axes."""
-    for value, name, color in ((terminal_time_s, "T", "tab:gray"), (clip_time_s, "ζT", "tab:purple")):
+    for value, name, color in ((terminal_time_s, "T", "tab:gray"),
+                               (clip_time_s, "ζT", "tab:purple")):
         if value is not None:
             ax.axvline(value, color=color, linestyle=":", linewidth=1.0)
             ax.text(value, 0.97, f" {name}", color=color, transform=ax.get_xaxis_transform(),
@@ -53,7 +54,14 @@ def _joint_grid(runs: list[RunData], title: str, ylabel: str, draw, path: Path,
     """A 4x2 grid with one subplot per joint (the 8th holds the legend), saved to ``path``.
 
     Args:
+        runs: the runs overlaid.
+        title: the figure's title.
+        ylabel: the y axis label.
         draw: ``draw(ax, j)`` plots joint ``j`` of every run on ``ax``, with labels.
+        path: the PNG written.
+        terminal_time_s: T, drawn as a vertical line (None: none).
+        clip_time_s: zeta T, drawn as a vertical line (None: none).
+        logy: a logarithmic y axis.
     """
     fig, axes = plt.subplots(4, 2, figsize=(11, 11), sharex=True)
     flat = axes.ravel()

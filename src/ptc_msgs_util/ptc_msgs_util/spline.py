@@ -61,7 +61,8 @@ class PiecewiseQuintic:
     ) -> None:
         times = np.asarray(times_s, dtype=float)
         positions = np.asarray(positions, dtype=float)
-        velocities = np.zeros_like(positions) if velocities is None else np.asarray(velocities, float)
+        velocities = (np.zeros_like(positions) if velocities is None
+                      else np.asarray(velocities, float))
         accelerations = (
             np.zeros_like(positions) if accelerations is None else np.asarray(accelerations, float)
         )
@@ -155,17 +156,22 @@ class PiecewiseQuintic:
 
 
 class GridSampledReference:
-    """A reference sampled ahead on the grid t_k = k dt, k = 0..n-1 (vectorised), that answers
-    :meth:`sample` at those instants from the table, and anywhere else from the spline.
+    """A reference sampled ahead (vectorised) at instants known in advance.
+
+    :meth:`sample` answers at those instants from the table, anywhere else from the spline.
 
     Same values as :meth:`PiecewiseQuintic.sample_many`; for a loop that knows its instants in
     advance (the offline loop) it saves evaluating the quintic once per tick.
+
+    Args:
+        reference: the spline.
+        times_s: the instants, a grid t_k = k dt up to rounding (k = 0..n-1), s.
     """
 
-    def __init__(self, reference: PiecewiseQuintic, dt_s: float, num_samples: int) -> None:
+    def __init__(self, reference: PiecewiseQuintic, times_s: np.ndarray) -> None:
         self.reference = reference
-        self.dt_s = float(dt_s)
-        self.times_s = np.arange(num_samples) * self.dt_s
+        self.times_s = np.asarray(times_s, dtype=float)
+        self.dt_s = float(self.times_s[1] - self.times_s[0]) if self.times_s.size > 1 else 1.0
         self.position, self.velocity, self.acceleration = reference.sample_many(self.times_s)
         self.joint_names = reference.joint_names
         self.end_time_s = reference.end_time_s
@@ -173,6 +179,6 @@ class GridSampledReference:
     def sample(self, t_s: float) -> ReferenceSample:
         """q_r, dq_r, ddq_r at ``t_s``."""
         k = int(round(t_s / self.dt_s))
-        if 0 <= k < self.times_s.size and abs(t_s - self.times_s[k]) <= 1e-9 * self.dt_s:
+        if 0 <= k < self.times_s.size and t_s == self.times_s[k]:
             return ReferenceSample(self.position[k], self.velocity[k], self.acceleration[k])
         return self.reference.sample(t_s)

@@ -215,8 +215,10 @@ PUBLISHED_COUNTS: dict[str, tuple[str, str]] = {
 
 @dataclass(frozen=True)
 class LoopSummary:
-    """The ``loop`` object of the summaries (``ptc demo --json``, ``ptc analyze --json``),
-    from the robot's last status."""
+    """The ``loop`` object of the summaries, from the robot's last status.
+
+    As ``ptc demo --json`` and ``ptc analyze --json`` write it.
+    """
 
     state_rate_hz: float | None = None
     fresh_command_ratio: float | None = None

@@ -1,1 +1,1 @@
-"""Pick-and-place joint reference for Baxter's right arm, as C2 piecewise-quintic trajectory_msgs."""
+"""Pick-and-place joint reference for Baxter's right arm, as C2 piecewise quintics."""

@@ -17,11 +17,11 @@ from rclpy.executors import SingleThreadedExecutor
 from trajectory_msgs.msg import JointTrajectory
 
 from ptc_msgs_util import baxter
-from ptc_msgs_util.ros import qos
 from ptc_msgs_util.arm_model import ArmModel
-from ptc_msgs_util.ros.node_main import StoppableNode, node_main
-from ptc_msgs_util.ros.messages import trajectory_from_spline
 from ptc_msgs_util.parameters import ParameterSpec
+from ptc_msgs_util.ros import qos
+from ptc_msgs_util.ros.messages import trajectory_from_spline
+from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare, validating_callback
 from ptc_msgs_util.spline import PiecewiseQuintic
 from ptc_trajectory.pick_and_place import check_admissible, pick_and_place_reference

@@ -85,7 +85,8 @@ def check_admissible(
                       sample_period_s)
     position, velocity, acceleration = reference.sample_many(times)
     torque = np.array([
-        model.inverse_dynamics(q, dq, ddq) for q, dq, ddq in zip(position, velocity, acceleration)
+        model.inverse_dynamics(q, dq, ddq)
+        for q, dq, ddq in zip(position, velocity, acceleration, strict=True)
     ])
     outside = (position < model.position_lower) | (position > model.position_upper)
     violations = tuple(name for i, name in enumerate(reference.joint_names) if outside[:, i].any())

@@ -240,8 +240,10 @@ def _readable_counts(scans: list[McapScan]) -> dict[str, int]:
 
 
 def _rebuilt_metadata(scans: list[McapScan], previous: dict | None) -> dict:
-    """metadata.yaml for the files as they are (type hashes, custom data and distro kept from
-    ``previous``)."""
+    """metadata.yaml for the files as they are.
+
+    Type hashes, custom data and distro are kept from ``previous``.
+    """
     previous = previous or {}
     hashes = {entry["topic_metadata"]["name"]: entry["topic_metadata"].get(
         "type_description_hash", "")

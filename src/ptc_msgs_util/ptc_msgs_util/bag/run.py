@@ -126,7 +126,10 @@ def _joint_samples(bag: RawBag, topic: str, groups: list[Group], joint_map: Join
     """Stamps and named values of a JointState- or JointTrajectory-like topic.
 
     Args:
+        bag: the bag.
+        topic: the topic.
         groups: the topic's messages, decoded.
+        joint_map: the joints wanted, in their order.
         names_field: attribute of the message holding the names.
         value_fields: output name -> numeric field path (in the order of the names).
         skip_foreign: drop messages naming none of the wanted joints (another device's).
@@ -294,10 +297,13 @@ def _reference_spline(bag: RawBag) -> PiecewiseQuintic | None:
 
 
 def _lost_per_topic(stamped: dict[str, np.ndarray], loop: dict) -> dict[str, int]:
-    """Per topic: published minus recorded when the publisher's final count is in the bag
-    (the suite's nodes report theirs on /diagnostics); else the gaps in the stamp sequence.
+    """Messages lost per topic.
+
+    Published minus recorded when the publisher's final count is in the bag (the suite's
+    nodes report theirs on /diagnostics); else the gaps in the stamp sequence.
     A controller answers only the newest state, so gaps in its stamps are states it skipped
-    (``unanswered_states``), not losses, once its own count says how many it sent."""
+    (``unanswered_states``), not losses, once its own count says how many it sent.
+    """
     lost = {}
     for topic, stamps in stamped.items():
         reporter, key = PUBLISHED_COUNTS.get(topic, ("", ""))
@@ -310,8 +316,11 @@ def _lost_per_topic(stamped: dict[str, np.ndarray], loop: dict) -> dict[str, int
 
 
 def _loop_statistics(bag: RawBag) -> dict:
-    """The last status of each reporter on ``/diagnostics`` (the robot's loop statistics,
-    the controller's counts, the recorder's): status name -> level, message, key/values."""
+    """The last status of each reporter on ``/diagnostics``.
+
+    The robot's loop statistics, the controller's counts, the recorder's: status name ->
+    level, message, key/values.
+    """
     recorded = bag.messages(TOPIC_DIAGNOSTICS)
     if recorded is None:
         return {}

@@ -55,8 +55,10 @@ METADATA_REFRESH_NS = 1_000_000_000
 
 
 def offered_qos(latched: bool) -> dict:
-    """The QoS a suite publisher offers (rosbag2 v9 metadata form): reliable, deep keep-last
-    for streams; transient-local depth 1 for latched topics."""
+    """The QoS a suite publisher offers, in rosbag2 v9 metadata form.
+
+    Reliable, deep keep-last for streams; transient-local depth 1 for latched topics.
+    """
     zero = {"sec": 0, "nsec": 0}
     return {
         "history": "keep_last", "depth": 1 if latched else 1000, "reliability": "reliable",
@@ -194,7 +196,7 @@ def trajectory_message(stamp_ns: int, joint_names: tuple[str, ...], times_s: np.
     points = [
         _JointTrajectoryPoint(positions=p, velocities=v, accelerations=a, effort=_EMPTY,
                               time_from_start=_duration(t))
-        for t, p, v, a in zip(times_s, positions, velocities, accelerations)
+        for t, p, v, a in zip(times_s, positions, velocities, accelerations, strict=True)
     ]
     return _JointTrajectory(header=_header(stamp_ns), joint_names=list(joint_names),
                             points=points)

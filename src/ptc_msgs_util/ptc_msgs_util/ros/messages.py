@@ -37,7 +37,7 @@ def trajectory_from_spline(reference: PiecewiseQuintic) -> JointTrajectory:
     message = JointTrajectory()
     message.joint_names = list(reference.joint_names)
     for t, q, dq, ddq in zip(reference.times_s, reference.positions, reference.velocities,
-                             reference.accelerations):
+                             reference.accelerations, strict=True):
         message.points.append(JointTrajectoryPoint(
             positions=q.tolist(), velocities=dq.tolist(), accelerations=ddq.tolist(),
             time_from_start=_duration(float(t))))

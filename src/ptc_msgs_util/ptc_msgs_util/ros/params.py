@@ -24,8 +24,11 @@ from ptc_msgs_util.parameters import ParameterSpec
 
 
 def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
-    """The ROS descriptor of ``spec``: its description (with the choices), read-only flag and
-    a range of the parameter's own type (none for booleans, strings and lists)."""
+    """The ROS descriptor of ``spec``.
+
+    Its description (with the choices), read-only flag and a range of the parameter's own
+    type (none for booleans, strings and lists).
+    """
     text = spec.description
     if spec.choices:
         text += f" (one of: {', '.join(spec.choices)})"
@@ -69,8 +72,11 @@ def validating_callback(
     validate: Callable[[dict[str, Any]], None],
     apply: Callable[[dict[str, Any]], None],
 ) -> Callable[[list[Parameter]], SetParametersResult]:
-    """An on-set-parameters callback: choices, then ``validate(new_values)`` (raises
-    ValueError with the reason), then ``apply(new_values)``; rejections carry the reason."""
+    """An on-set-parameters callback that validates before it applies.
+
+    Choices, then ``validate(new_values)`` (raises ValueError with the reason), then
+    ``apply(new_values)``; rejections carry the reason.
+    """
     by_name = {spec.name: spec for spec in specs}
 
     def callback(parameters: list[Parameter]) -> SetParametersResult:

@@ -24,11 +24,11 @@ from rclpy.subscription import Subscription
 from std_msgs.msg import String
 
 from ptc_msgs_util import baxter
-from ptc_msgs_util.ros import qos
 from ptc_msgs_util.bag.layout import BAXTER_JOINT_COMMAND_TYPE, LATCHED_TOPICS, SUITE_TOPIC_TYPES
 from ptc_msgs_util.bag.writer import BagWriter
-from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.parameters import ParameterSpec
+from ptc_msgs_util.ros import qos
+from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
 from ptc_msgs_util.status import RECORDER_STATUS, RecorderStatus

@@ -1,8 +1,8 @@
 """A lean wait on a few hot subscriptions, for loops that must answer within 1 ms.
 
 rclpy's executors rebuild a wait set over every entity of the node (the six parameter
-services included) and go through a task for each callback on every ``spin_once``: measured
-here at ~150 us per call, most of a 1 kHz budget.  :class:`HotSubscriptions` keeps one rcl
+services included) and go through a task for each callback on every ``spin_once``, a large
+share of a 1 kHz budget (the README has the figure).  :class:`HotSubscriptions` keeps one rcl
 wait set for the loop's own subscriptions and calls their callbacks directly; everything
 else of the node (services, parameters, timers, low-rate topics) still goes through a
 normal executor, spun when the loop has slack (:meth:`HotSubscriptions.service_others`).
@@ -70,15 +70,18 @@ class HotSubscriptions:
         ready = wait_set.get_ready_entities("subscription")
         dispatched = 0
         if ready:
-            for subscription, pointer in zip(self._subscriptions, self._pointers):
+            for subscription, pointer in zip(self._subscriptions, self._pointers, strict=True):
                 if pointer in ready:
                     dispatched += self._drain(subscription)
         return dispatched
 
     @staticmethod
     def _drain(subscription: Subscription) -> int:
-        """Take and dispatch every message the subscription holds (callbacks that take two
-        arguments also get the message info: source and receive timestamps)."""
+        """Take and dispatch every message the subscription holds.
+
+        Callbacks that take two arguments also get the message info (source and receive
+        timestamps).
+        """
         taken = 0
         with_info = subscription._callback_type is Subscription.CallbackType.WithMessageInfo
         with subscription.handle:
@@ -102,8 +105,11 @@ class HotSubscriptions:
             self.wait(remaining)
 
     def service_others(self, now_ns: int) -> bool:
-        """Let the executor run ready work (services, parameters, timers) at most every
-        ``service_period_s``; call it when the loop has slack.  Returns whether it ran."""
+        """Let the executor run ready work (services, parameters, timers).
+
+        At most every ``service_period_s``; call it when the loop has slack.  Returns whether
+        it ran.
+        """
         if now_ns < self._next_service_ns:
             return False
         self._next_service_ns = now_ns + self._service_period_ns
