@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ptc_controller.law import LawOutput, PrescribedTimeExpired, PrescribedTimeLaw
-from ptc_msgs_util.spline import PiecewiseQuintic, ReferenceSample
+from ptc_msgs_util.spline import Reference, ReferenceSample
 
 
 @dataclass(frozen=True)
@@ -96,7 +96,7 @@ class TrackingController:
     def __init__(self, law: PrescribedTimeLaw, policy: TrackingPolicy = TrackingPolicy()) -> None:
         self.law = law
         self.policy = policy
-        self.reference: PiecewiseQuintic | None = None
+        self.reference: Reference | None = None
         self.task_start_ns: int | None = None
         self.commanding = True
         self._start_requested = False
@@ -110,7 +110,7 @@ class TrackingController:
             ControllerState.COMMANDING
 
     # --- inputs and commands -------------------------------------------------------------
-    def set_reference(self, reference: PiecewiseQuintic) -> None:
+    def set_reference(self, reference: Reference) -> None:
         """The reference q_r(t) to track (task time t, s)."""
         self.reference = reference
 

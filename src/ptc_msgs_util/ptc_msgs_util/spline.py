@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import bisect
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -38,6 +39,12 @@ class ReferenceSample:
     position: np.ndarray
     velocity: np.ndarray
     acceleration: np.ndarray
+
+
+class Reference(Protocol):
+    """What a controller needs of a reference: q_r, dq_r, ddq_r at any task time, s."""
+
+    def sample(self, t_s: float) -> ReferenceSample: ...
 
 
 class PiecewiseQuintic:
