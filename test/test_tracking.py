@@ -29,7 +29,10 @@ def _reference() -> PiecewiseQuintic:
     return PiecewiseQuintic(RIGHT_ARM_JOINTS, [0.0, 2.0, 4.0], [HOME, moved, HOME])
 
 
-def _controller(model, params=PrescribedTimeParams(), **policy) -> TrackingController:
+PAPER = PrescribedTimeParams()
+
+
+def _controller(model, params=PAPER, **policy) -> TrackingController:
     controller = TrackingController(PrescribedTimeLaw(params, model), TrackingPolicy(**policy))
     controller.set_reference(_reference())
     return controller
