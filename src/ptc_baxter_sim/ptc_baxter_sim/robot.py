@@ -136,8 +136,8 @@ class SimulatedRightArm:
         """PD + gravity servo to the hold position, Nm.
 
         tau = G(q) + F(dq) + m_i (w^2 e - 2 w dq) per joint, m_i the joint's own inertia M_ii
-        at the hold position.  Unlike computed
-        torque it stays stable when the motors saturate (PD + G is passive).
+        at the hold position.  Unlike computed torque it stays stable when the motors
+        saturate (PD + G is passive).
         """
         omega = self.config.hold_frequency_rad_s
         q, dq = self.plant.q, self.plant.dq

@@ -89,6 +89,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _nodes(args, scenario, q0: np.ndarray, run_dir: Path, duration_s: float,
            record: bool) -> list[NodeProcess]:
     """The four nodes, in start order (the robot last: it waits for its readers)."""
+    from ptc_msgs_util.ros import recorder  # the node modules: their parameter tables
+    from ptc_trajectory import node as trajectory
+
     logs = run_dir / "logs"
     # With two cores or more, the robot and the controller each get one of their own, in
     # real time.  Lock-step is not real time: at real-time priority the two loop processes
@@ -96,9 +99,6 @@ def _nodes(args, scenario, q0: np.ndarray, run_dir: Path, duration_s: float,
     realtime = not args.lockstep
     cpus = sorted(os.sched_getaffinity(0)) if args.pin_cpus and realtime else []
     priority = args.realtime_priority if realtime else 0
-    from ptc_msgs_util.ros import recorder
-    from ptc_trajectory import node as trajectory
-
     run_info = json.dumps({"source": "ptc demo", "scenario": scenario.describe(),
                            "lockstep": args.lockstep, "duration_s": duration_s})
     nodes = []

@@ -65,8 +65,7 @@ class PrescribedTimeControllerNode(StoppableNode):
             PARAMETERS, lambda: self.values, law_params, self._apply_parameters))
         self._state_map = arm_state_map()
         self._reference_map = JointMap(baxter.RIGHT_ARM_JOINTS)
-        self.counts = {"answered": 0, "rejected_states": 0, "stale_states": 0,
-                       "rejected_references": 0, "non_finite_torques": 0, "expired": 0}
+        self.counts = dict.fromkeys(ControllerStatus.COUNTS, 0)
         self._compute_ns_max = 0
         self._compute_ns_sum = 0
         self.tracking = self._new_tracking_summary()

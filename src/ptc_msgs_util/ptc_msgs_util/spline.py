@@ -180,8 +180,6 @@ class GridSampledReference:
         self.times_s = np.asarray(times_s, dtype=float)
         self.dt_s = float(self.times_s[1] - self.times_s[0]) if self.times_s.size > 1 else 1.0
         self.position, self.velocity, self.acceleration = reference.sample_many(self.times_s)
-        self.joint_names = reference.joint_names
-        self.end_time_s = reference.end_time_s
 
     def sample(self, t_s: float) -> ReferenceSample:
         """q_r, dq_r, ddq_r at ``t_s``."""

@@ -37,6 +37,11 @@ def fastdds_profiles_path(name: str = PROFILE_FILE) -> Path:
     return Path(__file__).resolve().parents[2] / "config" / name
 
 
+def _suite_profiles() -> tuple[str, str]:
+    """The paths of the suite's two profiles: the default one, the LOCALHOST one."""
+    return str(fastdds_profiles_path()), str(fastdds_profiles_path(LOCALHOST_PROFILE_FILE))
+
+
 def wants_localhost(env: dict) -> bool:
     """Whether ``env`` keeps ROS discovery on this machine."""
     return (env.get(DISCOVERY_RANGE_VARIABLE, "").upper() == "LOCALHOST"
@@ -51,15 +56,15 @@ def use_suite_dds_profile() -> None:
     """
     env = os.environ
     chosen = env.get(PROFILES_VARIABLE)
-    localhost = str(fastdds_profiles_path(LOCALHOST_PROFILE_FILE))
-    if chosen and chosen not in (localhost, str(fastdds_profiles_path())):
+    default, localhost = _suite_profiles()
+    if chosen and chosen not in (default, localhost):
         return
     if wants_localhost(env) or chosen == localhost:
         env[PROFILES_VARIABLE] = localhost
         env[DISCOVERY_RANGE_VARIABLE] = "SUBNET"  # the profile itself keeps discovery local
         env.pop(LOCALHOST_ONLY_VARIABLE, None)
     else:
-        env[PROFILES_VARIABLE] = str(fastdds_profiles_path())
+        env[PROFILES_VARIABLE] = default
 
 
 def user_environment(env: dict) -> dict:
@@ -70,9 +75,9 @@ def user_environment(env: dict) -> dict:
     """
     child = dict(env)
     chosen = child.get(PROFILES_VARIABLE)
-    if chosen == str(fastdds_profiles_path(LOCALHOST_PROFILE_FILE)):
+    default, localhost = _suite_profiles()
+    if chosen == localhost:
         child[DISCOVERY_RANGE_VARIABLE] = "LOCALHOST"
-    if chosen in (str(fastdds_profiles_path(LOCALHOST_PROFILE_FILE)),
-                  str(fastdds_profiles_path())):
+    if chosen in (default, localhost):
         del child[PROFILES_VARIABLE]
     return child
