@@ -109,3 +109,14 @@ class FakeRobotTalker:
 
 def suppress_publisher(probe):
     return probe.node.create_publisher(Empty, baxter.TOPIC_SUPPRESS_GRAVITY, qos.CONTROL)
+
+
+def recorded_states(bag) -> tuple[np.ndarray, np.ndarray]:
+    """Stamps of a bag's recorded joint states, and the first one's velocities."""
+    from ptc_msgs_util.bag.source import open_bag
+
+    recorded = open_bag(bag).messages(baxter.TOPIC_JOINT_STATES)
+    assert recorded is not None, f"{bag}: no joint states"
+    reader = JointStateReader()
+    stamps = np.array([reader.read(raw).stamp_ns for raw in recorded.raw], dtype=np.int64)
+    return stamps, np.asarray(reader.read(recorded.raw[0]).velocity)

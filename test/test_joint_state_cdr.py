@@ -21,6 +21,7 @@ from rosbags.interfaces import Nodetype as RosbagsNodetype
 from rosbags.typesys import Stores, get_typestore
 from sensor_msgs.msg import JointState
 
+from ptc_msgs_util import baxter
 from ptc_msgs_util.cdr import (
     JOINT_STATE_FIELDDEFS,
     NANOSECONDS,
@@ -445,3 +446,22 @@ def test_invalid_utf8_names_do_not_raise_unicode_errors():
         return
     assert len(decoded.names) == 1
     np.testing.assert_array_equal(decoded.position, [1.0])
+
+
+def test_interleaved_layouts_each_decode_as_their_own():
+    """Two writers on one topic (states and malformed ones): each message reads as itself."""
+    reader = JointStateReader()
+    arm = list(baxter.RIGHT_ARM_JOINTS)
+    good = encode_joint_state(1_000, arm, position=[0.5] * 7, velocity=[0.1] * 7,
+                              effort=[2.0] * 7)
+    short = encode_joint_state(2_000, arm, position=[0.25] * 5)
+    other = encode_joint_state(3_000, ["head_pan"], position=[1.0], velocity=[0.0],
+                               effort=[0.0])
+    for _ in range(3):
+        for data, stamp, positions, names in ((good, 1_000, [0.5] * 7, arm),
+                                              (short, 2_000, [0.25] * 5, arm),
+                                              (other, 3_000, [1.0], ["head_pan"])):
+            message = reader.read(data)
+            assert message.stamp_ns == stamp and list(message.names) == names
+            assert message.position.tolist() == positions
+    assert len(reader._placements) == 3  # each layout walked once, then kept

@@ -5,7 +5,9 @@
 - Pure modules: outside a package's ``node.py`` and ``ptc_msgs_util/ros/`` nothing imports
   rclpy or a ROS interface package, and nothing calls a clock (the cores take time as an
   argument; a module may accept a clock, never read one itself).
-- ``package.xml`` names, with rosdep keys, exactly the packages the modules import.
+- ``package.xml`` names, with rosdep keys, exactly the packages the modules import (a
+  package's launch files, ``launch/*.launch.py``, count as its modules: their imports are
+  run dependencies too).
 - The lint of ROS 2 packages' ament_flake8 / ament_pep257 tests: ``ruff check`` (ruff.toml).
 - Docstrings cite nothing outside the repository.
 """
@@ -32,7 +34,8 @@ MAY_IMPORT = {GROUND: {GROUND}, **{role: {GROUND, role} for role in ROLES},
 #: rosdep key of each imported module (ROS interface packages are their own key).
 ROSDEP_KEYS = {"rclpy": "rclpy", "ament_index_python": "ament_index_python",
                "numpy": "python3-numpy", "yaml": "python3-yaml",
-               "matplotlib": "python3-matplotlib", "pinocchio": "pinocchio"}
+               "matplotlib": "python3-matplotlib", "pinocchio": "pinocchio",
+               "launch": "launch", "launch_ros": "launch_ros"}
 #: Imported, but with no rosdep key: pip only (the README's "On a full ROS 2 install" says so).
 PIP_ONLY = {"rosbags", "mcap"}
 #: Declared, but used without an import statement (data files, dynamic imports).
@@ -45,6 +48,11 @@ CLOCK_CALL = re.compile(r"\b(time\.(time|time_ns|monotonic|monotonic_ns|perf_cou
 
 def _modules(package: str) -> list[Path]:
     return sorted((ROOT / "src" / package / package).rglob("*.py"))
+
+
+def _sources(package: str) -> list[Path]:
+    """The package's modules and its launch files (installed, imported by ``ros2 launch``)."""
+    return _modules(package) + sorted((ROOT / "src" / package / "launch").glob("*.launch.py"))
 
 
 def _imports(path: Path) -> set[str]:
@@ -71,7 +79,7 @@ def _is_ros_adapter(package: str, path: Path) -> bool:
 @pytest.mark.parametrize("package", PACKAGES)
 def test_imports_run_downward(package):
     suite = set(PACKAGES)
-    for path in _modules(package):
+    for path in _sources(package):
         used = _imports(path) & suite
         assert used <= MAY_IMPORT[package], (path, used - MAY_IMPORT[package])
 
@@ -91,7 +99,7 @@ def test_pure_modules_import_no_ros_and_read_no_clock(package):
 def test_package_xml_declares_what_the_modules_import(package):
     manifest = ElementTree.parse(ROOT / "src" / package / "package.xml").getroot()
     declared = {element.text for element in manifest.findall("exec_depend")}
-    imported = set().union(*(_imports(path) for path in _modules(package)))
+    imported = set().union(*(_imports(path) for path in _sources(package)))
     third_party = {name for name in imported
                    if name not in sys.stdlib_module_names and name not in PIP_ONLY
                    and name != package}
@@ -120,6 +128,6 @@ def test_ruff_finds_nothing():
 
 @pytest.mark.parametrize("package", PACKAGES)
 def test_docstrings_cite_nothing_outside_the_repository(package):
-    for path in _modules(package):
+    for path in _sources(package):
         text = path.read_text(encoding="utf-8")
         assert "DESIGN.md" not in text and "../shared" not in text, path

@@ -4,8 +4,12 @@ Steps the plant at 1 kHz in its own loop (wall clock; or lock-step, publishing /
 behaves like the robot: ``/robot/joint_states`` with all 17 joints in the robot's order,
 effort commands on ``/robot/limb/right/joint_command`` (``sensor_msgs/JointState`` or
 ``baxter_core_msgs/JointCommand`` in TORQUE_MODE) applied with a zero-order hold, the command
-timeout, its own gravity compensation unless suppressed, enable/disable, limits.  Loop
-statistics (fresh/stale commands, round trip) go to ``/diagnostics`` at 1 Hz.
+timeout, its own gravity compensation unless suppressed, enable/disable, limits.  One
+commander at a time (:mod:`ptc_baxter_sim.commander_lease`): commands are told apart by
+their publisher's GID (:mod:`ptc_msgs_util.ros.publisher_take`).  Loop statistics
+(fresh/stale commands, round trip, commanders) go to ``/diagnostics`` at 1 Hz.  The process
+applies its own real-time settings (``realtime_priority``, ``cpu_affinity``) in wall-clock
+mode.
 """
 
 from __future__ import annotations
@@ -19,10 +23,12 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty, Float64, UInt16
 
+from ptc_baxter_sim.commander_lease import CommanderLease
 from ptc_baxter_sim.loop_stats import LoopStatistics
 from ptc_baxter_sim.parameters import PARAMETERS, arm_model, disturbance
 from ptc_baxter_sim.plant import ArmPlant
@@ -34,8 +40,16 @@ from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.messages import set_stamp
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare
+from ptc_msgs_util.ros.publisher_take import PublisherTake, TakenMessage, publisher_names
+from ptc_msgs_util.ros.rejections import RejectionLog
+from ptc_msgs_util.ros.scheduling import apply_realtime_parameters
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
-from ptc_msgs_util.status import ROBOT_STATUS, RobotLoopStatus
+from ptc_msgs_util.status import (
+    FOREIGN_COMMAND,
+    ROBOT_STATUS,
+    RobotLoopStatus,
+    readers_matched_states,
+)
 
 STEP_PERIOD_NS = int(round(1e9 / baxter.MOTOR_LOOP_RATE_HZ))  # Baxter's motor loop
 STATISTICS_PERIOD_NS = 1_000_000_000
@@ -46,6 +60,11 @@ RESEND_WHILE_WAITING_NS = 100_000_000  # lock-step, before the loop closes
 #: this much time left.
 SERVICE_SLACK_NS = 700_000
 DISCOVERY_SETTLE_S = 0.5
+#: After its readers matched: how long to listen to /diagnostics for the suite's readers
+#: (controller, recorder) to confirm their side of the match (their statuses come at 1 Hz),
+#: and the longest wait for that confirmation.
+READER_STATUS_LISTEN_S = 1.2
+READER_CONFIRM_TIMEOUT_S = 10.0
 #: Ticks whose state publish times are kept for the round-trip measurement.
 SENT_RING = 4096
 #: At exit: time the readers (the recorder) get to acknowledge the last messages.
@@ -77,6 +96,11 @@ class BaxterSimNode(StoppableNode):
                          np.zeros(model.nv))
         self.arm = SimulatedRightArm(
             plant, RobotConfig(command_timeout_s=values["command_timeout_s"]), values["enabled"])
+        self.lease = CommanderLease(values["command_timeout_s"], values["commander_lease"])
+        #: GID -> node name of every command publisher the graph has shown (kept after it
+        #: leaves, to name its rejected commands); the ones in the graph now.
+        self._commander_names: dict[bytes, str] = {}
+        self._command_publishers: list[str] = []
         self.lockstep = values["clock_mode"] == "lockstep"
         self.lockstep_timeout_ns = int(values["lockstep_timeout_s"] * 1e9)
         self.publish_every = self._ticks_per_state(values["joint_state_rate_hz"])
@@ -90,7 +114,7 @@ class BaxterSimNode(StoppableNode):
         self._sent_stamp = np.full(SENT_RING, -1, dtype=np.int64)
         self._sent_wall_ns = np.zeros(SENT_RING, dtype=np.int64)
         self._epoch_ns = 0
-        self._rejections: dict[str, int] = {}
+        self._rejections = RejectionLog(self.get_logger())
 
         num_joints = len(baxter.BAXTER_JOINT_STATE_ORDER)
         self._state_writer = JointStateWriter(baxter.BAXTER_JOINT_STATE_ORDER, num_joints,
@@ -114,9 +138,13 @@ class BaxterSimNode(StoppableNode):
             command_type, command_callback = load_joint_command_type(), self._on_joint_command
         else:
             command_type, command_callback = JointState, self._on_effort_command
+        self._command_type = command_type
+        # Commands are taken as bytes with their publisher's GID (JointState commands are
+        # read from their bytes; JointCommand deserialized).
         self._command_subscription = self.create_subscription(
             command_type, baxter.TOPIC_JOINT_COMMAND, command_callback, qos.LOOP_READER,
-            raw=command_type is JointState)  # JointState commands are read from their bytes
+            raw=True)
+        self._command_take = PublisherTake(self._command_subscription)
         # Suppression is served with the commands, and before them: a controller sends it
         # ahead of its first torque, which must never meet the robot's own gravity as well.
         suppression = self.create_subscription(Empty, baxter.TOPIC_SUPPRESS_GRAVITY,
@@ -129,21 +157,23 @@ class BaxterSimNode(StoppableNode):
         self.executor_for_others = SingleThreadedExecutor()
         self.executor_for_others.add_node(self)
         self._hot = HotSubscriptions(self, [suppression, self._command_subscription],
-                                     self.executor_for_others, service_period_s=0.05)
+                                     self.executor_for_others, service_period_s=0.05,
+                                     takers={self._command_subscription: self._command_take.take})
         self.step_index = 0
+        self.scheduling = apply_realtime_parameters(self, values, "robot",
+                                                    real_time=not self.lockstep)
         self.get_logger().info(
             f"simulated Baxter right arm: {values['clock_mode']} clock, 1 kHz steps, joint "
             f"states at {1000.0 / self.publish_every:g} Hz, commands as "
-            f"{values['command_type']}, timeout {values['command_timeout_s']} s")
+            f"{values['command_type']}, timeout {values['command_timeout_s']} s, commander "
+            f"lease {'on' if values['commander_lease'] else 'off'}")
 
     # --- inputs ------------------------------------------------------------------------------
     def _reject(self, kind: str, reason: str) -> None:
         """Count and log (at a bounded rate) a message that will not be applied."""
-        self._rejections[kind] = self._rejections.get(kind, 0) + 1
-        if kind == "command":
+        self._rejections.reject(kind, reason)
+        if kind in ("command", FOREIGN_COMMAND):
             self.stats.rejected_commands += 1
-        self.get_logger().warn(f"rejected {kind} ({self._rejections[kind]} so far): {reason}",
-                               throttle_duration_sec=1.0)
 
     def _sent_time_ns(self, stamp: int | None) -> int | None:
         """Wall time the state with ``stamp`` was published, if it is a recent one."""
@@ -160,16 +190,33 @@ class BaxterSimNode(StoppableNode):
                                   else self._last_state_stamp)
         self.stats.command_received(time.monotonic_ns() - sent if sent is not None else None)
 
-    def _on_effort_command(self, data: bytes) -> None:
+    def _commander_name(self, gid: bytes) -> str:
+        return self._commander_names.get(gid) or f"publisher {gid.hex()}"
+
+    def _leased(self, taken: TakenMessage) -> bool:
+        """Whether the valid command ``taken`` comes from the commander holding the arm."""
+        if self.lease.offer(taken.publisher_gid, self.plant_time_s):
+            return True
+        self._reject(FOREIGN_COMMAND, f"from {self._commander_name(taken.publisher_gid)}: "
+                     f"{self._commander_name(self.lease.holder)} holds the arm")
+        return False
+
+    def _on_effort_command(self, taken: TakenMessage) -> None:
         try:
-            message = self._command_reader.read(data)
+            message = self._command_reader.read(taken.data)
             torque = self._command_map.gather(message.names, message.effort, "effort")
         except (JointMapError, JointStateCdrError) as error:
             self._reject("command", str(error))
             return
-        self._accept_command(torque, message.stamp_ns)
+        if self._leased(taken):
+            self._accept_command(torque, message.stamp_ns)
 
-    def _on_joint_command(self, message) -> None:
+    def _on_joint_command(self, taken: TakenMessage) -> None:
+        try:
+            message = deserialize_message(taken.data, self._command_type)
+        except Exception as error:  # noqa: BLE001 - rclpy raises several types for bad bytes
+            self._reject("command", f"undecodable JointCommand: {error}")
+            return
         if message.mode != baxter.TORQUE_MODE:
             self._reject("command", f"mode {message.mode} is not TORQUE_MODE (3)")
             return
@@ -178,7 +225,8 @@ class BaxterSimNode(StoppableNode):
         except JointMapError as error:
             self._reject("command", str(error))
             return
-        self._accept_command(torque, None)
+        if self._leased(taken):
+            self._accept_command(torque, None)
 
     def _on_suppress(self, _message: Empty) -> None:
         self.arm.suppress_gravity_compensation(self.plant_time_s)
@@ -186,6 +234,7 @@ class BaxterSimNode(StoppableNode):
     def _on_timeout(self, message: Float64) -> None:
         try:
             self.arm.set_command_timeout(message.data)
+            self.lease.set_timeout(message.data)
         except ValueError as error:
             self._reject("timeout", str(error))
 
@@ -256,13 +305,21 @@ class BaxterSimNode(StoppableNode):
     def statistics_status(self) -> DiagnosticStatus:
         loop = self.stats.summary(self.arm.timeouts)
         rtt = loop.pop("round_trip_ms")
+        holder = self.lease.holder_at(self.plant_time_s)
         status = RobotLoopStatus(
             **loop, round_trip_p50_ms=rtt["p50"], round_trip_p99_ms=rtt["p99"],
             round_trip_max_ms=rtt["max"], mode=self.arm.mode.value,
             gravity_compensation="suppressed"
             if self.arm.gravity_compensation_suppressed(self.plant_time_s) else "active",
             plant_time_s=self.plant_time_s, limit_hits=self.arm.plant.limit_hits,
-            rejections=dict(self._rejections))
+            missed_wakeups=self._hot.missed_wakeups, scheduling=self.scheduling,
+            commander=("off" if not self.lease.enabled else
+                       "none" if holder is None else self._commander_name(holder)),
+            command_publishers=",".join(self._command_publishers),
+            foreign_commanders=",".join(
+                f"{self._commander_name(gid)}: {count}"
+                for gid, count in sorted(self.lease.rejected.items(), key=lambda kv: -kv[1])),
+            rejections=dict(self._rejections.counts))
         level = DiagnosticStatus.OK if status.timeouts == 0 else DiagnosticStatus.WARN
         return DiagnosticStatus(
             level=level, name=ROBOT_STATUS, hardware_id="simulated_baxter_right_arm",
@@ -281,6 +338,10 @@ class BaxterSimNode(StoppableNode):
         self.executor_for_others.shutdown()
 
     def _publish_statistics(self, stamp: int) -> None:
+        # The graph names the command publishers (a query of ~0.1 ms: once a second).
+        publishers = publisher_names(self, baxter.TOPIC_JOINT_COMMAND)
+        self._commander_names.update(publishers)
+        self._command_publishers = sorted(publishers.values())
         message = DiagnosticArray(status=[self.statistics_status()])
         set_stamp(message.header.stamp, stamp)
         self._diagnostics_publisher.publish(message)
@@ -305,16 +366,49 @@ class BaxterSimNode(StoppableNode):
             self._hot.service_others(now)
 
     def _wait_for_subscribers(self) -> None:
+        """Wait for ``wait_for_subscribers`` readers of the joint states, on both sides.
+
+        The publisher's count is the writer's side of each match.  A reader may not have
+        matched the writer yet and would drop the first states (seen in company: the
+        controller blind for 2.2 s, the recorder missing 435 states), so the suite's own
+        readers are also asked: their /diagnostics statuses say whether they have matched a
+        joint-state publisher.  Then discovery gets DISCOVERY_SETTLE_S more.
+        """
         wanted = self.values["wait_for_subscribers"]
-        if wanted:
-            self.get_logger().info(f"waiting for {wanted} subscribers of joint states")
-        while not self.stop_requested and \
-                self._state_publisher.get_subscription_count() < wanted:
-            self.executor_for_others.spin_once(timeout_sec=0.05)
-        if wanted:  # let discovery settle before the first state
-            settle = time.monotonic() + DISCOVERY_SETTLE_S
-            while not self.stop_requested and time.monotonic() < settle:
+        if not wanted:
+            return
+        self.get_logger().info(f"waiting for {wanted} subscribers of joint states")
+        statuses: dict[str, dict[str, str]] = {}
+
+        def on_status(message: DiagnosticArray) -> None:
+            for status in message.status:
+                statuses[status.name] = {kv.key: kv.value for kv in status.values}
+
+        listener = self.create_subscription(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS,
+                                            on_status, qos.CONTROL)
+        try:
+            while not self.stop_requested and \
+                    self._state_publisher.get_subscription_count() < wanted:
                 self.executor_for_others.spin_once(timeout_sec=0.05)
+            listen_until = time.monotonic() + READER_STATUS_LISTEN_S
+            give_up = time.monotonic() + READER_CONFIRM_TIMEOUT_S
+            while not self.stop_requested and time.monotonic() < give_up:
+                self.executor_for_others.spin_once(timeout_sec=0.05)
+                matched = readers_matched_states(statuses)
+                if time.monotonic() >= listen_until and all(matched.values()):
+                    break
+            else:
+                if not self.stop_requested:
+                    self.get_logger().warn(
+                        f"readers that have not matched the joint states after "
+                        f"{READER_CONFIRM_TIMEOUT_S:g} s: "
+                        f"{[n for n, ok in readers_matched_states(statuses).items() if not ok]}"
+                        "; starting anyway (they miss the first states)")
+        finally:
+            self.destroy_subscription(listener)
+        settle = time.monotonic() + DISCOVERY_SETTLE_S
+        while not self.stop_requested and time.monotonic() < settle:
+            self.executor_for_others.spin_once(timeout_sec=0.05)
 
     def run(self) -> None:
         """The 1 kHz loop, on the wall clock or in lock-step, until ``duration_s``."""
@@ -338,7 +432,8 @@ class BaxterSimNode(StoppableNode):
         Returns:
             The stamp of the step's state, and whether it was published.
         """
-        self._hot.wait(0)  # a command that arrived at the last moment
+        if not self._hot.wait(0):  # a command that arrived at the last moment
+            self._hot.poll()  # (or one whose wake-up went missing)
         self._apply_newest_command()
         stamp = self._epoch_ns + self.step_index * STEP_PERIOD_NS
         decision = self.arm.decide(self.plant_time_s)

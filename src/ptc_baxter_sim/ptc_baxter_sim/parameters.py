@@ -8,11 +8,11 @@ from __future__ import annotations
 from typing import Any
 
 from ptc_baxter_sim.plant import Disturbance
-from ptc_msgs_util import baxter
+from ptc_msgs_util import baxter, realtime
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
 from ptc_msgs_util.parameters import ParameterSpec
 
-PARAMETERS = (
+PARAMETERS = realtime.PARAMETERS + (
     ParameterSpec("joint_state_rate_hz", 1000.0, "rate of /robot/joint_states at start, Hz "
                   "(at run time: the robot's joint_state_publish_rate topic)", 100.0, 1000.0,
                   read_only=True),
@@ -44,6 +44,10 @@ PARAMETERS = (
     ParameterSpec("urdf_path", "", "Baxter URDF (empty: example-robot-data's)", read_only=True),
     ParameterSpec("duration_s", 0.0, "stop after this much simulated time, s (0: run until "
                   "stopped)", 0.0, 1e7, read_only=True),
+    ParameterSpec("commander_lease", True, "one commander at a time: the first publisher of "
+                  "valid commands holds the arm until it has been silent for the command "
+                  "timeout; the others' commands are rejected and counted (false: apply "
+                  "every valid command, as the real robot does)", read_only=True),
     ParameterSpec("wait_for_subscribers", 0, "start the loop once /robot/joint_states has this "
                   "many subscribers (e.g. controller and recorder: nothing goes unrecorded)",
                   0, 100, read_only=True),

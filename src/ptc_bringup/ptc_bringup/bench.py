@@ -3,8 +3,12 @@
 - ``offline``: real-time factor of the paper scenario and what a tick costs, pinned to one
   core; also as ratios against baselines measured in the same run (one Pinocchio ABA call,
   one numpy operation on 7 values), so results compare across machines.
-- ``loop``: the ROS 1 kHz loop in real time (``ptc demo`` runs, with and without the
-  recorder) next to the naive rclpy echo loop measured in the same run (timer + executors).
+- ``loop``: the ROS 1 kHz loop in real time next to the naive rclpy echo loop measured in
+  the same run (timer + executors): ``ptc demo`` runs with and without the recorder, in
+  company (the visitors of ``ptc_bringup.visitors``: a slow reliable reader joining twice, a
+  best-effort reader, a participant joining every second), under a flood of malformed
+  messages, and the four nodes started as ``ros2 run`` starts them (their own real-time
+  defaults).  ``--cases`` picks some.
 """
 
 from __future__ import annotations
@@ -13,20 +17,24 @@ import argparse
 import json
 import os
 import random
+import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from ptc_baxter_sim.plant import ArmPlant, Disturbance
-from ptc_bringup import launcher
+from ptc_bringup import launcher, visitors
 from ptc_bringup.offline_loop import Scenario, run_offline
 from ptc_controller.law import PrescribedTimeLaw, PrescribedTimeParams
 from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.status import LoopSummary
 from ptc_trajectory.pick_and_place import pick_and_place_reference
 
 
@@ -47,6 +55,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="offline: core to pin to (default: the first allowed one)")
     parser.add_argument("--duration", type=float, default=10.0,
                         help="loop: seconds of each run (default %(default)s)")
+    parser.add_argument("--cases", default=None, metavar="KEY[,KEY...]",
+                        help="loop: only these cases (the naive baseline always runs): "
+                             + ", ".join(f"{key} ({title})"
+                                         for key, (title, _) in LOOP_CASES.items()))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -64,44 +76,366 @@ def _naive_loop(seconds: float) -> dict:
     finally:
         echo.kill()
         echo.wait()
-    return json.loads(result.stdout)
+    return {"loop": json.loads(result.stdout)}
 
 
-def _suite_loop(seconds: float, record: bool) -> dict:
+#: Wall-clock allowance of one suite run beyond its duration (start-up, analysis).
+RUN_ALLOWANCE_S = 180.0
+
+
+class _DemoProcess:
+    """``ptc demo`` as a subprocess, its output followed (to know when the loop runs)."""
+
+    def __init__(self, command: list[str]) -> None:
+        self.lines: list[str] = []
+        self.running = threading.Event()
+        self.process = subprocess.Popen(command, stdout=subprocess.PIPE,
+                                        stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                        text=True, start_new_session=True)
+        self._reader = threading.Thread(target=self._follow, daemon=True)
+        self._reader.start()
+
+    def _follow(self) -> None:
+        for line in self.process.stdout:
+            self.lines.append(line)
+            if line.startswith("t =") and "commanding" in line:
+                self.running.set()
+
+    def wait_running(self, timeout_s: float) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while not self.running.wait(0.2):
+            if self.process.poll() is not None or time.monotonic() > deadline:
+                return False
+        return True
+
+    def finish(self, timeout_s: float) -> int:
+        code = self.process.wait(timeout=timeout_s)
+        self._reader.join(timeout=10.0)
+        return code
+
+    def stop(self) -> None:
+        """SIGINT (it stops its nodes); SIGKILL by PID to it and any node it leaves behind."""
+        nodes = launcher.child_pids(self.process.pid) if self.process.poll() is None else []
+        visitors.stop_visitor(self.process, grace_s=30.0)
+        for pid in nodes:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+    def tail(self) -> str:
+        """Its last lines, on one line."""
+        return " | ".join(line.strip() for line in self.lines[-3:])
+
+
+def _lost(lost_messages: dict | None) -> int | None:
+    """Messages lost over every topic (published - recorded; None: not recorded)."""
+    return None if not lost_messages else int(sum(abs(v) for v in lost_messages.values()))
+
+
+def _suite_loop(seconds: float, record: bool, company: bool = False,
+                flood: bool = False) -> dict:
+    """One ``ptc demo`` run, with the visitors of "in company" or the malformed flood.
+
+    Company: a best-effort reader of states and commands and a graph visitor (a new
+    participant a second) from start-up, and a slow reliable reader (10 ms per message)
+    joining twice once the loop runs.  Flood: ~4000 malformed messages a second from the
+    moment the loop runs to the end.  A demo that fails (its analysis included) still gives
+    the loop statistics its bag recorded, with the reason in ``failed``.
+    """
     with tempfile.TemporaryDirectory() as directory:
+        domain = random.randint(1, 101)
+        env = launcher.ros_environment(domain, localhost_only=True)
+        logs = Path(directory) / "visitors"
         summary = Path(directory) / "summary.json"
         command = [sys.executable, "-m", "ptc_bringup.cli", "demo", "--duration", str(seconds),
                    "--no-plots", "--output", str(Path(directory) / "run"), "--json",
-                   str(summary)]
+                   str(summary), "--domain-id", str(domain)]
         if not record:
             command.append("--no-record")
-        subprocess.run(command, capture_output=True, timeout=seconds + 120, check=True)
-        return json.loads(summary.read_text())["loop"]
+        lifetime = seconds + RUN_ALLOWANCE_S  # stopped when the demo is done
+        started: dict[str, subprocess.Popen] = {}
+        demo = None
+        try:
+            if company:
+                for kind in ("best-effort-reader", "graph-visitor"):
+                    started[kind] = visitors.start_visitor(kind, env, logs / f"{kind}.log",
+                                                           duration=lifetime)
+            demo = _DemoProcess(command)
+            if (company or flood) and demo.wait_running(RUN_ALLOWANCE_S):
+                if company:
+                    visit = max(1.0, (seconds - 4.0) / 2)
+                    started["slow-reader"] = visitors.start_visitor(
+                        "slow-reader", env, logs / "slow-reader.log", callback_s=0.010,
+                        join_after=1.0, duration=visit, repeat=2, gap=1.0)
+                if flood:
+                    started["malformed-flood"] = visitors.start_visitor(
+                        "malformed-flood", env, logs / "malformed-flood.log",
+                        duration=lifetime, rate=FLOOD_RATE)
+            code = demo.finish(lifetime)
+        finally:
+            for process in started.values():
+                visitors.stop_visitor(process)
+            if demo is not None:
+                demo.stop()
+        reports = {kind: visitors.final_report(logs / f"{kind}.log") for kind in started}
+        if code == 0 and summary.is_file():
+            result = json.loads(summary.read_text())
+            return {"loop": result["loop"], "lost": _lost(result.get("lost_messages")),
+                    "visitors": reports, "scheduling": _scheduling(result.get("statuses"))}
+        failure = {"failed": f"ptc demo exited with {code}: {demo.tail()}", "visitors": reports}
+        robot_log = Path(directory) / "run" / "logs" / "baxter_sim.log"
+        if robot_log.is_file():
+            failure["failed"] += f" | baxter_sim: {_last_line(robot_log)}"
+        statuses = _recorded_statuses(Path(directory) / "run" / "bag") if record else {}
+        if statuses:
+            failure["loop"] = LoopSummary.from_statuses(statuses).to_dict()
+            failure["scheduling"] = _scheduling(statuses)
+        return failure
+
+
+def _last_line(path: Path) -> str:
+    lines = path.read_text(errors="replace").strip().splitlines()
+    return lines[-1][:300] if lines else "(empty log)"
+
+
+def _recorded_statuses(bag: Path) -> dict[str, dict[str, str]]:
+    """The last /diagnostics status of each reporter in a bag ({} if there is none)."""
+    from ptc_msgs_util import baxter
+    from ptc_msgs_util.bag import BagReadError
+    from ptc_msgs_util.bag.source import open_bag
+
+    try:
+        opened = open_bag(bag)
+    except (BagReadError, OSError):
+        return {}
+    recorded = opened.messages(baxter.TOPIC_DIAGNOSTICS)
+    if recorded is None:
+        return {}
+    latest: dict[str, dict[str, str]] = {}
+    for raw in recorded.raw:
+        for status in opened.deserialize(raw, recorded.msgtype).status:
+            latest[status.name] = {pair.key: pair.value for pair in status.values}
+    return latest
+
+
+def _scheduling(statuses: dict | None) -> str:
+    """What the loop processes ran with, as their statuses say ('' if they do not)."""
+    found = [f"{name.split(':')[0]} {values['scheduling']}"
+             for name, values in (statuses or {}).items()
+             if isinstance(values, dict) and values.get("scheduling")]
+    return ", ".join(found)
+
+
+#: Malformed messages a second of the flood case.
+FLOOD_RATE = 4000.0
+
+
+def _wait_for_recorder(env: dict[str, str], timeout_s: float) -> None:
+    """Until the recorder reports the publishers of what it must record from the start.
+
+    What a user does between typing the commands (``ros2 topic echo /diagnostics``); the
+    demo waits the same way before it starts the robot.
+    """
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    from ptc_msgs_util import baxter
+    from ptc_msgs_util.ros import qos
+    from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, use_suite_dds_profile
+    from ptc_msgs_util.status import RECORDER_STATUS, RecorderStatus
+
+    wanted = (baxter.TOPIC_JOINT_COMMAND, baxter.TOPIC_REFERENCE_SAMPLE,
+              baxter.TOPIC_CONTROLLER_DIAGNOSTICS, baxter.TOPIC_REFERENCE_TRAJECTORY)
+    if DISCOVERY_RANGE_VARIABLE in env:
+        os.environ[DISCOVERY_RANGE_VARIABLE] = env[DISCOVERY_RANGE_VARIABLE]
+    use_suite_dds_profile()
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]),
+               signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node("ptc_bench", context=context)
+    matched: dict[str, int] = {}
+
+    def on_status(message) -> None:
+        for status in message.status:
+            if status.name == RECORDER_STATUS:
+                values = {kv.key: kv.value for kv in status.values}
+                matched.update(RecorderStatus.parse(values).publishers)
+
+    node.create_subscription(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS, on_status, qos.CONTROL)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and any(matched.get(t, 0) < 1 for t in wanted):
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+
+
+def _ros2_run_loop(seconds: float) -> dict:
+    """The four nodes started as the README's ``ros2 run`` lines start them.
+
+    The executables ``ros2 run`` finds, only the parameters typed there (the controller's
+    installed parameter file, the disturbance, the recorder's output), no chrt and no
+    taskset: the loop nodes apply their own real-time defaults.  The robot last, with
+    ``wait_for_subscribers:=2``, and ``duration_s`` so that it ends the run by itself.  The
+    loop statistics are read from the recording, as ``ptc demo`` reads them.
+    """
+    from ptc_bringup.launcher import Launch, NodeProcess, find_executable
+    from ptc_controller import default_config_path
+    from ptc_controller.parameters import PARAMETERS as CONTROLLER_PARAMETERS
+    from ptc_msgs_util.bag import BagReadError, read_run
+    from ptc_msgs_util.parameters import defaults
+
+    with tempfile.TemporaryDirectory() as directory:
+        run_dir = Path(directory)
+        env = launcher.ros_environment(random.randint(1, 101), localhost_only=True)
+        bag = run_dir / "bag"
+        launch = Launch(env)
+        nodes = [
+            NodeProcess("recorder", [find_executable("ptc_msgs_util", "recorder"), "--ros-args",
+                                     "-p", f"output_dir:={bag}"], run_dir / "recorder.log"),
+            NodeProcess("pick_and_place", [find_executable("ptc_trajectory", "pick_and_place")],
+                        run_dir / "pick_and_place.log"),
+            NodeProcess("pt_controller", [find_executable("ptc_controller", "pt_controller"),
+                                          "--ros-args", "--params-file",
+                                          str(default_config_path())],
+                        run_dir / "pt_controller.log"),
+            NodeProcess("baxter_sim", [find_executable("ptc_baxter_sim", "baxter_sim"),
+                                       "--ros-args", "-p", "disturbance_amplitude_nm:=0.1",
+                                       "-p", "wait_for_subscribers:=2",
+                                       "-p", f"duration_s:={seconds}"],
+                        run_dir / "baxter_sim.log"),
+        ]
+        try:
+            for node in nodes[:-1]:
+                launch.start(node)
+            _wait_for_recorder(env, 60.0)
+            robot = launch.start(nodes[-1])
+            deadline = time.monotonic() + seconds + RUN_ALLOWANCE_S
+            while robot.returncode() is None and not launch.dead() and \
+                    time.monotonic() < deadline:
+                time.sleep(0.2)
+            code = robot.returncode()
+        finally:
+            launch.stop(["pt_controller", "pick_and_place", "baxter_sim", "recorder"])
+            launch.kill_all()
+        if code != 0:
+            return {"failed": f"baxter_sim ended with {code}"}
+        try:
+            run = read_run(bag, label="ros2 run", law_defaults=defaults(CONTROLLER_PARAMETERS))
+        except BagReadError as error:
+            return {"failed": str(error)}
+        return {"loop": LoopSummary.from_statuses(run.extra["loop"]).to_dict(),
+                "lost": _lost(run.extra["lost_messages"]),
+                "scheduling": _scheduling(run.extra["loop"])}
+
+
+#: ``ptc bench loop`` cases: key (for ``--cases``) -> (row title, run of ``seconds``).
+LOOP_CASES: dict[str, tuple[str, Callable[[float], dict]]] = {
+    "naive": ("naive rclpy echo (baseline)", _naive_loop),
+    "alone": ("suite, no recorder", lambda s: _suite_loop(s, record=False)),
+    "recorded": ("suite + recorder", lambda s: _suite_loop(s, record=True)),
+    "company": ("suite in company", lambda s: _suite_loop(s, record=True, company=True)),
+    "ros2-run": ("ros2 run defaults", _ros2_run_loop),
+    "flood": (f"under ~{FLOOD_RATE:.0f} malformed msg/s",
+              lambda s: _suite_loop(s, record=True, flood=True)),
+}
+BASELINE = "naive"
+#: The targets the table is read against.
+TARGETS = ("targets: fresh >= 99.5 % (>= 95 % under the flood), p99 <= 0.6 ms, max <= 10 ms, "
+           "0 timeouts, 0 lost")
+
+
+def _case_keys(text: str | None) -> list[str]:
+    """The cases of ``--cases`` (comma-separated keys), the baseline first, always."""
+    if not text:
+        return list(LOOP_CASES)
+    keys = [key.strip() for key in text.split(",") if key.strip()]
+    unknown = [key for key in keys if key not in LOOP_CASES]
+    if unknown:
+        raise ValueError(f"unknown case(s) {', '.join(unknown)}; choose from "
+                         f"{', '.join(LOOP_CASES)}")
+    return [BASELINE, *dict.fromkeys(key for key in keys if key != BASELINE)]
+
+
+def _visitor_note(reports: dict) -> str:
+    notes = []
+    for kind, report in (reports or {}).items():
+        if report is None:
+            notes.append(f"{kind}: no report")
+        elif kind == "malformed-flood":
+            notes.append(f"flood {report['published']} msgs at {report['rate_hz']:.0f}/s")
+        elif kind == "graph-visitor":
+            notes.append(f"graph visits {report['ok']}/{report['visits']} read the parameter")
+        elif kind == "slow-reader":
+            notes.append(f"slow reader {report['visits']} visits, {report['received']} states")
+    return "; ".join(notes)
 
 
 def bench_loop(args: argparse.Namespace) -> int:
-    cases = {"naive rclpy echo (baseline)": lambda: _naive_loop(args.duration),
-             "suite, no recorder": lambda: _suite_loop(args.duration, record=False),
-             "suite + recorder": lambda: _suite_loop(args.duration, record=True)}
-    results: dict[str, list[dict]] = {name: [] for name in cases}
+    try:
+        keys = _case_keys(args.cases)
+    except ValueError as error:
+        print(f"ptc bench: error: {error}", file=sys.stderr)
+        return 2
+    results: dict[str, list[dict]] = {key: [] for key in keys}
     for _ in range(max(1, args.repeat)):  # interleaved, so drifts of the machine are shared
-        for name, case in cases.items():
-            results[name].append(case())
+        for key in keys:
+            try:
+                results[key].append(LOOP_CASES[key][1](args.duration))
+            except (subprocess.SubprocessError, OSError, json.JSONDecodeError) as error:
+                results[key].append({"failed": f"{type(error).__name__}: {error}"})
     print(f"1 kHz loop, real time, {args.duration:g} s per run, {args.repeat} runs each "
           f"(interleaved); cores: {os.cpu_count()}")
-    print(f"{'case':<28} {'state Hz':>9} {'fresh %':>16} {'stale':>6} {'p50 ms':>7} "
-          f"{'p99 ms':>7} {'max ms':>7}")
-    baseline_p99 = np.median([r["round_trip_ms"]["p99"] for r in results[next(iter(cases))]])
-    for name, runs in results.items():
-        fresh = [100 * r["fresh_command_ratio"] for r in runs]
-        p99 = float(np.median([r["round_trip_ms"]["p99"] for r in runs]))
-        print(f"{name:<28} {np.median([r['state_rate_hz'] for r in runs]):>9.1f} "
+    print(f"{'case':<30} {'state Hz':>9} {'fresh %':>16} {'stale':>6} {'p50 ms':>7} "
+          f"{'p99 ms':>7} {'max ms':>7} {'timeouts':>8} {'lost':>6}")
+    baseline = [r["loop"]["round_trip_ms"]["p99"] for r in results[BASELINE] if "loop" in r]
+    baseline_p99 = float(np.median(baseline)) if baseline else float("nan")
+    notes = []
+    for key, runs in results.items():
+        name = LOOP_CASES[key][0]
+        done = [r for r in runs if "loop" in r and r["loop"].get("state_rate_hz") is not None]
+        for failed in (r for r in runs if "failed" in r):
+            kept = " (its loop statistics from its bag are in the row)" if "loop" in failed \
+                else ""
+            notes.append(f"{name}: a run failed{kept}: {failed['failed']}")
+        for r in runs:
+            if r.get("visitors"):
+                notes.append(f"{name}: {_visitor_note(r['visitors'])}")
+            if r.get("scheduling"):
+                notes.append(f"{name}: scheduling: {r['scheduling']}")
+        if not done:
+            print(f"{name:<30} {'(no run finished)':>9}")
+            continue
+        loops = [r["loop"] for r in done]
+
+        def median(values):
+            values = [v for v in values if v is not None]
+            return float(np.median(values)) if values else float("nan")
+
+        fresh = [100 * loop["fresh_command_ratio"] for loop in loops]
+        p99 = median([loop["round_trip_ms"]["p99"] for loop in loops])
+        timeouts = [loop.get("timeouts") for loop in loops]
+        timeouts_text = "-" if None in timeouts else str(max(timeouts))
+        lost = [r.get("lost") for r in done]
+        lost_text = "-" if None in lost else str(max(lost))
+        print(f"{name:<30} {median([loop['state_rate_hz'] for loop in loops]):>9.1f} "
               f"{np.median(fresh):>7.2f} ({min(fresh):.2f}) "
-              f"{int(np.median([r['stale_ticks'] for r in runs])):>6} "
-              f"{np.median([r['round_trip_ms']['p50'] for r in runs]):>7.2f} {p99:>7.2f} "
-              f"{max(r['round_trip_ms']['max'] for r in runs):>7.2f}   "
-              f"p99 = {p99 / baseline_p99:.2f} x baseline")
-    print("medians over runs; fresh % in brackets: the worst run")
+              f"{int(median([loop['stale_ticks'] for loop in loops])):>6} "
+              f"{median([loop['round_trip_ms']['p50'] for loop in loops]):>7.2f} {p99:>7.2f} "
+              f"{max(loop['round_trip_ms']['max'] for loop in loops):>7.2f} "
+              f"{timeouts_text:>8} {lost_text:>6}   p99 = {p99 / baseline_p99:.2f} x baseline")
+    print("medians over runs; fresh % in brackets: the worst run; max, timeouts and lost: the "
+          "worst run; lost: published - recorded over every recorded topic ('-': not counted)")
+    print(TARGETS)
+    for note in notes:
+        print(f"note: {note}")
     return 0
 
 

@@ -18,7 +18,9 @@ import os
 import random
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -27,11 +29,12 @@ from ptc_baxter_sim.parameters import plant_values
 from ptc_bringup import launcher
 from ptc_bringup.analyze import summarize_recording
 from ptc_bringup.launcher import Launch, NodeProcess, find_executable
+from ptc_bringup.offline_loop import Scenario
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
 from ptc_controller import default_config_path
 from ptc_controller.parameters import PARAMETERS as CONTROLLER_PARAMETERS
 from ptc_controller.parameters import law_values
-from ptc_msgs_util import baxter
+from ptc_msgs_util import baxter, realtime
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, law_times
 from ptc_msgs_util.parameters import defaults, parameter_arguments
@@ -71,11 +74,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     ros.add_argument("--allow-network", action="store_true",
                      help="let discovery leave this machine (off by default: never reach a "
                           "real robot by accident)")
-    ros.add_argument("--realtime-priority", type=int, default=launcher.LOOP_PRIORITY,
-                     help="SCHED_FIFO priority of the robot and the controller in real time "
-                          "(0: off; default %(default)s; lock-step never uses it)")
+    ros.add_argument("--realtime-priority", type=int, default=realtime.DEFAULT_PRIORITY,
+                     help="the loop nodes' realtime_priority: SCHED_FIFO priority of the "
+                          "robot and the controller in real time (0: off; default "
+                          "%(default)s; lock-step never uses it)")
     ros.add_argument("--no-pin-cpus", dest="pin_cpus", action="store_false",
-                     help="do not give the robot and the controller a core each")
+                     help="cpu_affinity:=none: do not give the robot and the controller a "
+                          "core each")
     out = parser.add_argument_group("output")
     out.add_argument("--no-record", action="store_true", help="do not record a bag")
     out.add_argument("--output", metavar="DIR", default=None,
@@ -86,52 +91,88 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="band of the settling time, deg (default %(default)s)")
 
 
-def _nodes(args, scenario, q0: np.ndarray, run_dir: Path, duration_s: float,
-           record: bool) -> list[NodeProcess]:
-    """The four nodes, in start order (the robot last: it waits for its readers)."""
-    from ptc_msgs_util.ros import recorder  # the node modules: their parameter tables
-    from ptc_trajectory import node as trajectory
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node of the demo as ``ros2 run``/launch would start it.
 
-    logs = run_dir / "logs"
-    # With two cores or more, the robot and the controller each get one of their own, in
-    # real time.  Lock-step is not real time: at real-time priority the two loop processes
-    # would outrun the recorder (a normal process) and it would lose messages.
-    realtime = not args.lockstep
-    cpus = sorted(os.sched_getaffinity(0)) if args.pin_cpus and realtime else []
-    priority = args.realtime_priority if realtime else 0
-    run_info = json.dumps({"source": "ptc demo", "scenario": scenario.describe(),
-                           "lockstep": args.lockstep, "duration_s": duration_s})
+    Attributes:
+        package, executable: ``ros2 run package executable``.
+        parameters: the ``-p`` overrides, name -> value.
+        params_file: a ``--params-file`` given before the overrides (None: none).
+    """
+
+    package: str
+    executable: str
+    parameters: dict[str, Any]
+    params_file: str | None = None
+
+    def ros_arguments(self) -> list[str]:
+        """``--ros-args [--params-file F] -p name:=value ...`` (checked against the table)."""
+        files = ["--params-file", self.params_file] if self.params_file else []
+        return ["--ros-args", *files,
+                *parameter_arguments(_parameter_table(self.executable), self.parameters)]
+
+
+def _parameter_table(executable: str):
+    """The parameter table of the node ``executable``.
+
+    The recorder's and the trajectory's modules need rclpy: imported only when a demo
+    starts, not by every ``ptc`` command.
+    """
+    if executable == "recorder":
+        from ptc_msgs_util.ros import recorder
+        return recorder.PARAMETERS
+    if executable == "pick_and_place":
+        from ptc_trajectory import node as trajectory
+        return trajectory.PARAMETERS
+    return {"pt_controller": CONTROLLER_PARAMETERS, "baxter_sim": ROBOT_PARAMETERS}[executable]
+
+
+def demo_nodes(args: argparse.Namespace, scenario: Scenario, q0: np.ndarray, bag_dir: Path,
+               duration_s: float, record: bool, run_info: str) -> list[NodeSpec]:
+    """The four nodes and their parameters, in start order (the robot last).
+
+    The one place the demo's parameters are made; the launch file
+    (``pick_and_place.launch.py``) starts the same list.  Real-time settings are the loop
+    nodes' own parameters (``realtime_priority``, ``cpu_affinity``); in lock-step the nodes
+    do not apply them (simulated time: the loop would outrun the recorder).
+    """
+    realtime = {"realtime_priority": args.realtime_priority,
+                "cpu_affinity": "auto" if args.pin_cpus else "none"}
     nodes = []
     if record:
-        nodes.append(NodeProcess("recorder", [
-            find_executable("ptc_msgs_util", "recorder"), "--ros-args", *parameter_arguments(
-                recorder.PARAMETERS, {"output_dir": str(run_dir / "bag"),
-                                      "command_type": args.command_type,
-                                      "run_info": run_info})], logs / "recorder.log"))
+        nodes.append(NodeSpec("ptc_msgs_util", "recorder", {
+            "output_dir": str(bag_dir), "command_type": args.command_type,
+            "run_info": run_info}))
     waypoints = {"waypoints_file": str(Path(args.waypoints).resolve())} if args.waypoints else {}
-    nodes.append(NodeProcess("pick_and_place", [
-        find_executable("ptc_trajectory", "pick_and_place"), "--ros-args",
-        *parameter_arguments(trajectory.PARAMETERS, waypoints)], logs / "pick_and_place.log"))
-    sim_time = ["-p", "use_sim_time:=true"] if args.lockstep else []
-    nodes.append(NodeProcess("pt_controller", [
-        find_executable("ptc_controller", "pt_controller"), "--ros-args",
-        "--params-file", str(args.params or default_config_path()),
-        *parameter_arguments(CONTROLLER_PARAMETERS, {**law_values(scenario.law),
-                                                     "command_type": args.command_type}),
-        *sim_time], logs / "pt_controller.log", realtime_priority=priority,
-        cpu=cpus[1] if len(cpus) > 1 else None))
-    nodes.append(NodeProcess("baxter_sim", [
-        find_executable("ptc_baxter_sim", "baxter_sim"), "--ros-args",
-        *parameter_arguments(ROBOT_PARAMETERS, {
-            "initial_positions": [round(float(x), 9) for x in q0],
-            **plant_values(scenario.disturbance, scenario.mismatch),
-            "clock_mode": "lockstep" if args.lockstep else "wall",
-            "command_type": args.command_type,
-            "duration_s": duration_s,
-            "wait_for_subscribers": 2 if record else 1})],
-        logs / "baxter_sim.log", realtime_priority=priority,
-        cpu=cpus[0] if len(cpus) > 1 else None))
+    nodes.append(NodeSpec("ptc_trajectory", "pick_and_place", waypoints))
+    nodes.append(NodeSpec("ptc_controller", "pt_controller", {
+        **law_values(scenario.law), "command_type": args.command_type, **realtime,
+        **({"use_sim_time": True} if args.lockstep else {})},
+        params_file=str(args.params or default_config_path())))
+    nodes.append(NodeSpec("ptc_baxter_sim", "baxter_sim", {
+        "initial_positions": [round(float(x), 9) for x in q0],
+        **plant_values(scenario.disturbance, scenario.mismatch),
+        "clock_mode": "lockstep" if args.lockstep else "wall",
+        "command_type": args.command_type, "duration_s": duration_s,
+        "wait_for_subscribers": 2 if record else 1, **realtime}))
     return nodes
+
+
+def run_plan(scenario: Scenario, reference) -> tuple[float, np.ndarray]:
+    """The run's length, s (the scenario's, else the reference's end) and q0, rad.
+
+    q0 is the reference's start plus the scenario's initial offset on every joint.
+    """
+    return (scenario.duration_s or reference.end_time_s,
+            reference.sample(0.0).position + math.radians(scenario.initial_offset_deg))
+
+
+def _nodes(specs: list[NodeSpec], logs: Path) -> list[NodeProcess]:
+    """The specs as processes, each with its log file."""
+    return [NodeProcess(spec.executable,
+                        [find_executable(spec.package, spec.executable), *spec.ros_arguments()],
+                        logs / f"{spec.executable}.log") for spec in specs]
 
 
 class Progress:
@@ -223,12 +264,14 @@ def run(args: argparse.Namespace) -> int:
     if run_dir.exists():
         print(f"ptc demo: error: {run_dir} exists; runs are never overwritten", file=sys.stderr)
         return 2
-    duration = scenario.duration_s or reference.end_time_s
-    q0 = reference.sample(0.0).position + math.radians(scenario.initial_offset_deg)
+    duration, q0 = run_plan(scenario, reference)
     domain = args.domain_id if args.domain_id is not None else random.randint(1, 101)
     env = launcher.ros_environment(domain, localhost_only=not args.allow_network)
+    run_info = json.dumps({"source": "ptc demo", "scenario": scenario.describe(),
+                           "lockstep": args.lockstep, "duration_s": duration})
     try:
-        nodes = _nodes(args, scenario, q0, run_dir, duration, record)
+        nodes = _nodes(demo_nodes(args, scenario, q0, run_dir / "bag", duration, record,
+                                  run_info), run_dir / "logs")
     except FileNotFoundError as error:
         print(f"ptc demo: error: {error}", file=sys.stderr)
         return 2
@@ -246,9 +289,8 @@ def run(args: argparse.Namespace) -> int:
             if node.name == "baxter_sim" and record:
                 _wait_for_recorder(progress, launch)
             launch.start(node)
-            if node.realtime_priority and not node.realtime_applied:
-                print(f"ptc demo: note: {node.name} runs without SCHED_FIFO (not permitted)")
         outcome = _follow(launch, progress, duration, args.lockstep)
+        _note_scheduling(progress.latest, args)
     except KeyboardInterrupt:
         print("\nptc demo: interrupted; stopping every node", file=sys.stderr)
         outcome = 130
@@ -265,6 +307,17 @@ def run(args: argparse.Namespace) -> int:
     if outcome:
         return outcome
     return _report(args, run_dir, record, progress.latest if progress else {}, model)
+
+
+def _note_scheduling(statuses: dict, args: argparse.Namespace) -> None:
+    """Say so when a loop node could not get its real-time priority (its log has why)."""
+    if args.lockstep or not args.realtime_priority:
+        return
+    robot = RobotLoopStatus.parse(statuses.get(ROBOT_STATUS, {})).scheduling
+    controller = ControllerStatus.parse(statuses.get(CONTROLLER_STATUS, {})).scheduling
+    for name, scheduling in (("baxter_sim", robot), ("pt_controller", controller)):
+        if scheduling is not None and not scheduling.startswith("SCHED_FIFO"):
+            print(f"ptc demo: note: {name} ran without SCHED_FIFO ({scheduling}); see its log")
 
 
 def _wait_for_recorder(progress: Progress, launch: Launch) -> None:

@@ -19,9 +19,6 @@ from pathlib import Path
 
 from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, user_environment
 
-#: Default SCHED_FIFO priority of the loop's two processes (robot and controller).
-LOOP_PRIORITY = 50
-
 
 def find_executable(package: str, name: str) -> str:
     """Path of a node's executable, as ``ros2 run package name`` would find it."""
@@ -36,6 +33,24 @@ def find_executable(package: str, name: str) -> str:
     if found is None:
         raise FileNotFoundError(f"no executable '{name}' of package '{package}' "
                                 "(build the workspace, or run from the venv)")
+    return found
+
+
+def child_pids(pid: int) -> list[int]:
+    """PIDs of the live children of ``pid``.
+
+    E.g. the nodes of a ``ptc demo`` process, each in a session of its own: a caller can stop
+    what the demo left behind.
+    """
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                found.append(int(entry.name))
     return found
 
 
@@ -58,10 +73,7 @@ class NodeProcess:
     name: str
     command: list[str]
     log_path: Path
-    realtime_priority: int = 0
-    cpu: int | None = None
     process: subprocess.Popen | None = None
-    realtime_applied: bool = False
     stopped_by_us: bool = False
 
     @property
@@ -70,18 +82,6 @@ class NodeProcess:
 
     def returncode(self) -> int | None:
         return self.process.poll() if self.process is not None else None
-
-
-def _scheduling(priority: int, cpu: int | None):
-    def apply() -> None:  # runs in the child before exec; errors leave it as it was
-        try:
-            if priority:
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-            if cpu is not None:
-                os.sched_setaffinity(0, {cpu})
-        except OSError:
-            pass
-    return apply
 
 
 @dataclass
@@ -97,16 +97,9 @@ class Launch:
         try:
             node.process = subprocess.Popen(
                 node.command, env=self.env, stdout=log, stderr=subprocess.STDOUT,
-                stdin=subprocess.DEVNULL, start_new_session=True,
-                preexec_fn=_scheduling(node.realtime_priority, node.cpu)
-                if node.realtime_priority or node.cpu is not None else None)
+                stdin=subprocess.DEVNULL, start_new_session=True)
         finally:
             log.close()
-        if node.realtime_priority:
-            try:
-                node.realtime_applied = os.sched_getscheduler(node.pid) == os.SCHED_FIFO
-            except OSError:
-                node.realtime_applied = False
         self.nodes.append(node)
         return node
 

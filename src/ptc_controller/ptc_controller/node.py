@@ -1,13 +1,15 @@
 """``ros2 run ptc_controller pt_controller``: the clipped prescribed-time law on Baxter's topics.
 
-On every ``/robot/joint_states`` message: map the right arm by name, evaluate the reference
+On every ``/robot/joint_states`` message (the newest valid one, when several arrived at
+once): map the right arm by name, evaluate the reference
 (``/ptc/reference_trajectory``, knots of C2 quintics) at the state's own stamp, run the law
 with Pinocchio (M_hat, G_hat, F_hat from the URDF) and publish the torque on
 ``/robot/limb/right/joint_command`` stamped with the state it answers.  Task time t = 0 at
 the first state once a reference is present (``auto_start``) or after ``~/start``;
 ``~/stop`` stops commanding (the robot's timeout then holds the arm), ``~/rearm`` restarts
 the task at the next state.  The law carries G_hat, so the robot's own gravity compensation
-is suppressed (``suppress_gravity_compensation`` at 10 Hz while commanding).
+is suppressed (``suppress_gravity_compensation`` at 10 Hz while commanding).  In real time the
+process applies its own real-time settings (``realtime_priority``, ``cpu_affinity``).
 
 Published alongside, per answered state: ``/ptc/reference`` (the reference sample used) and
 ``/ptc/controller/diagnostics`` (named channels: t, mu1, |z|, |w|, psi, compute time, errors).
@@ -43,10 +45,15 @@ from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.messages import reference_sample_message, spline_from_trajectory
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare, validating_callback
+from ptc_msgs_util.ros.rejections import RejectionLog
+from ptc_msgs_util.ros.scheduling import apply_realtime_parameters
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
 from ptc_msgs_util.status import CONTROLLER_STATUS, ControllerStatus
 
 STATUS_PERIOD_S = 1.0
+#: Longest wait for a state before the subscription is polled (HotSubscriptions.poll): a
+#: missed wake-up then delays a state by at most this.
+STATE_WAIT_NS = 2_000_000
 
 
 class PrescribedTimeControllerNode(StoppableNode):
@@ -66,6 +73,7 @@ class PrescribedTimeControllerNode(StoppableNode):
         self._state_map = arm_state_map()
         self._reference_map = JointMap(baxter.RIGHT_ARM_JOINTS)
         self.counts = dict.fromkeys(ControllerStatus.COUNTS, 0)
+        self._rejections = RejectionLog(self.get_logger())
         self._compute_ns_max = 0
         self._compute_ns_sum = 0
         self.tracking = self._new_tracking_summary()
@@ -105,6 +113,11 @@ class PrescribedTimeControllerNode(StoppableNode):
         self.executor_for_others = SingleThreadedExecutor()
         self.executor_for_others.add_node(self)
         self._hot = HotSubscriptions(self, [self._state_subscription], self.executor_for_others)
+        #: The newest valid state taken and not yet answered: (perf counter, stamp, q, dq).
+        self._newest_state: tuple[int, int, np.ndarray, np.ndarray] | None = None
+        self.scheduling = apply_realtime_parameters(
+            self, self.values, "controller",
+            real_time=not self.get_parameter("use_sim_time").value)
         self.get_logger().info(
             f"prescribed-time controller: {self.controller.law.params}, commands as "
             f"{self.values['command_type']}, auto_start={self.values['auto_start']}")
@@ -151,9 +164,7 @@ class PrescribedTimeControllerNode(StoppableNode):
 
     # --- inputs ------------------------------------------------------------------------------
     def _reject(self, kind: str, reason: str) -> None:
-        self.counts[kind] += 1
-        self.get_logger().warn(f"{kind.replace('_', ' ')} ({self.counts[kind]} so far): {reason}",
-                               throttle_duration_sec=1.0)
+        self.counts[kind] = self._rejections.reject(kind, reason, kind.replace("_", " "))
 
     def _on_reference(self, message: JointTrajectory) -> None:
         try:
@@ -166,18 +177,27 @@ class PrescribedTimeControllerNode(StoppableNode):
             f"reference: {len(message.points)} knots over {reference.end_time_s:.2f} s")
 
     def _on_state(self, data: bytes) -> None:
-        """Answer one joint state (raw CDR bytes): the hot path."""
+        """Read and validate one joint state (raw CDR bytes); the newest valid is answered."""
         started = time.perf_counter_ns()
         try:
             message = self._state_reader.read(data)
             q = self._state_map.gather(message.names, message.position, "position")
             dq = self._state_map.gather(message.names, message.velocity, "velocity")
+            if len(message.effort):  # optional in a JointState; checked like the rest if there
+                self._state_map.gather(message.names, message.effort, "effort")
         except (JointMapError, JointStateCdrError) as error:
             self._reject("rejected_states", str(error))
             return
+        self._newest_state = (started, message.stamp_ns, q, dq)
+
+    def _answer_newest_state(self) -> None:
+        """Answer the newest valid state taken (the hot path): law, command, diagnostics."""
+        if self._newest_state is None:
+            return
+        started, stamp_ns, q, dq = self._newest_state
+        self._newest_state = None
         starting = self.controller.task_start_ns is None
-        answer = self.controller.answer(message.stamp_ns, self.get_clock().now().nanoseconds,
-                                        q, dq)
+        answer = self.controller.answer(stamp_ns, self.get_clock().now().nanoseconds, q, dq)
         if isinstance(answer, Rejection):
             self._reject(answer.kind, answer.reason)
             return
@@ -213,11 +233,14 @@ class PrescribedTimeControllerNode(StoppableNode):
 
     def _publish_status(self) -> None:
         answered = self.counts["answered"]
+        self.counts["missed_wakeups"] = self._hot.missed_wakeups
         values = ControllerStatus(
             state=self.controller.state.value, counts=dict(self.counts),
             task_start_stamp_ns=self.controller.task_start_ns,
             compute_mean_ms=self._compute_ns_sum / answered * 1e-6 if answered else None,
-            compute_max_ms=self._compute_ns_max * 1e-6, tracking=self.tracking.snapshot())
+            compute_max_ms=self._compute_ns_max * 1e-6, tracking=self.tracking.snapshot(),
+            scheduling=self.scheduling,
+            state_publishers=self._state_subscription.get_publisher_count())
         status = DiagnosticStatus(
             level=DiagnosticStatus.OK, name=CONTROLLER_STATUS, hardware_id="pt_controller",
             message=values.state,
@@ -229,7 +252,9 @@ class PrescribedTimeControllerNode(StoppableNode):
     def run(self) -> None:
         gc.freeze()  # start-up objects leave the collector's scans: no long pauses
         while not self.stop_requested and self.context.ok():
-            self._hot.wait(10_000_000)
+            if not self._hot.wait(STATE_WAIT_NS):
+                self._hot.poll()  # a wait that timed out: make sure nothing is held back
+            self._answer_newest_state()
             self._hot.service_others(time.monotonic_ns())
 
     def finish(self) -> None:

@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import Any
 
 from ptc_controller.law import GainSchedule, PrescribedTimeParams
+from ptc_msgs_util import realtime
 from ptc_msgs_util.parameters import ParameterSpec
 
 _PAPER = PrescribedTimeParams()
@@ -24,7 +25,7 @@ LAW_PARAMETERS = (
                   "or fixed mu1 = 1 (a PD baseline)", choices=tuple(s.value for s in GainSchedule)),
 )
 #: Every parameter of the node.
-PARAMETERS = LAW_PARAMETERS + (
+PARAMETERS = LAW_PARAMETERS + realtime.PARAMETERS + (
     ParameterSpec("command_type", "joint_state", "message type of the torque command",
                   choices=("joint_state", "baxter_core_msgs"), read_only=True),
     ParameterSpec("auto_start", True, "start the task at the first state once a reference is "

@@ -99,3 +99,10 @@ CONTROLLER_SCALAR_CHANNELS: tuple[str, ...] = (
 #: tracking error eps = q - q_r (rad) per right-arm joint.
 CONTROLLER_DIAGNOSTIC_CHANNELS: tuple[str, ...] = CONTROLLER_SCALAR_CHANNELS + tuple(
     f"error_{name}" for name in RIGHT_ARM_JOINTS)
+
+#: History depth of the suite's stream publishers (RELIABLE, KEEP_LAST) and of the
+#: recorder's readers: 5 s at 1 kHz, about 3 MB of joint states.  With 1 s, a recorder
+#: starved of CPU in company (other readers and tools on a 2-core machine) fell more than a
+#: second behind and lost states.  ``ros.qos`` builds the profiles with it; bag metadata
+#: states it as the offered QoS.
+STREAM_HISTORY_DEPTH = 5000

@@ -346,17 +346,33 @@ class DecodedJointState:
 
 
 class JointStateReader:
-    """Decodes JointState bytes; re-walks the layout only when the names or lengths change."""
+    """Decodes JointState bytes; walks a layout only the first time its names or lengths come.
+
+    The last ``KEPT_LAYOUTS`` layouts are kept, the most recent first: a topic with several
+    writers (the robot's states among another node's, or a flood of malformed ones) would
+    otherwise re-walk at every change of writer, ~100 us each in the generic walker.
+    """
+
+    KEPT_LAYOUTS = 8
 
     def __init__(self) -> None:
-        self._placement: _Placement | None = None
+        self._placements: list[_Placement] = []
+
+    def _placement(self, data: bytes) -> _Placement:
+        if data[:2] == _CDR_LE:
+            for index, placement in enumerate(self._placements):
+                if data[placement.section_at] == placement.section and \
+                        placement.counts_match(data):
+                    if index:
+                        self._placements.insert(0, self._placements.pop(index))
+                    return placement
+        placement = _walk_joint_state(data)
+        self._placements.insert(0, placement)
+        del self._placements[self.KEPT_LAYOUTS:]
+        return placement
 
     def read(self, data: bytes) -> DecodedJointState:
-        placement = self._placement
-        if placement is None or data[:2] != _CDR_LE or \
-                data[placement.section_at] != placement.section or \
-                not placement.counts_match(data):
-            placement = self._placement = _walk_joint_state(data)
+        placement = self._placement(data)
         sec, nanosec = _STAMP.unpack_from(data, placement.stamp_offset)
         arrays = [np.frombuffer(data, "<f8", n, offset)
                   for n, offset in zip(placement.counts, placement.data_offsets, strict=True)]

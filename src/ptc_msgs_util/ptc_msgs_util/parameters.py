@@ -28,6 +28,8 @@ class ParameterSpec:
         minimum, maximum: inclusive range of a number (None: unbounded on that side).
         choices: the allowed values of a string (empty: any).
         read_only: set at start-up only (``-p`` or a parameter file), not at run time.
+        any_type: a value of another type is accepted too and read as text (``-p
+            cpu_affinity:=3`` is an integer to ROS, but means the text "3").
     """
 
     name: str
@@ -37,6 +39,7 @@ class ParameterSpec:
     maximum: float | None = None
     choices: tuple[str, ...] = ()
     read_only: bool = False
+    any_type: bool = False
 
 
 def defaults(specs: Iterable[ParameterSpec]) -> dict[str, Any]:
@@ -60,13 +63,17 @@ def yaml_value(value: Any) -> str:
     return str(value)
 
 
+#: Parameters every ROS node declares itself (rclpy), valid ``-p`` overrides of any node.
+ROS_DECLARED = ("use_sim_time",)
+
+
 def parameter_arguments(specs: Iterable[ParameterSpec], values: Mapping[str, Any]) -> list[str]:
     """``-p name:=value`` pairs for ``values``, checked against the node's table.
 
     Raises:
-        KeyError: a name the table does not declare.
+        KeyError: a name neither the table nor ROS (:data:`ROS_DECLARED`) declares.
     """
-    declared = {spec.name for spec in specs}
+    declared = {spec.name for spec in specs} | set(ROS_DECLARED)
     unknown = sorted(set(values) - declared)
     if unknown:
         raise KeyError(f"not parameters of this node: {unknown}")

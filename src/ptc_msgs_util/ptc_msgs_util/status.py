@@ -30,6 +30,8 @@ RECORDER_STATUS = "recorder"
 
 #: Prefix of the robot's per-kind rejection counters (``rejected_command``, ...).
 REJECTED_PREFIX = "rejected_"
+#: The robot's rejection kind of well-formed commands from a commander not holding the lease.
+FOREIGN_COMMAND = "foreign_command"
 
 
 def _text(value: Any) -> str:
@@ -80,7 +82,14 @@ class RobotLoopStatus:
         gravity_compensation: active or suppressed.
         plant_time_s: simulated time.
         limit_hits: joint-stop contacts of the plant.
-        rejections: per kind of input (command, timeout, rate), what was rejected.
+        missed_wakeups: commands a wait did not report and a poll found.
+        scheduling: what the loop process runs with (``SCHED_FIFO 50, cpus [1]``).
+        commander: the node holding the commander lease (``none``; ``off`` without a lease).
+        command_publishers: the nodes publishing on the command topic, comma-separated.
+        foreign_commanders: whose commands were rejected for the lease, how many
+            (``/node: 510``, comma-separated, most first).
+        rejections: per kind of input (command, foreign_command, timeout, rate), what was
+            rejected.
     """
 
     state_rate_hz: float | None = None
@@ -99,6 +108,11 @@ class RobotLoopStatus:
     gravity_compensation: str | None = None
     plant_time_s: float | None = None
     limit_hits: int | None = None
+    missed_wakeups: int | None = None
+    scheduling: str | None = None
+    commander: str | None = None
+    command_publishers: str | None = None
+    foreign_commanders: str | None = None
     rejections: dict[str, int] = field(default_factory=dict)
 
     def key_values(self) -> dict[str, str]:
@@ -129,10 +143,14 @@ class ControllerStatus:
     Attributes:
         state: waiting, commanding or stopped.
         counts: answered, rejected_states, stale_states, rejected_references,
-            non_finite_torques, expired.
+            non_finite_torques, expired, missed_wakeups (states a wait did not report and a
+            poll found: :meth:`HotSubscriptions.poll`).
         task_start_stamp_ns: stamp of the state at t = 0 (None before the task started).
         compute_mean_ms, compute_max_ms: state in to command out.
         tracking: the live per-joint figures (:meth:`metrics.RunningSummary.snapshot`).
+        scheduling: what the controller process runs with (``SCHED_FIFO 50, cpus [0]``).
+        state_publishers: publishers of /robot/joint_states its subscription has matched
+            (its own side of the match: the robot waits for it, see ``baxter_sim``).
     """
 
     state: str | None = None
@@ -141,9 +159,11 @@ class ControllerStatus:
     compute_mean_ms: float | None = None
     compute_max_ms: float | None = None
     tracking: dict = field(default_factory=dict)
+    scheduling: str | None = None
+    state_publishers: int | None = None
 
     COUNTS = ("answered", "rejected_states", "stale_states", "rejected_references",
-              "non_finite_torques", "expired")
+              "non_finite_torques", "expired", "missed_wakeups")
 
     def key_values(self) -> dict[str, str]:
         """The status's values, key -> string."""
@@ -152,7 +172,9 @@ class ControllerStatus:
                 "task_start_stamp_ns": _text(self.task_start_stamp_ns),
                 "compute_mean_ms": _text(self.compute_mean_ms),
                 "compute_max_ms": _text(self.compute_max_ms),
-                "tracking": json.dumps(self.tracking)}
+                "tracking": json.dumps(self.tracking),
+                "scheduling": _text(self.scheduling),
+                "state_publishers": _text(self.state_publishers)}
 
     @classmethod
     def parse(cls, values: Mapping[str, str]) -> ControllerStatus:
@@ -167,7 +189,9 @@ class ControllerStatus:
                    task_start_stamp_ns=_int(values.get("task_start_stamp_ns")),
                    compute_mean_ms=_float(values.get("compute_mean_ms")),
                    compute_max_ms=_float(values.get("compute_max_ms")),
-                   tracking=tracking if isinstance(tracking, dict) else {})
+                   tracking=tracking if isinstance(tracking, dict) else {},
+                   scheduling=_str(values.get("scheduling")),
+                   state_publishers=_int(values.get("state_publishers")))
 
 
 @dataclass(frozen=True)
@@ -203,6 +227,24 @@ class RecorderStatus:
         return cls(messages, publishers)
 
 
+def readers_matched_states(statuses: Mapping[str, Mapping[str, str]]) -> dict[str, bool]:
+    """Per suite reader that reports it, whether it has matched a joint-state publisher.
+
+    The readers' own side of the match (the controller's ``state_publishers``, the
+    recorder's ``/robot/joint_states publishers``): a DDS writer can count a reader as
+    matched while the reader has not matched the writer yet and drops its samples.
+    """
+    matched = {}
+    if CONTROLLER_STATUS in statuses:
+        count = ControllerStatus.parse(statuses[CONTROLLER_STATUS]).state_publishers
+        matched[CONTROLLER_STATUS] = bool(count)
+    if RECORDER_STATUS in statuses:
+        count = RecorderStatus.parse(statuses[RECORDER_STATUS]).publishers.get(
+            TOPIC_JOINT_STATES, 0)
+        matched[RECORDER_STATUS] = count > 0
+    return matched
+
+
 #: Whose final count (status name, key) says how many messages a topic got: a recording
 #: that holds it can count what it lost as published minus recorded.
 PUBLISHED_COUNTS: dict[str, tuple[str, str]] = {
@@ -230,16 +272,32 @@ class LoopSummary:
     timeouts: int | None = None
     rejected_commands: int | None = None
     states_published: int | None = None
+    missed_wakeups: int | None = None
+    scheduling: str | None = None
+    commander: str | None = None
+    command_publishers: str | None = None
+    foreign_commanders: str | None = None
+    foreign_commands: int | None = None
+    controller_scheduling: str | None = None
+
+    #: Fields that are not the robot status's own.
+    _DERIVED = ("foreign_commands", "controller_scheduling")
 
     @classmethod
     def from_statuses(cls, statuses: Mapping[str, Mapping[str, str]]) -> LoopSummary:
         """From the last status of each reporter (status name -> key -> value)."""
-        return cls.of(RobotLoopStatus.parse(statuses.get(ROBOT_STATUS, {})))
+        controller = ControllerStatus.parse(statuses.get(CONTROLLER_STATUS, {}))
+        return cls.of(RobotLoopStatus.parse(statuses.get(ROBOT_STATUS, {})),
+                      controller.scheduling)
 
     @classmethod
-    def of(cls, robot: RobotLoopStatus) -> LoopSummary:
-        """From the robot's status."""
-        return cls(**{f.name: getattr(robot, f.name) for f in dataclasses.fields(cls)})
+    def of(cls, robot: RobotLoopStatus, controller_scheduling: str | None = None) -> LoopSummary:
+        """From the robot's status (and the controller's scheduling)."""
+        own = {f.name: getattr(robot, f.name) for f in dataclasses.fields(cls)
+               if f.name not in cls._DERIVED}
+        reported = robot.state_rate_hz is not None
+        return cls(**own, foreign_commands=robot.rejections.get(FOREIGN_COMMAND, 0)
+                   if reported else None, controller_scheduling=controller_scheduling)
 
     def to_dict(self) -> dict:
         """JSON form: the counters, and ``round_trip_ms`` {p50, p99, max}."""
@@ -249,7 +307,13 @@ class LoopSummary:
                 "round_trip_ms": {"p50": self.round_trip_p50_ms, "p99": self.round_trip_p99_ms,
                                   "max": self.round_trip_max_ms},
                 "timeouts": self.timeouts, "rejected_commands": self.rejected_commands,
-                "states_published": self.states_published}
+                "states_published": self.states_published,
+                "missed_wakeups": self.missed_wakeups,
+                "commander": self.commander, "command_publishers": self.command_publishers,
+                "foreign_commands": self.foreign_commands,
+                "foreign_commanders": self.foreign_commanders,
+                "scheduling": {"robot": self.scheduling,
+                               "controller": self.controller_scheduling}}
 
     def format(self) -> str:
         """One line of loop statistics (or why there are none)."""
@@ -264,4 +328,6 @@ class LoopSummary:
         return (f"loop: joint states at {self.state_rate_hz:.1f} Hz, fresh commands {fresh}, "
                 f"stale ticks {self.stale_ticks}, missed ticks {self.missed_ticks}, round trip "
                 f"p50 {ms(self.round_trip_p50_ms)} / p99 {ms(self.round_trip_p99_ms)} / max "
-                f"{ms(self.round_trip_max_ms)} ms, timeouts {self.timeouts}")
+                f"{ms(self.round_trip_max_ms)} ms, timeouts {self.timeouts}"
+                + (f", commands of other commanders rejected {self.foreign_commands}"
+                   if self.foreign_commands else ""))

@@ -38,6 +38,7 @@ from ptc_msgs_util.baxter import (
     BAXTER_JOINT_STATE_ORDER,
     CONTROLLER_DIAGNOSTIC_CHANNELS,
     CONTROLLER_SCALAR_CHANNELS,
+    STREAM_HISTORY_DEPTH,
     TOPIC_CONTROLLER_DIAGNOSTICS,
     TOPIC_JOINT_COMMAND,
     TOPIC_JOINT_STATES,
@@ -61,7 +62,8 @@ def offered_qos(latched: bool) -> dict:
     """
     zero = {"sec": 0, "nsec": 0}
     return {
-        "history": "keep_last", "depth": 1 if latched else 1000, "reliability": "reliable",
+        "history": "keep_last", "depth": 1 if latched else STREAM_HISTORY_DEPTH,
+        "reliability": "reliable",
         "durability": "transient_local" if latched else "volatile", "deadline": zero,
         "lifespan": zero, "liveliness": "automatic", "liveliness_lease_duration": zero,
         "avoid_ros_namespace_conventions": False,

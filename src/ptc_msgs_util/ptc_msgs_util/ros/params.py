@@ -32,7 +32,8 @@ def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
     text = spec.description
     if spec.choices:
         text += f" (one of: {', '.join(spec.choices)})"
-    result = ParameterDescriptor(description=text, read_only=spec.read_only)
+    result = ParameterDescriptor(description=text, read_only=spec.read_only,
+                                 dynamic_typing=spec.any_type)
     if spec.minimum is None and spec.maximum is None or isinstance(spec.default, bool):
         return result
     if isinstance(spec.default, int):

@@ -1,7 +1,7 @@
 """``ros2 run ptc_msgs_util recorder``: the suite's topics into a rosbag2 MCAP bag, losslessly.
 
 Subscribes to each topic with raw (serialised) delivery and writes the bytes as received, with
-the DDS receive time as log time; nothing is decoded.  Readers are RELIABLE with a 1000-deep
+the DDS receive time as log time; nothing is decoded.  Readers are RELIABLE with a 5000-deep
 history (streams) or TRANSIENT_LOCAL (latched topics, so what was published before the
 recorder started still arrives).  On SIGINT/SIGTERM the recorder drains what has arrived,
 then writes the MCAP summary and metadata.yaml; after a SIGKILL the bag is readable up to its

@@ -16,7 +16,8 @@ This uses rclpy's C extension (``rclpy.impl.implementation_singleton``) the way
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import Executor
@@ -43,11 +44,16 @@ class HotSubscriptions:
         subscriptions: the loop's inputs; their callbacks run in the caller's thread.
         executor: the executor that services the node's other entities.
         service_period_s: how often :meth:`service_others` lets that executor run.
+        takers: per subscription, a function that takes its next message (None: none left)
+            in place of rclpy's take; the callback gets what it returns
+            (:class:`~ptc_msgs_util.ros.publisher_take.PublisherTake`).
     """
 
     def __init__(self, node: Node, subscriptions: Sequence[Subscription], executor: Executor,
-                 service_period_s: float = 0.01) -> None:
+                 service_period_s: float = 0.01,
+                 takers: Mapping[Subscription, Callable[[], Any]] | None = None) -> None:
         self._context = node.context
+        self._takers = dict(takers or {})
         self._subscriptions = list(subscriptions)
         loop_only = _LoopOnly()
         for subscription in self._subscriptions:
@@ -59,6 +65,8 @@ class HotSubscriptions:
         self._executor = executor
         self._service_period_ns = int(service_period_s * 1e9)
         self._next_service_ns = 0
+        #: Messages found by :meth:`poll` that no wait had reported (missed wake-ups).
+        self.missed_wakeups = 0
 
     def wait(self, timeout_ns: int) -> int:
         """Block up to ``timeout_ns`` (0: poll) for messages, dispatch them; returns how many."""
@@ -72,8 +80,26 @@ class HotSubscriptions:
         if ready:
             for subscription, pointer in zip(self._subscriptions, self._pointers, strict=True):
                 if pointer in ready:
-                    dispatched += self._drain(subscription)
+                    dispatched += self._dispatch(subscription)
         return dispatched
+
+    def _dispatch(self, subscription: Subscription) -> int:
+        taker = self._takers.get(subscription)
+        return self._drain(subscription) if taker is None else \
+            self._drain_with(taker, subscription.callback)
+
+    def poll(self) -> int:
+        """Take and dispatch whatever the subscriptions hold, whether or not a wait woke.
+
+        A safety net for a reader whose wake-ups are missing: with Fast DDS 2.14 a reader
+        just matched can hold samples for seconds while its wait never reports them (seen in
+        company: a controller blind for 2.2 s to states the robot published after the match).
+        A take finds them; on an empty reader it costs one call (~5 us).  Returns how many
+        (counted in :attr:`missed_wakeups`).
+        """
+        found = sum(self._dispatch(subscription) for subscription in self._subscriptions)
+        self.missed_wakeups += found
+        return found
 
     @staticmethod
     def _drain(subscription: Subscription) -> int:
@@ -95,6 +121,14 @@ class HotSubscriptions:
                 else:
                     subscription.callback(result[0])
                 taken += 1
+
+    @staticmethod
+    def _drain_with(taker: Callable[[], Any], callback: Callable[[Any], None]) -> int:
+        taken = 0
+        while (message := taker()) is not None:
+            callback(message)
+            taken += 1
+        return taken
 
     def wait_until(self, deadline_ns: int) -> None:
         """Dispatch hot messages until the monotonic clock reaches ``deadline_ns``."""

@@ -1,0 +1,191 @@
+"""The 1 kHz loop in company (issue 8): ``ptc demo`` with visitors on its ROS domain.
+
+The visitors are plain rclpy processes (``ptc_bringup.visitors``) standing in for people
+with the ``ros2`` command line: (a) a slow RELIABLE reader of the joint states (10 ms per
+message) joining mid-run, twice; (b) a best-effort reader of states and commands started
+with the demo, while the suite starts up; (c) a new participant every second that lists
+the graph and reads a parameter of the controller.
+
+Behaviour, not speed: no command timeout, nothing lost, a recording complete from the first
+state, the visitors really ran, and the tracking the same as an undisturbed run of the same
+demo in the same test.  (How fresh the commands are and how long a round trip takes in
+company is measured by ``ptc bench loop``, not asserted here.)
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from ros_harness import isolated_env
+from ros_streams import recorded_states
+
+from ptc_bringup.launcher import child_pids
+from ptc_bringup.visitors import final_report, read_reports, start_visitor, stop_visitor
+
+pytestmark = pytest.mark.ros
+
+#: Seconds of pick-and-place of each demo (past zeta T = 2.4 s, room for two visits).
+DURATION_S = 14.0
+#: Start-up, the run and the analysis of one demo on a loaded 2-core machine.
+DEMO_TIMEOUT_S = 120.0 + DURATION_S
+#: The tracking in company may differ from the undisturbed run's by this much, deg.
+TRACKING_TOLERANCE_DEG = 0.05
+#: The slow reader: joins this long after the loop is seen running, reads, leaves, rejoins.
+SLOW_JOIN_AFTER_S, SLOW_VISIT_S, SLOW_GAP_S = 1.0, 2.5, 1.5
+
+
+class Demo:
+    """``ptc demo`` as a subprocess; its output is followed line by line (and kept)."""
+
+    def __init__(self, env: dict[str, str], run_dir: Path) -> None:
+        self.run_dir = run_dir
+        self.json_path = run_dir.parent / f"{run_dir.name}.json"
+        self.lines: list[str] = []
+        self.running = threading.Event()
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "ptc_bringup.cli", "demo", "--duration", str(DURATION_S),
+             "--no-plots", "--output", str(run_dir), "--json", str(self.json_path),
+             "--domain-id", env["ROS_DOMAIN_ID"]],
+            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            stdin=subprocess.DEVNULL, start_new_session=True)
+        self._reader = threading.Thread(target=self._follow, daemon=True)
+        self._reader.start()
+
+    def _follow(self) -> None:
+        for line in self.process.stdout:
+            self.lines.append(line)
+            if line.startswith("t =") and "commanding" in line:
+                self.running.set()
+
+    def output(self) -> str:
+        return "".join(self.lines[-40:])
+
+    def wait_running(self, timeout_s: float) -> None:
+        deadline = time.monotonic() + timeout_s
+        while not self.running.wait(0.2):
+            if self.process.poll() is not None or time.monotonic() > deadline:
+                raise AssertionError(f"the demo's loop never ran:\n{self.output()}")
+
+    def finish(self, timeout_s: float) -> dict:
+        """Wait for the demo to end; its summary."""
+        code = self.process.wait(timeout=timeout_s)
+        self._reader.join(timeout=10.0)
+        assert code == 0, self.output()
+        return json.loads(self.json_path.read_text())
+
+    def kill(self) -> None:
+        """SIGINT (the demo stops its nodes), SIGKILL by PID if it does not exit.
+
+        The nodes are the demo's children in sessions of their own: any the demo leaves
+        behind is killed by its PID too.
+        """
+        nodes = child_pids(self.process.pid) if self.process.poll() is None else []
+        stop_visitor(self.process, grace_s=30.0)
+        for pid in nodes:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+
+
+def _run_alone(env: dict[str, str], run_dir: Path) -> dict:
+    demo = Demo(env, run_dir)
+    try:
+        return demo.finish(DEMO_TIMEOUT_S)
+    finally:
+        demo.kill()
+
+
+def _loop_problems(summary: dict) -> list[str]:
+    """What says the loop did not hold (empty: it held)."""
+    loop = summary["loop"]
+    problems = []
+    if loop["timeouts"] != 0:
+        problems.append(f"{loop['timeouts']} command timeouts")
+    if loop["rejected_commands"] != 0:  # the visitors command nothing
+        problems.append(f"{loop['rejected_commands']} rejected commands")
+    if not summary["lost_messages"] or any(summary["lost_messages"].values()):
+        problems.append(f"lost messages {summary['lost_messages']}")
+    # Complete from the first state: the bag holds every state the robot published, one a
+    # millisecond of plant time, starting with the plant at rest (the robot's first state).
+    stamps, first_velocity = recorded_states(Path(summary["bag"]))
+    if stamps.size != loop["states_published"] or stamps.size == 0:
+        problems.append(f"{stamps.size} states recorded of {loop['states_published']}")
+    elif not np.all(np.diff(stamps) == 1_000_000):
+        problems.append("gaps or repeats in the recorded states")
+    if stamps.size and not np.all(first_velocity == 0.0):
+        problems.append("the recording does not start at the robot's first state")
+    return problems
+
+
+def _figures(summary: dict) -> str:
+    loop = summary["loop"]
+    return (f"fresh {loop['fresh_command_ratio']:.4f}, missed ticks {loop['missed_ticks']}, "
+            f"round trip max {loop['round_trip_ms']['max']:.1f} ms")
+
+
+def test_the_loop_holds_in_company(tmp_path):
+    env = isolated_env()
+    alone = _run_alone(env, tmp_path / "alone")
+    control = _loop_problems(alone)
+    if control:
+        # The control failed on its own: the machine is too busy (other real-time loops on
+        # these cores starve the recorder) for the comparison to say anything about company.
+        pytest.skip(f"the undisturbed demo did not hold ({'; '.join(control)}; "
+                    f"{_figures(alone)}): machine too busy")
+
+    logs = tmp_path / "visitors"
+    visitors: dict[str, subprocess.Popen] = {}
+    demo = None
+    codes: dict[str, int] = {}
+    try:
+        lifetime = DEMO_TIMEOUT_S  # stopped when the demo is done
+        visitors["best-effort-reader"] = start_visitor(
+            "best-effort-reader", env, logs / "best-effort-reader.log", duration=lifetime)
+        visitors["graph-visitor"] = start_visitor(
+            "graph-visitor", env, logs / "graph-visitor.log", duration=lifetime, period=1.0)
+        demo = Demo(env, tmp_path / "company")
+        demo.wait_running(DEMO_TIMEOUT_S)
+        visitors["slow-reader"] = start_visitor(
+            "slow-reader", env, logs / "slow-reader.log", callback_s=0.010,
+            join_after=SLOW_JOIN_AFTER_S, duration=SLOW_VISIT_S, repeat=2, gap=SLOW_GAP_S)
+        company = demo.finish(DEMO_TIMEOUT_S)
+    finally:
+        for name, process in visitors.items():
+            codes[name] = stop_visitor(process)
+        if demo is not None:
+            demo.kill()
+    assert all(code == 0 for code in codes.values()), {
+        name: (logs / f"{name}.log").read_text(errors="replace")[-2000:]
+        for name, code in codes.items() if code != 0}
+
+    problems = _loop_problems(company)
+    assert not problems, f"{'; '.join(problems)} ({_figures(company)}; undisturbed: " \
+        f"{_figures(alone)})"
+
+    # The visitors did what they are for.
+    # (A reader matched while 1 kHz samples flow may get nothing for a while, README "Known
+    # limits": a visit can be nearly empty; both together must have read.)
+    slow = final_report(logs / "slow-reader.log")
+    assert slow is not None and slow["visits"] == 2 and slow["received"] > 0, slow
+    best_effort = final_report(logs / "best-effort-reader.log")
+    assert best_effort is not None and all(best_effort["received"].values()), best_effort
+    graph = [r for r in read_reports(logs / "graph-visitor.log") if "visit" in r]
+    terminal_time = company["params"]["law"]["terminal_time_s"]
+    assert any(r["ok"] and r["value"] == pytest.approx(terminal_time) for r in graph), graph
+
+    # The tracking is the undisturbed run's.
+    joints = alone["joints"]
+    assert company["joints"] == joints
+    difference = np.abs(np.subtract(company["max_abs_error_deg"]["after_zeta_T"],
+                                    alone["max_abs_error_deg"]["after_zeta_T"]))
+    assert np.all(difference <= TRACKING_TOLERANCE_DEG), dict(zip(joints, difference.round(4),
+                                                                  strict=True))

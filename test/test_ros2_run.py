@@ -1,0 +1,157 @@
+"""The four nodes as a user starts them with ``ros2 run`` (issue 8), no ``ptc demo``.
+
+The installed executables (``install/<pkg>/lib/<pkg>/<exe>``, found through
+``AMENT_PREFIX_PATH`` as ``ros2 run`` finds them, with ``install/setup.bash`` sourced), with
+the README's parameters only and no ``chrt``/``taskset``: the loop nodes set their own
+SCHED_FIFO priority and core (``realtime_priority``, ``cpu_affinity``, defaults).  The
+recorder, the reference and the controller first, the robot last, with ``duration_s`` and
+``wait_for_subscribers:=2`` (controller and recorder) as a user recording a run sets them.
+Then the same assertions as the in-company test (``test_company.py``), without visitors: no
+command timeout, nothing lost, a recording complete from the robot's first state; and both
+loop nodes at SCHED_FIFO 50, and the tracking converged.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from ros_harness import START_TIMEOUT_S, NodeRunner, isolated_env, ros_args
+from ros_streams import recorded_states
+
+from ptc_bringup.analyze import summarize_recording
+from ptc_bringup.launcher import find_executable
+from ptc_controller.parameters import PARAMETERS as CONTROLLER_PARAMETERS
+from ptc_msgs_util.bag import read_run
+from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG
+from ptc_msgs_util.parameters import defaults
+
+pytestmark = pytest.mark.ros
+
+ROOT = Path(__file__).resolve().parents[1]
+INSTALL = ROOT / "install"
+#: Seconds of pick-and-place (past zeta T = 2.4 s and into the first transfer).
+DURATION_S = 8.0
+#: Max |error| after zeta T, deg, on every joint: loose.  `ptc demo` (17 s, the paper's
+#: D = 0.1 sin 5t, 20 deg initial error) leaves 0.34-0.63 deg on s0..w0, 1.39 on w1 and
+#: 2.56 on w2 (the light wrist under the disturbance; README "Results").
+MAX_ERROR_AFTER_ZETA_T_DEG = 4.0
+#: (package, executable) of the four nodes.
+NODES = (("ptc_msgs_util", "recorder"), ("ptc_trajectory", "pick_and_place"),
+         ("ptc_controller", "pt_controller"), ("ptc_baxter_sim", "baxter_sim"))
+#: Each node logs this once it is up (the controller: once it has the reference).
+READY_LINES = {"recorder": "recording ", "pick_and_place": "published ",
+               "pt_controller": "reference: "}
+#: What the robot's loop runs with when its realtime parameters are the defaults.
+EXPECTED_POLICY = "SCHED_FIFO 50"
+
+
+def _sourced(env: dict[str, str]) -> dict[str, str]:
+    """``env`` after ``source install/setup.bash``, as a user's shell before ``ros2 run``."""
+    result = subprocess.run(["bash", "-c", f". {INSTALL}/setup.bash && env -0"], env=env,
+                            capture_output=True, timeout=60, check=True)
+    pairs = (item.split("=", 1) for item in result.stdout.decode().split("\0") if "=" in item)
+    return dict(pairs)
+
+
+def _prefix(env: dict[str, str], package: str) -> Path:
+    """``ros2 pkg prefix package``: the first prefix of AMENT_PREFIX_PATH that has it."""
+    for prefix in env["AMENT_PREFIX_PATH"].split(os.pathsep):
+        if (Path(prefix) / "share" / "ament_index" / "resource_index" / "packages"
+                / package).is_file():
+            return Path(prefix)
+    raise LookupError(f"{package} not on AMENT_PREFIX_PATH")
+
+
+def _wait_for_line(runner: NodeRunner, name: str, text: str, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while text not in runner.log(name):
+        assert runner.alive(name), f"{name} exited:\n{runner.log(name)[-2000:]}"
+        assert time.monotonic() < deadline, f"{name} never logged {text!r}:\n{runner.log(name)}"
+        time.sleep(0.2)
+
+
+@pytest.fixture(scope="module")
+def ros2_run(tmp_path_factory):
+    """One run of the four nodes, ``ros2 run`` style: (summary, node logs)."""
+    if not (INSTALL / "setup.bash").is_file():
+        pytest.skip("no colcon workspace (install/): `make build` first")
+    tmp = tmp_path_factory.mktemp("ros2_run")
+    env = _sourced(isolated_env())
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("AMENT_PREFIX_PATH", env["AMENT_PREFIX_PATH"])
+        executables = {name: find_executable(package, name) for package, name in NODES}
+    for package, name in NODES:  # not the venv's console scripts
+        assert Path(executables[name]) == INSTALL / package / "lib" / package / name
+    params_file = (_prefix(env, "ptc_controller") / "share" / "ptc_controller" / "config"
+                   / "pt_controller.yaml")
+    bag = tmp / "bag"
+
+    runner = NodeRunner(env, tmp)
+    codes: dict[str, int] = {}
+    try:
+        # As the README's "ros2 run" lines, one terminal each; the robot last.
+        runner.start("recorder", executables["recorder"], *ros_args(output_dir=str(bag)))
+        runner.start("pick_and_place", executables["pick_and_place"])
+        runner.start("pt_controller", executables["pt_controller"],
+                     "--ros-args", "--params-file", str(params_file))
+        for name, text in READY_LINES.items():
+            _wait_for_line(runner, name, text, 2 * START_TIMEOUT_S)
+        runner.start("baxter_sim", executables["baxter_sim"], *ros_args(
+            disturbance_amplitude_nm=0.1, duration_s=DURATION_S, wait_for_subscribers=2))
+        robot = runner.processes["baxter_sim"]
+        codes["baxter_sim"] = robot.wait(timeout=2 * START_TIMEOUT_S + 3 * DURATION_S)
+        for name in ("pt_controller", "pick_and_place", "recorder"):  # as ptc demo stops them
+            codes[name] = runner.stop(name, timeout_s=20.0)
+    finally:
+        final = runner.close()  # anything still alive: SIGINT, then SIGKILL by PID
+    logs = {name: runner.log(name) for name in runner.processes}
+    codes = {**final, **codes}
+    assert all(code == 0 for code in codes.values()), \
+        {name: (code, logs[name][-2000:]) for name, code in codes.items() if code != 0}
+
+    run = read_run(bag, label="ros2 run", law_defaults=defaults(CONTROLLER_PARAMETERS))
+    return summarize_recording(run, DEFAULT_SETTLING_BAND_DEG).to_dict(), logs
+
+
+def test_the_loop_holds_and_the_recording_is_complete(ros2_run):
+    summary, _ = ros2_run
+    loop = summary["loop"]
+    assert loop["timeouts"] == 0, loop
+    assert loop["rejected_commands"] == 0, loop
+    assert summary["lost_messages"] and not any(summary["lost_messages"].values()), \
+        summary["lost_messages"]
+    # Complete from the first state: every state the robot published, one a millisecond of
+    # plant time, starting with the plant at rest (the robot's first state).
+    stamps, first_velocity = recorded_states(Path(summary["bag"]))
+    assert stamps.size == loop["states_published"] == round(DURATION_S * 1000), \
+        (stamps.size, loop)
+    assert np.all(np.diff(stamps) == 1_000_000), "gaps or repeats in the recorded states"
+    assert np.all(first_velocity == 0.0), "the recording does not start at the first state"
+
+
+def test_the_tracking_converges(ros2_run):
+    summary, _ = ros2_run
+    errors = np.asarray(summary["max_abs_error_deg"]["after_zeta_T"], dtype=float)
+    assert errors.shape == (7,) and np.all(np.isfinite(errors)), summary["max_abs_error_deg"]
+    assert np.all(errors < MAX_ERROR_AFTER_ZETA_T_DEG), \
+        dict(zip(summary["joints"], errors.round(3), strict=True))
+
+
+def test_the_loop_nodes_set_their_own_real_time_scheduling(ros2_run):
+    summary, logs = ros2_run
+    scheduling = summary["loop"]["scheduling"]
+    reported = {"baxter_sim": scheduling["robot"], "pt_controller": scheduling["controller"]}
+    refused = {name: line for name in reported for line in logs[name].splitlines()
+               if "refused by the OS" in line}
+    if refused and not all((s or "").startswith(EXPECTED_POLICY) for s in reported.values()):
+        pytest.skip(f"the OS refused the real-time settings here: {refused}")
+    assert all((s or "").startswith(EXPECTED_POLICY) for s in reported.values()), reported
+    allowed = sorted(os.sched_getaffinity(0))  # the nodes' too: inherited
+    if len(allowed) >= 2:  # cpu_affinity:=auto: the robot the first core, the controller the second
+        assert reported["baxter_sim"].endswith(f"cpus [{allowed[0]}]"), reported
+        assert reported["pt_controller"].endswith(f"cpus [{allowed[1]}]"), reported
