@@ -408,3 +408,48 @@ def test_rosbag2_bag_with_baxter_joint_commands(tmp_path):
                                                      RIGHT_ARM_JOINTS] for k in range(count)])
     assert run.extra["command_type"] == BAXTER_JOINT_COMMAND_TYPE
 
+
+
+def test_malformed_and_foreign_messages_are_skipped_counted_and_named(offline, tmp_path):
+    """A clean bag, and the same with what the nodes reject interleaved: the same figures."""
+    from ptc_bringup.visitors import malformed_messages
+
+    bad = malformed_messages()  # wrong lengths, NaN, unknown and duplicate names, both topics
+    undecodable = b"\x00\x01\x00\x00\x07"  # a CDR header and 1 byte: no JointState
+    dirty = tmp_path / "dirty"
+    injected: dict[str, int] = {}
+    with AnyReader([offline / "bag"]) as reader, Rosbag2Writer(dirty, version=9) as writer:
+        copies = {c.id: writer.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data,
+                                              rihs01=c.digest,
+                                              offered_qos_profiles=c.ext.offered_qos_profiles)
+                  for c in reader.connections}
+        by_topic = {c.topic: copies[c.id] for c in reader.connections}
+        for k, (connection, log_time, raw) in enumerate(reader.messages()):
+            writer.write(copies[connection.id], log_time, raw)
+            if k % 97 == 0:  # every kind, on both topics, between the good messages
+                topic, _, data = bad[(k // 97) % len(bad)]
+                writer.write(by_topic[topic], log_time, data)
+                injected[topic] = injected.get(topic, 0) + 1
+            if k % 1009 == 0:
+                writer.write(by_topic[TOPIC_JOINT_STATES], log_time, undecodable)
+                injected[TOPIC_JOINT_STATES] += 1
+    clean_json, dirty_json = tmp_path / "clean.json", tmp_path / "dirty.json"
+    assert main(["analyze", str(offline / "bag"), "--json", str(clean_json)]) == 0
+    assert main(["analyze", str(dirty), "--json", str(dirty_json)]) == 0
+    clean, analysed = json.loads(clean_json.read_text()), json.loads(dirty_json.read_text())
+    for key in ("samples", "max_abs_error_deg", "settling_time_s", "peak_abs_torque_nm",
+                "saturated_fraction", "max_torque_step_nm"):
+        assert analysed[key] == clean[key], key
+    assert clean["skipped"] == {}
+    run = read_run(dirty, law_defaults=defaults(LAW_PARAMETERS))
+    skipped = run.extra["skipped"]
+    assert analysed["skipped"] == skipped
+    assert sum(skipped[TOPIC_JOINT_STATES].values()) == injected[TOPIC_JOINT_STATES]
+    assert sum(skipped[TOPIC_JOINT_COMMAND].values()) == injected[TOPIC_JOINT_COMMAND]
+    assert set(skipped[TOPIC_JOINT_STATES]) == {
+        "wrong lengths", "non-finite values", "bad names", "another device's joints",
+        "undecodable"}
+    assert set(skipped[TOPIC_JOINT_COMMAND]) == {"wrong lengths", "non-finite values",
+                                                 "bad names"}
+    notes = " | ".join(run.extra["notes"])
+    assert f"on {TOPIC_JOINT_STATES}: wrong lengths" in notes and "undecodable" in notes

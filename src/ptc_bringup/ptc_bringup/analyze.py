@@ -73,7 +73,8 @@ class RecordingSummary:
         return {**self.tracking.to_dict(), "bag": extra["bag"], "label": self.run.label,
                 "loop": self.loop.to_dict(), "statuses": extra["loop"],
                 "lost_messages": extra["lost_messages"],
-                "unanswered_states": extra["unanswered_states"], "notes": extra["notes"]}
+                "unanswered_states": extra["unanswered_states"],
+                "skipped": extra.get("skipped", {}), "notes": extra["notes"]}
 
 
 def summarize_recording(run: RunData, settling_band_deg: float) -> RecordingSummary:

@@ -37,6 +37,9 @@ from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.status import LoopSummary
 from ptc_trajectory.pick_and_place import pick_and_place_reference
 
+#: Plant steps timed from one rest state (see ``bench_offline``).
+PLANT_STEPS = 500
+
 
 def _per_call_us(function, calls: int) -> float:
     best = float("inf")
@@ -449,38 +452,53 @@ def bench_offline(args: argparse.Namespace) -> int:
     dq = np.full(model.nv, 0.1)
     tau = model.gravity(q)
     law = PrescribedTimeLaw(PrescribedTimeParams(), model)
-    # Held by its exact gravity torque the plant stays put: the steps never touch a limit.
     plant = ArmPlant(model, 1e-3, Disturbance(), q, np.zeros(model.nv))
     data = model.new_data()
     zero = np.zeros(model.nv)
     calls = 20000
-    costs = {
+
+    def plant_steps() -> None:
+        # From rest at q, held by a constant torque G(q): an unstable equilibrium, the arm
+        # sags, but within PLANT_STEPS it stays clear of its stops.  (Stepped on and on, it
+        # fell onto a stop within 2.5 s and the bench timed the slower stop path: a plant
+        # step above a whole tick, the bug this replaces.)
+        plant.reset(q, zero)
+        for _ in range(PLANT_STEPS):
+            plant.step(tau)
+
+    baselines = {
         "numpy op on 7 values (baseline)": _per_call_us(lambda: q + dq, calls),
         "Pinocchio ABA call (baseline)": _per_call_us(
             lambda: pin.aba(model.pin_model, data, q, dq, tau), calls),
         "Pinocchio RNEA call": _per_call_us(
             lambda: pin.rnea(model.pin_model, data, q, zero, dq), calls),
+    }
+    hits = plant.limit_hits
+    components = {
         "law: eqs. (9)-(22), (46) incl. one RNEA": _per_call_us(
             lambda: law.compute(1.0, q, dq, q, dq, dq), calls),
-        "plant: one RK4 step incl. four ABA": _per_call_us(lambda: plant.step(tau), calls),
+        "plant: one RK4 step incl. four ABA": _per_call_us(plant_steps, 40) / PLANT_STEPS,
         "reference sample (ROS node path)": _per_call_us(lambda: reference.sample(1.234), calls),
     }
+    assert plant.limit_hits == hits, "the plant step was timed on a joint stop"
     results = [run_offline(Scenario(), reference, model) for _ in range(max(1, args.repeat))]
     best = max(results, key=lambda r: r.real_time_factor)
     tick_us = best.wall_time_s / best.run.num_samples * 1e6
-    aba = costs["Pinocchio ABA call (baseline)"]
-    numpy_op = costs["numpy op on 7 values (baseline)"]
+    aba = baselines["Pinocchio ABA call (baseline)"]
+    numpy_op = baselines["numpy op on 7 values (baseline)"]
+    components["the rest: controller and robot logic, saturation, recording"] = \
+        tick_us - sum(components.values())
     print(f"offline loop, paper scenario ({best.run.num_samples} ticks at 1 kHz), core {cpu}, "
           f"best of {len(results)}")
     print(f"real-time factor: {best.real_time_factor:.1f}x "
           f"(runs: {', '.join(f'{r.real_time_factor:.1f}' for r in results)})")
     print(f"one tick: {tick_us:.1f} us = {tick_us / aba:.1f} ABA calls "
           f"= {tick_us / numpy_op:.0f} numpy ops")
-    print(f"{'component':<42} {'us/call':>8} {'x ABA':>6} {'% tick':>7}")
-    for name, cost in costs.items():
-        print(f"{name:<42} {cost:>8.2f} {cost / aba:>6.2f} {100 * cost / tick_us:>6.1f}%")
-    rest = tick_us - costs["law: eqs. (9)-(22), (46) incl. one RNEA"] - \
-        costs["plant: one RK4 step incl. four ABA"]
-    print(f"{'loop bookkeeping (recording, saturation)':<42} {rest:>8.2f} {rest / aba:>6.2f} "
-          f"{100 * rest / tick_us:>6.1f}%")
+    print(f"{'baseline':<62} {'us/call':>8} {'x ABA':>6}")
+    for name, cost in baselines.items():
+        print(f"{name:<62} {cost:>8.2f} {cost / aba:>6.2f}")
+    print(f"{'a tick, by component (they add up to the tick)':<62} {'us/call':>8} {'x ABA':>6} "
+          f"{'% tick':>7}")
+    for name, cost in components.items():
+        print(f"{name:<62} {cost:>8.2f} {cost / aba:>6.2f} {100 * cost / tick_us:>6.1f}%")
     return 0

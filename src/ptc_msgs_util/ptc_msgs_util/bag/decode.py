@@ -16,7 +16,7 @@ A topic with more distinct layouts per message length than :data:`MAX_LAYOUTS_PE
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from rosbags.serde import SerdeError
@@ -43,6 +43,30 @@ class Group:
     fields: dict[str, np.ndarray]
 
 
+@dataclass
+class Skipped:
+    """Messages an analysis left out, per topic and kind, with the first reason of each.
+
+    Analysis skips what the nodes would reject (undecodable bytes, wrong lengths, unknown or
+    duplicate names, non-finite values) instead of stopping, and says so in its notes.
+    """
+
+    counts: dict[str, dict[str, int]] = field(default_factory=dict)
+    examples: dict[tuple[str, str], str] = field(default_factory=dict)
+
+    def add(self, topic: str, kind: str, count: int, reason: str) -> None:
+        if count <= 0:
+            return
+        by_kind = self.counts.setdefault(topic, {})
+        by_kind[kind] = by_kind.get(kind, 0) + int(count)
+        self.examples.setdefault((topic, kind), reason)
+
+    def notes(self) -> list[str]:
+        """One sentence per topic and kind."""
+        return [f"skipped {count} messages on {topic}: {kind} (e.g. {self.examples[topic, kind]})"
+                for topic, by_kind in self.counts.items() for kind, count in by_kind.items()]
+
+
 def _group(rows: np.ndarray, block: np.ndarray, layout: Layout, message: object) -> Group:
     fields = {}
     for path, leaf in layout.leaves.items():
@@ -63,14 +87,19 @@ def _first_of(bag: RawBag, topic: str, row: int) -> tuple[Layout, object]:
                            f"({error})") from None
 
 
-def decode_topic(bag: RawBag, topic: str) -> list[Group]:
+def decode_topic(bag: RawBag, topic: str, skipped: Skipped | None = None) -> list[Group]:
     """Decode every message of ``topic`` in bulk, layout by layout.
 
+    Args:
+        bag: the bag.
+        topic: the topic.
+        skipped: where to count messages that cannot be decoded (None: they are an error).
+
     Returns:
-        The groups; together their rows are every message of the topic once.
+        The groups; together their rows are every decodable message of the topic once.
 
     Raises:
-        BagReadError: a message is not of the topic's type.
+        BagReadError: a message is not of the topic's type, and ``skipped`` is None.
     """
     raws = bag.topics[topic].raw
     lengths = np.fromiter(map(len, raws), dtype=np.int64, count=len(raws))
@@ -82,13 +111,26 @@ def decode_topic(bag: RawBag, topic: str) -> list[Group]:
         for _ in range(MAX_LAYOUTS_PER_LENGTH):
             if not pending.size:
                 break
-            layout, message = _first_of(bag, topic, int(pending[0]))
+            try:
+                layout, message = _first_of(bag, topic, int(pending[0]))
+            except BagReadError as error:
+                if skipped is None:
+                    raise
+                skipped.add(topic, "undecodable", 1, str(error).split(": ", 2)[-1])
+                pending, block = pending[1:], block[1:]
+                continue
             structure = layout.structure()
             same = (block[:, structure] == block[0, structure]).all(axis=1)
             groups.append(_group(pending[same], block[same], layout, message))
             pending, block = pending[~same], block[~same]
         for index, row in enumerate(pending.tolist()):  # too many layouts: one by one
-            layout, message = _first_of(bag, topic, row)
+            try:
+                layout, message = _first_of(bag, topic, row)
+            except BagReadError as error:
+                if skipped is None:
+                    raise
+                skipped.add(topic, "undecodable", 1, str(error).split(": ", 2)[-1])
+                continue
             groups.append(_group(pending[index:index + 1], block[index:index + 1], layout,
                                  message))
     return groups

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ptc_msgs_util.bag.decode import Group, decode_topic
+from ptc_msgs_util.bag.decode import Group, Skipped, decode_topic
 from ptc_msgs_util.bag.layout import JOINT_STATE_TYPE
 from ptc_msgs_util.bag.source import BagReadError, RawBag, open_bag
 from ptc_msgs_util.baxter import (
@@ -122,7 +122,7 @@ class _Samples:
 
 def _joint_samples(bag: RawBag, topic: str, groups: list[Group], joint_map: JointMap,
                    names_field: str, value_fields: dict[str, str],
-                   skip_foreign: bool = False) -> _Samples:
+                   skip_foreign: bool = False, skipped: Skipped | None = None) -> _Samples:
     """Stamps and named values of a JointState- or JointTrajectory-like topic.
 
     Args:
@@ -133,6 +133,9 @@ def _joint_samples(bag: RawBag, topic: str, groups: list[Group], joint_map: Join
         names_field: attribute of the message holding the names.
         value_fields: output name -> numeric field path (in the order of the names).
         skip_foreign: drop messages naming none of the wanted joints (another device's).
+        skipped: where to count the messages the nodes would reject (unknown or duplicate
+            names, wrong lengths, non-finite values on a wanted joint), left out; None: they
+            are an error.
     """
     count = len(bag.topics[topic].raw)
     stamps = _stamps(groups, count)
@@ -141,14 +144,32 @@ def _joint_samples(bag: RawBag, topic: str, groups: list[Group], joint_map: Join
     for group in groups:
         names = list(getattr(group.message, names_field))
         if skip_foreign and not set(names) & set(joint_map.joint_names):
+            if skipped is not None:
+                skipped.add(topic, "another device's joints", group.rows.size,
+                            f"names {names[:3]}...")
             continue
         if not all(path in group.fields for path in value_fields.values()):
             continue  # e.g. a trajectory without points
-        index = _joint_map_indices(bag, topic, joint_map, names)
-        for name, path in value_fields.items():
-            values[name][group.rows] = _by_name(bag, topic, group.fields[path], index, path,
-                                                len(names))
-        keep[group.rows] = True
+        try:
+            index = _joint_map_indices(bag, topic, joint_map, names)
+            columns = {name: _by_name(bag, topic, group.fields[path], index, path, len(names))
+                       for name, path in value_fields.items()}
+        except BagReadError as error:
+            if skipped is None:
+                raise
+            kind = "wrong lengths" if "values for" in str(error) else "bad names"
+            skipped.add(topic, kind, group.rows.size, str(error).split(": ", 2)[-1])
+            continue
+        good = np.ones(group.rows.size, dtype=bool)
+        if skipped is not None:  # a present field must be finite on the wanted joints
+            for name, path in value_fields.items():
+                if group.fields[path].shape[1]:
+                    good &= np.isfinite(columns[name]).all(axis=1)
+            skipped.add(topic, "non-finite values", int((~good).sum()),
+                        f"non-finite {', '.join(value_fields.values())} on a right-arm joint")
+        for name, column in columns.items():
+            values[name][group.rows[good]] = column[good]
+        keep[group.rows[good]] = True
     rows = np.flatnonzero(keep)
     return _Samples(rows, stamps[rows], {name: v[rows] for name, v in values.items()})
 
@@ -186,12 +207,17 @@ class _States:
     effort: np.ndarray
 
 
-def _states(bag: RawBag) -> _States:
+def _states(bag: RawBag, skipped: Skipped) -> _States:
     recorded = bag.messages(TOPIC_JOINT_STATES)
-    samples = _joint_samples(bag, TOPIC_JOINT_STATES, decode_topic(bag, TOPIC_JOINT_STATES),
-                             arm_state_map(), "name",
-                             {"position": "position", "velocity": "velocity",
-                              "effort": "effort"}, skip_foreign=True)
+    samples = _joint_samples(bag, TOPIC_JOINT_STATES,
+                             decode_topic(bag, TOPIC_JOINT_STATES, skipped), arm_state_map(),
+                             "name", {"position": "position", "velocity": "velocity",
+                                      "effort": "effort"}, skip_foreign=True, skipped=skipped)
+    if not samples.rows.size and set(skipped.counts.get(TOPIC_JOINT_STATES, {})) - {
+            "another device's joints"}:
+        raise BagReadError(f"{bag.name}: no usable joint state: "
+                           + "; ".join(note for note in skipped.notes()
+                                       if TOPIC_JOINT_STATES in note))
     if not samples.rows.size:
         names = list(bag.deserialize(recorded.raw[0], recorded.msgtype).name)
         raise BagReadError(f"{bag.name}: {TOPIC_JOINT_STATES} names none of the right arm's "
@@ -205,29 +231,47 @@ def _states(bag: RawBag) -> _States:
                    *(samples.values[name][order] for name in ("position", "velocity", "effort")))
 
 
-def _command_torque(bag: RawBag, states: _States, notes: list[str]) -> tuple[np.ndarray,
-                                                                              np.ndarray]:
+def _command_torque(bag: RawBag, states: _States, notes: list[str],
+                    skipped: Skipped) -> tuple[np.ndarray, np.ndarray]:
     """Torque commands onto the state rows, and the stamps (or log times) they came with."""
     recorded = bag.messages(TOPIC_JOINT_COMMAND)
     num_rows = states.stamp_ns.size
     if recorded.msgtype == JOINT_STATE_TYPE:
-        samples = _joint_samples(bag, TOPIC_JOINT_COMMAND, decode_topic(bag, TOPIC_JOINT_COMMAND),
-                                 arm_command_map(), "name", {"effort": "effort"})
+        samples = _joint_samples(bag, TOPIC_JOINT_COMMAND,
+                                 decode_topic(bag, TOPIC_JOINT_COMMAND, skipped),
+                                 arm_command_map(), "name", {"effort": "effort"},
+                                 skipped=skipped)
         rows, which = _match_stamps(states.stamp_ns, samples.stamp_ns)
         return _scatter(num_rows, rows, samples.values["effort"][which]), samples.stamp_ns
-    groups = decode_topic(bag, TOPIC_JOINT_COMMAND)
+    groups = decode_topic(bag, TOPIC_JOINT_COMMAND, skipped)
     count = len(recorded.raw)
     mode = np.zeros(count, dtype=np.int64)
     torque = np.full((count, len(RIGHT_ARM_JOINTS)), np.nan)
+    decoded = np.zeros(count, dtype=bool)
     joint_map = arm_command_map()
     for group in groups:
-        mode[group.rows] = group.fields["mode"]
         if (group.fields["mode"] == TORQUE_MODE).any():
             names = list(group.message.names)
-            index = _joint_map_indices(bag, TOPIC_JOINT_COMMAND, joint_map, names)
-            torque[group.rows] = _by_name(bag, TOPIC_JOINT_COMMAND, group.fields["command"],
-                                          index, "command", len(names))
-    log_time = np.asarray(recorded.log_time_ns, dtype=np.int64)
+            try:
+                index = _joint_map_indices(bag, TOPIC_JOINT_COMMAND, joint_map, names)
+                command = _by_name(bag, TOPIC_JOINT_COMMAND, group.fields["command"], index,
+                                   "command", len(names))
+            except BagReadError as error:
+                kind = "wrong lengths" if "values for" in str(error) else "bad names"
+                skipped.add(TOPIC_JOINT_COMMAND, kind, group.rows.size,
+                            str(error).split(": ", 2)[-1])
+                continue
+            finite = np.isfinite(command).all(axis=1)
+            skipped.add(TOPIC_JOINT_COMMAND, "non-finite values", int((~finite).sum()),
+                        "non-finite command on a right-arm joint")
+            torque[group.rows[finite]] = command[finite]
+            mode[group.rows[finite]] = group.fields["mode"][finite]
+            decoded[group.rows[finite]] = True
+        else:
+            mode[group.rows] = group.fields["mode"]
+            decoded[group.rows] = True
+    log_time = np.asarray(recorded.log_time_ns, dtype=np.int64)[decoded]
+    mode, torque = mode[decoded], torque[decoded]
     is_torque = mode == TORQUE_MODE
     if not is_torque.any():
         notes.append(f"{TOPIC_JOINT_COMMAND} has no TORQUE_MODE command (modes "
@@ -332,25 +376,31 @@ def _loop_statistics(bag: RawBag) -> dict:
     return latest
 
 
-def _controller_channels(bag: RawBag, states: _States) -> tuple[dict[str, np.ndarray],
-                                                                 np.ndarray | None]:
+def _controller_channels(bag: RawBag, states: _States,
+                         skipped: Skipped) -> tuple[dict[str, np.ndarray], np.ndarray | None]:
     """mu1 and the other scalar channels onto the state rows, and the topic's stamps."""
     if bag.messages(TOPIC_CONTROLLER_DIAGNOSTICS) is None:
         return {}, None
-    groups = decode_topic(bag, TOPIC_CONTROLLER_DIAGNOSTICS)
+    groups = decode_topic(bag, TOPIC_CONTROLLER_DIAGNOSTICS, skipped)
     count = len(bag.topics[TOPIC_CONTROLLER_DIAGNOSTICS].raw)
     stamps = _stamps(groups, count)
     wanted = [name for name in CONTROLLER_SCALAR_CHANNELS if name != "task_time_s"]
     values = {name: np.full(count, np.nan) for name in wanted}
+    kept = np.zeros(count, dtype=bool)
     for group in groups:
         names = list(group.message.name)
         positions = group.fields["position"]
         if positions.shape[1] != len(names):
-            raise BagReadError(f"{bag.name}: {TOPIC_CONTROLLER_DIAGNOSTICS}: position has "
-                               f"{positions.shape[1]} values for {len(names)} channel names")
+            skipped.add(TOPIC_CONTROLLER_DIAGNOSTICS, "wrong lengths", group.rows.size,
+                        f"position has {positions.shape[1]} values for {len(names)} channel "
+                        "names")
+            continue
+        kept[group.rows] = True
         for name in wanted:
             if name in names:
                 values[name][group.rows] = positions[:, names.index(name)]
+    stamps = stamps[kept]
+    values = {name: column[kept] for name, column in values.items()}
     present = [name for name in wanted if not np.isnan(values[name]).all()]
     rows, which = _match_stamps(states.stamp_ns, stamps)
     num_rows = states.stamp_ns.size
@@ -365,14 +415,15 @@ class _ReferenceSamples:
     time_from_start_s: np.ndarray
 
 
-def _reference_samples(bag: RawBag) -> _ReferenceSamples | None:
+def _reference_samples(bag: RawBag, skipped: Skipped) -> _ReferenceSamples | None:
     if bag.messages(TOPIC_REFERENCE_SAMPLE) is None:
         return None
-    groups = decode_topic(bag, TOPIC_REFERENCE_SAMPLE)
+    groups = decode_topic(bag, TOPIC_REFERENCE_SAMPLE, skipped)
     samples = _joint_samples(bag, TOPIC_REFERENCE_SAMPLE, groups, arm_command_map(),
                              "joint_names", {"position": "points[0].positions",
                                              "velocity": "points[0].velocities",
-                                             "acceleration": "points[0].accelerations"})
+                                             "acceleration": "points[0].accelerations"},
+                             skipped=skipped)
     with_point = [g for g in groups if "points[0].time_from_start.sec" in g.fields]
     count = len(bag.topics[TOPIC_REFERENCE_SAMPLE].raw)
     time_from_start = _stamps(with_point, count, "points[0].time_from_start")[samples.rows]
@@ -463,12 +514,13 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
             raise BagReadError(f"{path}: the bag {where} {topic} (it records "
                                f"{sorted(t for t, r in bag.topics.items() if r.raw) or 'none'})")
     notes = list(bag.notes)
-    states = _states(bag)
-    torque, command_stamps = _command_torque(bag, states, notes)
+    skipped = Skipped()
+    states = _states(bag, skipped)
+    torque, command_stamps = _command_torque(bag, states, notes, skipped)
     info = _run_info(bag, notes)
     params = _law_params(info, law_defaults, notes)
 
-    recorded = _reference_samples(bag)
+    recorded = _reference_samples(bag, skipped)
     if waypoints is not None:
         spline, spline_source = waypoints, "the waypoints"
     else:
@@ -486,7 +538,8 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
     task_start_ns, task_start_source = start
     time_s = (states.stamp_ns - task_start_ns) / _NS_PER_S
     reference = _reference(states, time_s, recorded, spline, spline_source)
-    channels, channel_stamps = _controller_channels(bag, states)
+    channels, channel_stamps = _controller_channels(bag, states, skipped)
+    notes.extend(skipped.notes())
 
     keep = reference.known
     dropped = int((~keep).sum())
@@ -526,6 +579,7 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
             "reference_source": reference.source,
             "task_start_source": task_start_source,
             "command_type": bag.topics[TOPIC_JOINT_COMMAND].msgtype,
+            "skipped": skipped.counts,
             "notes": notes,
         },
     )
