@@ -118,3 +118,16 @@ def test_waypoints_file_drives_the_simulation(tmp_path, capsys):
     assert main(["simulate", "--waypoints", str(path), "--json", str(tmp_path / "s.json")]) == 0
     summary = json.loads((tmp_path / "s.json").read_text())
     assert summary["duration_s"] == pytest.approx(4.0)
+
+
+def test_the_unclipped_law_stops_commanding_at_t_and_the_summary_says_so(tmp_path, capsys):
+    """Eq. (9) is undefined at t = T: offline as in the node, commanding stops there."""
+    summary_path = tmp_path / "unclipped.json"
+    assert main(["simulate", "--gain-schedule", "unclipped", "--duration", "7",
+                 "--json", str(summary_path)]) == 0
+    notes = json.loads(summary_path.read_text())["notes"]
+    assert len(notes) == 1 and "stopped commanding at T" in notes[0]
+    assert "note: the unclipped law (9)" in capsys.readouterr().out
+    clipped_path = tmp_path / "clipped.json"
+    assert main(["simulate", "--duration", "7", "--json", str(clipped_path)]) == 0
+    assert json.loads(clipped_path.read_text())["notes"] == []

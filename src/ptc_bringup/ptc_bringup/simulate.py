@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ptc_bringup.offline_loop import OfflineResult, run_offline
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
+from ptc_controller.law import GainSchedule
 from ptc_msgs_util.bag import write_offline_bag
 from ptc_msgs_util.metrics import (
     DEFAULT_SETTLING_BAND_DEG,
@@ -30,10 +31,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="band of the settling time, deg (default %(default)s)")
 
 
+def run_notes(result: OfflineResult) -> list[str]:
+    """What a reader of the figures must know about the run (as ``ptc analyze``'s notes)."""
+    controller = result.controller
+    if controller.law.params.schedule is GainSchedule.UNCLIPPED and not controller.commanding:
+        return [f"the unclipped law (9) is defined only for t < T = "
+                f"{controller.law.params.terminal_time_s:g} s: the controller stopped commanding "
+                "at T, as pt_controller does, and the robot held its position after its "
+                "command timeout"]
+    return []
+
+
 def result_summary(result: OfflineResult, tracking: TrackingSummary) -> dict:
     """The ``--json`` document of an offline run."""
     return {**tracking.to_dict(), "real_time_factor": result.real_time_factor,
-            "plant_limit_hits": result.plant_limit_hits}
+            "plant_limit_hits": result.plant_limit_hits, "notes": run_notes(result)}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -57,6 +69,8 @@ def run(args: argparse.Namespace) -> int:
     print(format_table(tracking))
     print(f"{summary['samples']} ticks in {result.wall_time_s:.2f} s: "
           f"{result.real_time_factor:.1f}x real time")
+    for note in summary["notes"]:
+        print(f"note: {note}")
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")

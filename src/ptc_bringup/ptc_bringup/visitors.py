@@ -107,7 +107,12 @@ def start_visitor(kind: str, env: Mapping[str, str], log_path: str | Path,
 DUMP_SIGNAL = signal.SIGUSR1
 
 
-def stop_visitor(process: subprocess.Popen, grace_s: float = 5.0) -> int:
+#: How long a visitor gets to exit after SIGINT: longer than the graph visitor's own wait for
+#: its visits in progress (service timeout + 5 s), which a loaded machine can use up.
+STOP_GRACE_S = 15.0
+
+
+def stop_visitor(process: subprocess.Popen, grace_s: float = STOP_GRACE_S) -> int:
     """SIGINT, then SIGKILL by PID after ``grace_s``; returns the exit code.
 
     Also for other children (``ptc demo``).  A visitor still running after the grace period
