@@ -14,14 +14,10 @@ company is measured by ``ptc bench loop``, not asserted here.)
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
 import signal
 import subprocess
 import sys
-import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +25,7 @@ import pytest
 from ros_harness import isolated_env
 from ros_streams import recorded_states
 
-from ptc_bringup.launcher import child_pids
+from ptc_bringup.launcher import DemoProcess
 from ptc_bringup.visitors import final_report, read_reports, start_visitor, stop_visitor
 
 pytestmark = pytest.mark.ros
@@ -45,55 +41,27 @@ SLOW_JOIN_AFTER_S, SLOW_VISIT_S, SLOW_GAP_S = 1.0, 2.5, 1.5
 
 
 class Demo:
-    """``ptc demo`` as a subprocess; its output is followed line by line (and kept)."""
+    """``ptc demo`` of DURATION_S on the test's domain, writing its summary as JSON."""
 
     def __init__(self, env: dict[str, str], run_dir: Path) -> None:
-        self.run_dir = run_dir
         self.json_path = run_dir.parent / f"{run_dir.name}.json"
-        self.lines: list[str] = []
-        self.running = threading.Event()
-        self.process = subprocess.Popen(
+        self._process = DemoProcess(
             [sys.executable, "-m", "ptc_bringup.cli", "demo", "--duration", str(DURATION_S),
              "--no-plots", "--output", str(run_dir), "--json", str(self.json_path),
-             "--domain-id", env["ROS_DOMAIN_ID"]],
-            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-            stdin=subprocess.DEVNULL, start_new_session=True)
-        self._reader = threading.Thread(target=self._follow, daemon=True)
-        self._reader.start()
-
-    def _follow(self) -> None:
-        for line in self.process.stdout:
-            self.lines.append(line)
-            if line.startswith("t =") and "commanding" in line:
-                self.running.set()
-
-    def output(self) -> str:
-        return "".join(self.lines[-40:])
+             "--domain-id", env["ROS_DOMAIN_ID"]], env=env)
 
     def wait_running(self, timeout_s: float) -> None:
-        deadline = time.monotonic() + timeout_s
-        while not self.running.wait(0.2):
-            if self.process.poll() is not None or time.monotonic() > deadline:
-                raise AssertionError(f"the demo's loop never ran:\n{self.output()}")
+        assert self._process.wait_running(timeout_s), \
+            f"the demo's loop never ran:\n{self._process.tail(40)}"
 
     def finish(self, timeout_s: float) -> dict:
         """Wait for the demo to end; its summary."""
-        code = self.process.wait(timeout=timeout_s)
-        self._reader.join(timeout=10.0)
-        assert code == 0, self.output()
+        assert self._process.finish(timeout_s) == 0, self._process.tail(40)
         return json.loads(self.json_path.read_text())
 
     def kill(self) -> None:
-        """SIGINT (the demo stops its nodes), SIGKILL by PID if it does not exit.
-
-        The nodes are the demo's children in sessions of their own: any the demo leaves
-        behind is killed by its PID too.
-        """
-        nodes = child_pids(self.process.pid) if self.process.poll() is None else []
-        stop_visitor(self.process, grace_s=30.0)
-        for pid in nodes:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(pid, signal.SIGKILL)
+        """SIGINT (the demo stops its nodes), SIGKILL by PID to it and any node it leaves."""
+        self._process.stop()
 
 
 def _run_alone(env: dict[str, str], run_dir: Path) -> dict:

@@ -47,7 +47,7 @@ class CommanderLease:
         if not self.enabled:
             return True
         if self.holder is None or now_s - self._last_s >= self.timeout_s:
-            if commander != self.holder or self.holder is None:
+            if commander != self.holder:
                 self.handovers += 1
             self.holder = commander
         if commander == self.holder:

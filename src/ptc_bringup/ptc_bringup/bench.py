@@ -17,11 +17,9 @@ import argparse
 import json
 import os
 import random
-import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -86,51 +84,6 @@ def _naive_loop(seconds: float) -> dict:
 RUN_ALLOWANCE_S = 180.0
 
 
-class _DemoProcess:
-    """``ptc demo`` as a subprocess, its output followed (to know when the loop runs)."""
-
-    def __init__(self, command: list[str]) -> None:
-        self.lines: list[str] = []
-        self.running = threading.Event()
-        self.process = subprocess.Popen(command, stdout=subprocess.PIPE,
-                                        stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                        text=True, start_new_session=True)
-        self._reader = threading.Thread(target=self._follow, daemon=True)
-        self._reader.start()
-
-    def _follow(self) -> None:
-        for line in self.process.stdout:
-            self.lines.append(line)
-            if line.startswith("t =") and "commanding" in line:
-                self.running.set()
-
-    def wait_running(self, timeout_s: float) -> bool:
-        deadline = time.monotonic() + timeout_s
-        while not self.running.wait(0.2):
-            if self.process.poll() is not None or time.monotonic() > deadline:
-                return False
-        return True
-
-    def finish(self, timeout_s: float) -> int:
-        code = self.process.wait(timeout=timeout_s)
-        self._reader.join(timeout=10.0)
-        return code
-
-    def stop(self) -> None:
-        """SIGINT (it stops its nodes); SIGKILL by PID to it and any node it leaves behind."""
-        nodes = launcher.child_pids(self.process.pid) if self.process.poll() is None else []
-        visitors.stop_visitor(self.process, grace_s=30.0)
-        for pid in nodes:
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-
-    def tail(self) -> str:
-        """Its last lines, on one line."""
-        return " | ".join(line.strip() for line in self.lines[-3:])
-
-
 def _lost(lost_messages: dict | None) -> int | None:
     """Messages lost over every topic (published - recorded; None: not recorded)."""
     return None if not lost_messages else int(sum(abs(v) for v in lost_messages.values()))
@@ -164,7 +117,7 @@ def _suite_loop(seconds: float, record: bool, company: bool = False,
                 for kind in ("best-effort-reader", "graph-visitor"):
                     started[kind] = visitors.start_visitor(kind, env, logs / f"{kind}.log",
                                                            duration=lifetime)
-            demo = _DemoProcess(command)
+            demo = launcher.DemoProcess(command)
             if (company or flood) and demo.wait_running(RUN_ALLOWANCE_S):
                 if company:
                     visit = max(1.0, (seconds - 4.0) / 2)

@@ -14,9 +14,12 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ptc_bringup.visitors import stop_visitor
 from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, user_environment
 
 
@@ -52,6 +55,57 @@ def child_pids(pid: int) -> list[int]:
             if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
                 found.append(int(entry.name))
     return found
+
+
+class DemoProcess:
+    """``ptc demo`` (or any command printing its progress lines) as a subprocess.
+
+    Its output is followed line by line and kept, to know when the loop runs
+    (a ``t = ... | commanding`` line) and to show what it said.
+    """
+
+    def __init__(self, command: list[str], env: dict[str, str] | None = None) -> None:
+        self.lines: list[str] = []
+        self.running = threading.Event()
+        self.process = subprocess.Popen(command, env=env, stdout=subprocess.PIPE,
+                                        stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                        text=True, start_new_session=True)
+        self._reader = threading.Thread(target=self._follow, daemon=True)
+        self._reader.start()
+
+    def _follow(self) -> None:
+        for line in self.process.stdout:
+            self.lines.append(line)
+            if line.startswith("t =") and "commanding" in line:
+                self.running.set()
+
+    def wait_running(self, timeout_s: float) -> bool:
+        """Whether the loop ran within ``timeout_s`` (False: it exited or the time ran out)."""
+        deadline = time.monotonic() + timeout_s
+        while not self.running.wait(0.2):
+            if self.process.poll() is not None or time.monotonic() > deadline:
+                return False
+        return True
+
+    def finish(self, timeout_s: float) -> int:
+        """Wait for it to end; its exit code."""
+        code = self.process.wait(timeout=timeout_s)
+        self._reader.join(timeout=10.0)
+        return code
+
+    def stop(self) -> None:
+        """SIGINT (it stops its nodes); SIGKILL by PID to it and any node it leaves behind."""
+        nodes = child_pids(self.process.pid) if self.process.poll() is None else []
+        stop_visitor(self.process, grace_s=30.0)
+        for pid in nodes:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+    def tail(self, lines: int = 3) -> str:
+        """Its last ``lines`` lines, on one line."""
+        return " | ".join(line.strip() for line in self.lines[-lines:])
 
 
 def ros_environment(domain_id: int, localhost_only: bool) -> dict[str, str]:

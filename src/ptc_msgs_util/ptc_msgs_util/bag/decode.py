@@ -61,6 +61,10 @@ class Skipped:
         by_kind[kind] = by_kind.get(kind, 0) + int(count)
         self.examples.setdefault((topic, kind), reason)
 
+    def add_error(self, topic: str, kind: str, count: int, error: BagReadError) -> None:
+        """As :meth:`add`, the reason taken from ``error`` (without its "bag: topic: ")."""
+        self.add(topic, kind, count, str(error).split(": ", 2)[-1])
+
     def notes(self) -> list[str]:
         """One sentence per topic and kind."""
         return [f"skipped {count} messages on {topic}: {kind} (e.g. {self.examples[topic, kind]})"
@@ -73,6 +77,18 @@ def _group(rows: np.ndarray, block: np.ndarray, layout: Layout, message: object)
         values = np.ascontiguousarray(block[:, leaf.offset:leaf.end]).view(leaf.dtype)
         fields[path] = values[:, 0] if leaf.scalar else values
     return Group(rows, message, fields)
+
+
+def _first_or_skip(bag: RawBag, topic: str, row: int,
+                   skipped: Skipped | None) -> tuple[Layout, object] | None:
+    """:func:`_first_of`; an undecodable message counted in ``skipped`` (None), if given."""
+    try:
+        return _first_of(bag, topic, row)
+    except BagReadError as error:
+        if skipped is None:
+            raise
+        skipped.add_error(topic, "undecodable", 1, error)
+        return None
 
 
 def _first_of(bag: RawBag, topic: str, row: int) -> tuple[Layout, object]:
@@ -111,26 +127,17 @@ def decode_topic(bag: RawBag, topic: str, skipped: Skipped | None = None) -> lis
         for _ in range(MAX_LAYOUTS_PER_LENGTH):
             if not pending.size:
                 break
-            try:
-                layout, message = _first_of(bag, topic, int(pending[0]))
-            except BagReadError as error:
-                if skipped is None:
-                    raise
-                skipped.add(topic, "undecodable", 1, str(error).split(": ", 2)[-1])
+            first = _first_or_skip(bag, topic, int(pending[0]), skipped)
+            if first is None:
                 pending, block = pending[1:], block[1:]
                 continue
+            layout, message = first
             structure = layout.structure()
             same = (block[:, structure] == block[0, structure]).all(axis=1)
             groups.append(_group(pending[same], block[same], layout, message))
             pending, block = pending[~same], block[~same]
         for index, row in enumerate(pending.tolist()):  # too many layouts: one by one
-            try:
-                layout, message = _first_of(bag, topic, row)
-            except BagReadError as error:
-                if skipped is None:
-                    raise
-                skipped.add(topic, "undecodable", 1, str(error).split(": ", 2)[-1])
-                continue
-            groups.append(_group(pending[index:index + 1], block[index:index + 1], layout,
-                                 message))
+            first = _first_or_skip(bag, topic, row, skipped)
+            if first is not None:
+                groups.append(_group(pending[index:index + 1], block[index:index + 1], *first))
     return groups

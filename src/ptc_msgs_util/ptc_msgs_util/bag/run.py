@@ -92,6 +92,14 @@ def _stamps(groups: list[Group], count: int, prefix: str = "header.stamp") -> np
     return stamps
 
 
+class _WrongLengths(BagReadError):
+    """A message's values do not match its names (the other rejection: bad names)."""
+
+
+def _rejection_kind(error: BagReadError) -> str:
+    return "wrong lengths" if isinstance(error, _WrongLengths) else "bad names"
+
+
 def _by_name(bag: RawBag, topic: str, values: np.ndarray, index: np.ndarray, what: str,
              num_names: int) -> np.ndarray:
     """Columns ``index`` of ``values`` (n, num_names) as float; NaN if the field is empty."""
@@ -99,7 +107,7 @@ def _by_name(bag: RawBag, topic: str, values: np.ndarray, index: np.ndarray, wha
         return values[:, index].astype(float)
     if values.shape[1] == 0:
         return np.full((values.shape[0], index.size), np.nan)
-    raise BagReadError(f"{bag.name}: {topic}: {what} has {values.shape[1]} values for "
+    raise _WrongLengths(f"{bag.name}: {topic}: {what} has {values.shape[1]} values for "
                        f"{num_names} names")
 
 
@@ -157,8 +165,7 @@ def _joint_samples(bag: RawBag, topic: str, groups: list[Group], joint_map: Join
         except BagReadError as error:
             if skipped is None:
                 raise
-            kind = "wrong lengths" if "values for" in str(error) else "bad names"
-            skipped.add(topic, kind, group.rows.size, str(error).split(": ", 2)[-1])
+            skipped.add_error(topic, _rejection_kind(error), group.rows.size, error)
             continue
         good = np.ones(group.rows.size, dtype=bool)
         if skipped is not None:  # a present field must be finite on the wanted joints
@@ -257,9 +264,8 @@ def _command_torque(bag: RawBag, states: _States, notes: list[str],
                 command = _by_name(bag, TOPIC_JOINT_COMMAND, group.fields["command"], index,
                                    "command", len(names))
             except BagReadError as error:
-                kind = "wrong lengths" if "values for" in str(error) else "bad names"
-                skipped.add(TOPIC_JOINT_COMMAND, kind, group.rows.size,
-                            str(error).split(": ", 2)[-1])
+                skipped.add_error(TOPIC_JOINT_COMMAND, _rejection_kind(error), group.rows.size,
+                                  error)
                 continue
             finite = np.isfinite(command).all(axis=1)
             skipped.add(TOPIC_JOINT_COMMAND, "non-finite values", int((~finite).sum()),
