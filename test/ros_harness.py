@@ -27,6 +27,8 @@ from ptc_msgs_util.parameters import yaml_value
 from ptc_msgs_util.ros.dds_profile import use_suite_dds_profile, user_environment
 
 VENV_BIN = Path(sys.executable).parent
+#: The colcon workspace's install space (``make build``), where ``ros2 run`` finds the nodes.
+INSTALL = Path(__file__).resolve().parents[1] / "install"
 #: Start-up of a node (import pinocchio and rclpy, discovery) on a loaded 2-core machine.
 START_TIMEOUT_S = 30.0
 
@@ -47,6 +49,31 @@ def ros_args(**parameters) -> list[str]:
     for name, value in parameters.items():
         args += ["-p", f"{name}:={yaml_value(value)}"]
     return args
+
+
+def sourced_env(env: dict[str, str]) -> dict[str, str]:
+    """``env`` after ``source install/setup.bash``, as a user's shell before ``ros2 run``."""
+    result = subprocess.run(["bash", "-c", f". {INSTALL}/setup.bash && env -0"], env=env,
+                            capture_output=True, timeout=60, check=True)
+    pairs = (item.split("=", 1) for item in result.stdout.decode().split("\0") if "=" in item)
+    return dict(pairs)
+
+
+def package_prefix(env: dict[str, str], package: str) -> Path:
+    """``ros2 pkg prefix package``: the first prefix of AMENT_PREFIX_PATH that has it."""
+    for prefix in env["AMENT_PREFIX_PATH"].split(os.pathsep):
+        if (Path(prefix) / "share" / "ament_index" / "resource_index" / "packages"
+                / package).is_file():
+            return Path(prefix)
+    raise LookupError(f"{package} not on AMENT_PREFIX_PATH")
+
+
+def wait_for_line(runner: NodeRunner, name: str, text: str, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while text not in runner.log(name):
+        assert runner.alive(name), f"{name} exited:\n{runner.log(name)[-2000:]}"
+        assert time.monotonic() < deadline, f"{name} never logged {text!r}:\n{runner.log(name)}"
+        time.sleep(0.2)
 
 
 class NodeRunner:

@@ -71,7 +71,9 @@ def sqlite_copy(offline) -> Path:
 
 def assert_same_numbers(analysed: dict, simulated: dict) -> None:
     assert analysed["joints"] == simulated["joints"]
-    assert analysed["params"] == simulated["params"]
+    analysis_only = {"law_sources": {name: "/ptc/run_info" for name in simulated["params"]["law"]},
+                     "law_changes": []}
+    assert analysed["params"] == {**simulated["params"], **analysis_only}
     assert analysed["samples"] == simulated["samples"]
     assert analysed["duration_s"] == pytest.approx(simulated["duration_s"], rel=1e-12)
     for key in ("after_zeta_T", "after_T"):
@@ -231,7 +233,8 @@ def test_baxter_ros1_bag_maps_joints_by_name(baxter_bag, waypoints_file):
                                           TOPIC_JOINT_COMMAND: len(LOST_STATES)}
     assert run.label == "baxter_run"
     assert any("terminal_time_s" in note for note in run.extra["notes"])  # defaults said
-    assert run.params["law"] == {"terminal_time_s": 6.0, "zeta": 0.4}
+    assert run.params["law"] == defaults(LAW_PARAMETERS)
+    assert set(run.params["law_sources"].values()) == {"assumed: the controller's default"}
 
 
 def test_analyze_reads_the_baxter_bag(baxter_bag, waypoints_file, tmp_path, capsys):

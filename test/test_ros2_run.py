@@ -14,26 +14,31 @@ loop nodes at SCHED_FIFO 50, and the tracking converged.
 from __future__ import annotations
 
 import os
-import subprocess
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-from ros_harness import START_TIMEOUT_S, NodeRunner, isolated_env, ros_args
+from ros_harness import (
+    INSTALL,
+    START_TIMEOUT_S,
+    NodeRunner,
+    isolated_env,
+    package_prefix,
+    ros_args,
+    sourced_env,
+    wait_for_line,
+)
 from ros_streams import recorded_states
 
 from ptc_bringup.analyze import summarize_recording
 from ptc_bringup.launcher import find_executable
-from ptc_controller.parameters import PARAMETERS as CONTROLLER_PARAMETERS
+from ptc_controller.parameters import LAW_PARAMETERS
 from ptc_msgs_util.bag import read_run
 from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG
 from ptc_msgs_util.parameters import defaults
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[1]
-INSTALL = ROOT / "install"
 #: Seconds of pick-and-place (past zeta T = 2.4 s and into the first transfer).
 DURATION_S = 8.0
 #: Max |error| after zeta T, deg, on every joint: loose.  `ptc demo` (17 s, the paper's
@@ -50,44 +55,19 @@ READY_LINES = {"recorder": "recording ", "pick_and_place": "published ",
 EXPECTED_POLICY = "SCHED_FIFO 50"
 
 
-def _sourced(env: dict[str, str]) -> dict[str, str]:
-    """``env`` after ``source install/setup.bash``, as a user's shell before ``ros2 run``."""
-    result = subprocess.run(["bash", "-c", f". {INSTALL}/setup.bash && env -0"], env=env,
-                            capture_output=True, timeout=60, check=True)
-    pairs = (item.split("=", 1) for item in result.stdout.decode().split("\0") if "=" in item)
-    return dict(pairs)
-
-
-def _prefix(env: dict[str, str], package: str) -> Path:
-    """``ros2 pkg prefix package``: the first prefix of AMENT_PREFIX_PATH that has it."""
-    for prefix in env["AMENT_PREFIX_PATH"].split(os.pathsep):
-        if (Path(prefix) / "share" / "ament_index" / "resource_index" / "packages"
-                / package).is_file():
-            return Path(prefix)
-    raise LookupError(f"{package} not on AMENT_PREFIX_PATH")
-
-
-def _wait_for_line(runner: NodeRunner, name: str, text: str, timeout_s: float) -> None:
-    deadline = time.monotonic() + timeout_s
-    while text not in runner.log(name):
-        assert runner.alive(name), f"{name} exited:\n{runner.log(name)[-2000:]}"
-        assert time.monotonic() < deadline, f"{name} never logged {text!r}:\n{runner.log(name)}"
-        time.sleep(0.2)
-
-
 @pytest.fixture(scope="module")
 def ros2_run(tmp_path_factory):
     """One run of the four nodes, ``ros2 run`` style: (summary, node logs)."""
     if not (INSTALL / "setup.bash").is_file():
         pytest.skip("no colcon workspace (install/): `make build` first")
     tmp = tmp_path_factory.mktemp("ros2_run")
-    env = _sourced(isolated_env())
+    env = sourced_env(isolated_env())
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("AMENT_PREFIX_PATH", env["AMENT_PREFIX_PATH"])
         executables = {name: find_executable(package, name) for package, name in NODES}
     for package, name in NODES:  # not the venv's console scripts
         assert Path(executables[name]) == INSTALL / package / "lib" / package / name
-    params_file = (_prefix(env, "ptc_controller") / "share" / "ptc_controller" / "config"
+    params_file = (package_prefix(env, "ptc_controller") / "share" / "ptc_controller" / "config"
                    / "pt_controller.yaml")
     bag = tmp / "bag"
 
@@ -100,7 +80,7 @@ def ros2_run(tmp_path_factory):
         runner.start("pt_controller", executables["pt_controller"],
                      "--ros-args", "--params-file", str(params_file))
         for name, text in READY_LINES.items():
-            _wait_for_line(runner, name, text, 2 * START_TIMEOUT_S)
+            wait_for_line(runner, name, text, 2 * START_TIMEOUT_S)
         runner.start("baxter_sim", executables["baxter_sim"], *ros_args(
             disturbance_amplitude_nm=0.1, duration_s=DURATION_S, wait_for_subscribers=2))
         robot = runner.processes["baxter_sim"]
@@ -114,7 +94,7 @@ def ros2_run(tmp_path_factory):
     assert all(code == 0 for code in codes.values()), \
         {name: (code, logs[name][-2000:]) for name, code in codes.items() if code != 0}
 
-    run = read_run(bag, label="ros2 run", law_defaults=defaults(CONTROLLER_PARAMETERS))
+    run = read_run(bag, label="ros2 run", law_defaults=defaults(LAW_PARAMETERS))
     return summarize_recording(run, DEFAULT_SETTLING_BAND_DEG).to_dict(), logs
 
 

@@ -3,6 +3,10 @@
 Reads rosbag2 (MCAP, sqlite3) bags and ROS 1 ``.bag`` files (a real Baxter's: joints by
 name, ``baxter_core_msgs/JointCommand`` torques); see ``ptc_msgs_util.bag.run``.  A bag
 without a reference (a real robot's) needs ``--waypoints FILE`` and ``--task-start S``.
+The law's parameters come from the bag (the controller's ``/ptc/parameters`` record, with
+its mid-run changes), else ``--terminal-time``, ``--zeta``, ... or ``--params FILE`` (which
+also override the bag's), else the controller's defaults, said to be assumed; the summary
+says where each value came from.
 
 ``--json`` writes, for one bag, the same object as ``ptc simulate --json`` (less the loop's
 real-time factor and plant limit hits, which only a simulation knows) plus ``bag``, ``label``,
@@ -20,10 +24,11 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from ptc_controller.parameters import LAW_PARAMETERS
+from ptc_controller.parameters import LAW_PARAMETERS, law_params
 from ptc_msgs_util.bag import BagReadError, read_run
 from ptc_msgs_util.metrics import (
     DEFAULT_SETTLING_BAND_DEG,
@@ -32,7 +37,7 @@ from ptc_msgs_util.metrics import (
     law_times,
     summarize,
 )
-from ptc_msgs_util.parameters import defaults
+from ptc_msgs_util.parameters import defaults, load_parameter_file
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.status import LoopSummary
 from ptc_trajectory.waypoints import WaypointFileError, load_waypoints
@@ -46,6 +51,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the task's waypoint YAML (see ptc simulate --waypoints)")
     source.add_argument("--task-start", type=float, metavar="S",
                         help="task start, s after the first joint state (overrides the bag's)")
+    law = parser.add_argument_group(
+        "the law's parameters (for bags that record none, e.g. a real robot's; they override "
+        "the bag's)")
+    for flag, name, kind, help_text in LAW_FLAGS:
+        law.add_argument(flag, dest=name, type=kind, default=None, metavar=name.upper(),
+                         help=help_text)
+    law.add_argument("--params", metavar="FILE", dest="params_file",
+                     help="the controller's ROS 2 parameter file (its pt_controller entry, "
+                          "else the first with law parameters); flags win over it")
     out = parser.add_argument_group("output")
     out.add_argument("--json", metavar="FILE", help="write the summary as JSON")
     out.add_argument("--plots", metavar="DIR",
@@ -53,6 +67,42 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     out.add_argument("--csv", metavar="DIR", help="write each bag's aligned series as CSV")
     out.add_argument("--settling-band-deg", type=float, default=DEFAULT_SETTLING_BAND_DEG,
                      help="band of the settling time, deg (default %(default)s)")
+
+
+#: The law's flags: as ``ptc simulate``'s, without defaults (unset: the bag's value).
+LAW_FLAGS = (
+    ("--terminal-time", "terminal_time_s", float, "prescribed time T, s"),
+    ("--k-theta", "k_plus_theta", float, "k + theta"),
+    ("--eta", "eta", float, "nonlinear damping gain eta"),
+    ("--alpha", "alpha", float, "alpha of z = dw/dt + alpha w"),
+    ("--zeta", "zeta", float, "gain clipping point, mu1 <= 1/(1 - zeta)"),
+    ("--gain-schedule", "gain_schedule", str, "clipped, unclipped or fixed"),
+)
+
+
+def law_overrides(args: argparse.Namespace) -> dict[str, tuple[Any, str]]:
+    """Name -> (value, source) of the law's parameters the user gave; ValueError if bad.
+
+    From ``--params FILE`` (the ``pt_controller`` entry, else the first entry with a law
+    parameter), then the flags on top.  Each value is checked as the node would check it.
+    """
+    names = [name for _, name, _, _ in LAW_FLAGS]
+    given: dict[str, tuple[Any, str]] = {}
+    if args.params_file:
+        nodes = load_parameter_file(args.params_file)
+        with_law = [key for key, values in nodes.items() if set(values) & set(names)]
+        if not with_law:
+            raise ValueError(f"{args.params_file}: no node entry sets a law parameter "
+                             f"({', '.join(names)})")
+        key = next((key for key in with_law if key.rsplit("/", 1)[-1] == "pt_controller"),
+                   with_law[0])
+        given.update({name: (value, f"--params {args.params_file} ({key})")
+                      for name, value in nodes[key].items() if name in names})
+    for flag, name, _, _ in LAW_FLAGS:
+        if getattr(args, name, None) is not None:
+            given[name] = (getattr(args, name), flag)
+    law_params({**defaults(LAW_PARAMETERS), **{name: v for name, (v, _) in given.items()}})
+    return given
 
 
 @dataclass(frozen=True)
@@ -131,6 +181,11 @@ def _print_run(summary: RecordingSummary, read_time_s: float) -> None:
           f"zeta T = {clip:g} s")
     print(f"  reference: {run.extra['reference_source']}; task start: "
           f"{run.extra['task_start_source']}; commands: {run.extra['command_type']}")
+    sources: dict[str, list[str]] = {}
+    for name, source in run.params.get("law_sources", {}).items():
+        sources.setdefault(source, []).append(f"{name} = {run.params['law'][name]}")
+    for source, values in sources.items():
+        print(f"  law: {', '.join(values)} from {source}")
     for note in run.extra["notes"]:
         print(f"  note: {note}")
     lost = ", ".join(f"{topic} {count}" for topic, count in run.extra["lost_messages"].items())
@@ -141,14 +196,15 @@ def _print_run(summary: RecordingSummary, read_time_s: float) -> None:
 
 def run(args: argparse.Namespace) -> int:
     try:
+        overrides = law_overrides(args)
         waypoints = load_waypoints(args.waypoints) if args.waypoints else None
         runs, read_times = [], []
         for bag, label in zip(args.bags, _labels(args.bags), strict=True):
             started = time.perf_counter()
             runs.append(read_run(bag, waypoints, args.task_start, label,
-                                 law_defaults=defaults(LAW_PARAMETERS)))
+                                 law_defaults=defaults(LAW_PARAMETERS), law_overrides=overrides))
             read_times.append(time.perf_counter() - started)
-    except (BagReadError, WaypointFileError) as error:
+    except (BagReadError, WaypointFileError, ValueError) as error:
         print(f"ptc analyze: error: {error}", file=sys.stderr)
         return 2
     summaries = [summarize_recording(recorded, args.settling_band_deg) for recorded in runs]

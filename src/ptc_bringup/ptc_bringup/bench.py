@@ -244,7 +244,7 @@ def _ros2_run_loop(seconds: float) -> dict:
     """
     from ptc_bringup.launcher import Launch, NodeProcess, find_executable
     from ptc_controller import default_config_path
-    from ptc_controller.parameters import PARAMETERS as CONTROLLER_PARAMETERS
+    from ptc_controller.parameters import LAW_PARAMETERS
     from ptc_msgs_util.bag import BagReadError, read_run
     from ptc_msgs_util.parameters import defaults
 
@@ -284,7 +284,7 @@ def _ros2_run_loop(seconds: float) -> dict:
         if code != 0:
             return {"failed": f"baxter_sim ended with {code}"}
         try:
-            run = read_run(bag, label="ros2 run", law_defaults=defaults(CONTROLLER_PARAMETERS))
+            run = read_run(bag, label="ros2 run", law_defaults=defaults(LAW_PARAMETERS))
         except BagReadError as error:
             return {"failed": str(error)}
         return {"loop": LoopSummary.from_statuses(run.extra["loop"]).to_dict(),

@@ -32,8 +32,8 @@ from ptc_bringup.launcher import Launch, NodeProcess, find_executable
 from ptc_bringup.offline_loop import Scenario
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
 from ptc_controller import default_config_path
+from ptc_controller.parameters import LAW_PARAMETERS, law_values
 from ptc_controller.parameters import PARAMETERS as CONTROLLER_PARAMETERS
-from ptc_controller.parameters import law_values
 from ptc_msgs_util import baxter, realtime
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, law_times
@@ -369,7 +369,7 @@ def _report(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) 
 
         try:
             run_data = read_run(run_dir / "bag", label="ros demo",
-                                law_defaults=defaults(CONTROLLER_PARAMETERS))
+                                law_defaults=defaults(LAW_PARAMETERS))
         except BagReadError as error:
             print(f"ptc demo: error: {error}", file=sys.stderr)
             return 1

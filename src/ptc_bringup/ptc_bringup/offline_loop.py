@@ -24,6 +24,7 @@ import numpy as np
 from ptc_baxter_sim.plant import ArmPlant, Disturbance
 from ptc_baxter_sim.robot import SimulatedRightArm
 from ptc_controller.law import PrescribedTimeLaw, PrescribedTimeParams
+from ptc_controller.parameters import law_values
 from ptc_controller.tracking import Command, TrackingController
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
 from ptc_msgs_util.run_data import RunData
@@ -67,10 +68,8 @@ class Scenario:
 
     def describe(self) -> dict:
         """JSON-ready description (the ``params`` of the summary)."""
-        law = dataclasses.asdict(self.law)
-        law["schedule"] = self.law.schedule.value
         return {
-            "law": law,
+            "law": law_values(self.law),  # by the controller's parameter names
             "disturbance": dataclasses.asdict(self.disturbance),
             "mismatch": dataclasses.asdict(self.mismatch),
             "initial_offset_deg": self.initial_offset_deg,

@@ -71,6 +71,11 @@ TOPIC_REFERENCE_SAMPLE = "/ptc/reference"
 TOPIC_CONTROLLER_DIAGNOSTICS = "/ptc/controller/diagnostics"
 #: A JSON description of the run: parameters, scenario, source (std_msgs/String, latched).
 TOPIC_RUN_INFO = "/ptc/run_info"
+#: The URDF (std_msgs/String, latched), as robot_state_publisher offers it.
+TOPIC_ROBOT_DESCRIPTION = "/robot_description"
+#: tf2's transform topics (tf2_msgs/TFMessage): moving joints, and fixed ones (latched).
+TOPIC_TF = "/tf"
+TOPIC_TF_STATIC = "/tf_static"
 #: Standard aggregated diagnostics (diagnostic_msgs/DiagnosticArray): loop statistics, 1 Hz.
 TOPIC_DIAGNOSTICS = "/diagnostics"
 

@@ -6,6 +6,7 @@ All errors are the true tracking error at every sample (eq. (8)), in degrees.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,9 +43,30 @@ def settling_times(time_s: np.ndarray, error_deg: np.ndarray, band_deg: float
 
 
 def law_times(run: RunData) -> tuple[float, float]:
-    """T and zeta T of the run's law (``run.params["law"]``), s."""
+    """T and zeta T of the run's law, s, with the recorded mid-run changes of T and zeta.
+
+    With T(t) and zeta(t) piecewise constant (``run.params["law"]`` at the task start, then
+    ``run.params["law_changes"]``), the gain is clipped (46) from the first t with
+    t >= zeta(t) T(t), and the prescribed time is reached at the first t with t >= T(t).
+    Without changes these are zeta T and T.
+    """
     law = run.params["law"]
-    return law["terminal_time_s"], law["zeta"] * law["terminal_time_s"]
+    changes = [change for change in run.params.get("law_changes", ())
+               if change["name"] in ("terminal_time_s", "zeta") and change["time_s"] > 0.0]
+    segments = [(0.0, dict(law))]
+    for change in sorted(changes, key=lambda change: change["time_s"]):
+        segments.append((change["time_s"], {**segments[-1][1], change["name"]: change["value"]}))
+
+    def first_time(at: Callable[[dict], float]) -> float:
+        for index, (start, values) in enumerate(segments):
+            candidate = max(start, at(values))
+            end = segments[index + 1][0] if index + 1 < len(segments) else math.inf
+            if candidate < end:
+                return candidate
+        return math.inf  # unreachable: the last segment never ends
+
+    return (first_time(lambda values: values["terminal_time_s"]),
+            first_time(lambda values: values["zeta"] * values["terminal_time_s"]))
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,10 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
+
+import yaml
 
 
 @dataclass(frozen=True)
@@ -81,3 +84,35 @@ def parameter_arguments(specs: Iterable[ParameterSpec], values: Mapping[str, Any
     for name, value in values.items():
         arguments += ["-p", f"{name}:={yaml_value(value)}"]
     return arguments
+
+
+def load_parameter_file(path: str | Path) -> dict[str, dict[str, Any]]:
+    """The ``ros__parameters`` of every node of a ROS 2 parameter file (``--params-file``).
+
+    Node keys as written (``pt_controller``, ``/ns/pt_controller``, ``/**``); namespaces
+    nested as keys are joined with ``/``.
+
+    Raises:
+        ValueError: the file is not YAML or holds no ``ros__parameters``; names the file.
+    """
+    path = Path(path)
+    try:
+        document = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as error:
+        raise ValueError(f"{path}: not a readable parameter file ({error})") from None
+    found: dict[str, dict[str, Any]] = {}
+
+    def visit(entry: Any, key: str) -> None:
+        if not isinstance(entry, dict):
+            return
+        for name, value in entry.items():
+            if name == "ros__parameters" and isinstance(value, dict):
+                found[key or "/"] = value
+            else:
+                visit(value, f"{key}/{name}".replace("//", "/") if key else str(name))
+
+    visit(document, "")
+    if not found:
+        raise ValueError(f"{path}: no ros__parameters in it (a ROS 2 parameter file has "
+                         "<node>: {ros__parameters: {name: value}})")
+    return found

@@ -18,7 +18,16 @@ topic                               type                                  stamp 
 /ptc/reference_trajectory           trajectory_msgs/msg/JointTrajectory   once (the knots)
 /ptc/run_info                       std_msgs/msg/String (JSON)            once
 /diagnostics                        diagnostic_msgs/msg/DiagnosticArray   1 Hz (loop quality)
+/ptc/parameters                     rcl_interfaces/msg/ParameterEvent     node clock; start-up
+                                    (latched, 1000 deep)                  and every set
+/parameter_events                   rcl_interfaces/msg/ParameterEvent     ROS's own events
+/robot_description                  std_msgs/msg/String (the URDF)        once (latched)
+/tf_static                          tf2_msgs/msg/TFMessage                once (latched)
+/tf                                 tf2_msgs/msg/TFMessage                state stamps, 100 Hz
 ==================================  ====================================  =====================
+
+The last three are the scene (:mod:`ptc_msgs_util.robot_scene`): what Foxglove's 3D panel
+and RViz need to draw the arm; the recorder computes them from the joint states it records.
 
 The log time of every message is its receive time (recorder) or its stamp (offline loop).  A
 real Baxter's ROS 1 recording has ``/robot/joint_states`` and Baxter's own command type only.
@@ -33,7 +42,15 @@ from ptc_msgs_util.baxter import (
     TOPIC_JOINT_STATES,
     TOPIC_REFERENCE_SAMPLE,
     TOPIC_REFERENCE_TRAJECTORY,
+    TOPIC_ROBOT_DESCRIPTION,
     TOPIC_RUN_INFO,
+    TOPIC_TF,
+    TOPIC_TF_STATIC,
+)
+from ptc_msgs_util.parameter_record import (
+    PARAMETER_EVENT_TYPE,
+    TOPIC_PARAMETER_EVENTS,
+    TOPIC_PARAMETERS,
 )
 
 JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
@@ -41,6 +58,7 @@ JOINT_TRAJECTORY_TYPE = "trajectory_msgs/msg/JointTrajectory"
 STRING_TYPE = "std_msgs/msg/String"
 DIAGNOSTIC_ARRAY_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 BAXTER_JOINT_COMMAND_TYPE = "baxter_core_msgs/msg/JointCommand"
+TF_MESSAGE_TYPE = "tf2_msgs/msg/TFMessage"
 
 #: Topic -> message type of a run recorded with the default (JointState) command type.
 SUITE_TOPIC_TYPES: dict[str, str] = {
@@ -53,14 +71,32 @@ SUITE_TOPIC_TYPES: dict[str, str] = {
     TOPIC_DIAGNOSTICS: DIAGNOSTIC_ARRAY_TYPE,
 }
 
+#: The nodes' parameters (:mod:`ptc_msgs_util.parameter_record`), recorded from the graph.
+PARAMETER_TOPIC_TYPES: dict[str, str] = {
+    TOPIC_PARAMETERS: PARAMETER_EVENT_TYPE,
+    TOPIC_PARAMETER_EVENTS: PARAMETER_EVENT_TYPE,
+}
+
+#: The scene (URDF and transforms), computed from the joint states by whoever writes the bag.
+SCENE_TOPIC_TYPES: dict[str, str] = {
+    TOPIC_ROBOT_DESCRIPTION: STRING_TYPE,
+    TOPIC_TF_STATIC: TF_MESSAGE_TYPE,
+    TOPIC_TF: TF_MESSAGE_TYPE,
+}
+
+#: What the recorder records by default (the scene it writes itself, see ``scene``).
+RECORDED_TOPIC_TYPES: dict[str, str] = {**SUITE_TOPIC_TYPES, **PARAMETER_TOPIC_TYPES}
+
 #: Message types a reader accepts on each topic: the suite's, and Baxter's own command type.
 ACCEPTED_TYPES: dict[str, tuple[str, ...]] = {
-    **{topic: (msgtype,) for topic, msgtype in SUITE_TOPIC_TYPES.items()},
+    **{topic: (msgtype,) for topic, msgtype in
+       {**RECORDED_TOPIC_TYPES, **SCENE_TOPIC_TYPES}.items()},
     TOPIC_JOINT_COMMAND: (JOINT_STATE_TYPE, BAXTER_JOINT_COMMAND_TYPE),
 }
 
-#: Topics published once and latched (transient local) rather than streamed.
-LATCHED_TOPICS = frozenset({TOPIC_REFERENCE_TRAJECTORY, TOPIC_RUN_INFO})
+#: Topics published once and latched (transient local, depth 1) rather than streamed.
+LATCHED_TOPICS = frozenset({TOPIC_REFERENCE_TRAJECTORY, TOPIC_RUN_INFO, TOPIC_ROBOT_DESCRIPTION,
+                            TOPIC_TF_STATIC})
 
 #: The ROS 1 message definition of Baxter's command, for bags a real robot recorded.
 BAXTER_JOINT_COMMAND_MSG = """int32 mode

@@ -23,17 +23,25 @@ Lost messages per topic are published minus recorded where the publisher's final
 the bag (``/diagnostics``), else the gaps in the topic's stamps: with the median step between
 distinct stamps as the period, a step of n periods is n - 1 lost messages.
 
+The law's parameters are, per parameter: what the caller gives (``law_overrides``), the
+controller's recorded parameters (``/ptc/parameters`` or ``/parameter_events``: the value at
+the task start, and every later change, in ``params["law_changes"]``), ``/ptc/run_info``,
+the caller's defaults (said to be assumed); ``params["law_sources"]`` says which.
+
 Every problem raises :class:`BagReadError` with the bag and what is missing in the message.
 """
 
 from __future__ import annotations
 
 import json
+import struct
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from rosbags.serde import SerdeError
 
 from ptc_msgs_util.bag.decode import Group, Skipped, decode_topic
 from ptc_msgs_util.bag.layout import JOINT_STATE_TYPE
@@ -52,9 +60,15 @@ from ptc_msgs_util.baxter import (
     TORQUE_MODE,
 )
 from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_command_map, arm_state_map
+from ptc_msgs_util.parameter_record import (
+    TOPIC_PARAMETER_EVENTS,
+    TOPIC_PARAMETERS,
+    ParameterHistory,
+    changes_of_event,
+)
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.spline import PiecewiseQuintic
-from ptc_msgs_util.status import PUBLISHED_COUNTS
+from ptc_msgs_util.status import PUBLISHED_COUNTS, ROBOT_STATUS
 
 #: The law's parameters the analysis needs (T, and zeta for zeta T).
 REQUIRED_LAW_PARAMETERS = ("terminal_time_s", "zeta")
@@ -302,21 +316,87 @@ def _run_info(bag: RawBag, notes: list[str]) -> dict:
     return info if isinstance(info, dict) else {}
 
 
-def _law_params(info: dict, law_defaults: Mapping[str, float] | None,
-                notes: list[str]) -> dict:
-    """The recorded scenario, with T and zeta from ``law_defaults`` (and said so) if absent."""
+def _parameter_history(bag: RawBag, skipped: Skipped) -> ParameterHistory:
+    """Every parameter value the bag recorded, on ``/ptc/parameters`` and ``/parameter_events``."""
+    changes = []
+    for topic in (TOPIC_PARAMETERS, TOPIC_PARAMETER_EVENTS):
+        recorded = bag.messages(topic)
+        if recorded is None:
+            continue
+        for row, raw in enumerate(recorded.raw):
+            try:
+                changes += changes_of_event(bag.deserialize(raw, recorded.msgtype), topic)
+            except (ValueError, KeyError, TypeError, struct.error, SerdeError) as error:
+                skipped.add(topic, "undecodable", 1, f"message {row} cannot be decoded ({error})")
+    return ParameterHistory(changes)
+
+
+def _controller_node(history: ParameterHistory, loop: dict, notes: list[str]) -> str | None:
+    """The node whose parameters are the law's: the one that recorded T and zeta.
+
+    Several (two controllers in the graph): the robot's commander if it is one of them.
+    """
+    candidates = history.nodes_with(REQUIRED_LAW_PARAMETERS)
+    if len(candidates) <= 1:
+        return candidates[0] if candidates else None
+    commander = str(loop.get(ROBOT_STATUS, {}).get("commander", ""))
+    chosen = next((node for node in candidates if commander.startswith(node)), candidates[0])
+    notes.append(f"several nodes recorded the law's parameters ({', '.join(candidates)}); "
+                 f"used {chosen}'s")
+    return chosen
+
+
+def _law_params(info: dict, history: ParameterHistory, loop: dict, task_start_ns: int,
+                law_defaults: Mapping[str, Any] | None,
+                overrides: Mapping[str, tuple[Any, str]] | None, notes: list[str]) -> dict:
+    """The recorded scenario with the law's parameters, where each came from, and changes.
+
+    Per parameter, the first of: ``overrides`` (the analysis's flags, a parameter file),
+    the controller node's recorded parameters (the value at the task start, and every later
+    change), ``/ptc/run_info``'s scenario, ``law_defaults`` (said to be assumed).
+
+    Returns:
+        The scenario dict with ``law`` (name -> value at the task start), ``law_sources``
+        (name -> where it came from) and ``law_changes`` (``time_s``, ``name``, ``value``,
+        ``source`` of each recorded change after the task start, in time order).
+    """
     params = dict(info.get("scenario") or {})
-    law = dict(params.get("law") or {})
-    for key in REQUIRED_LAW_PARAMETERS:
-        if isinstance(law.get(key), (int, float)):
-            continue
-        if law_defaults is None or key not in law_defaults:
-            notes.append(f"the bag does not record the law's {key}")
-            continue
-        law[key] = law_defaults[key]
-        notes.append(f"the bag does not record the law's {key}; assumed the controller's "
-                     f"default {law[key]}")
-    params["law"] = law
+    run_info_law = dict(params.get("law") or {})
+    if "schedule" in run_info_law:  # bags written before the law was named by its parameters
+        run_info_law.setdefault("gain_schedule", run_info_law.pop("schedule"))
+    overrides = dict(overrides or {})
+    names = list(dict.fromkeys([*REQUIRED_LAW_PARAMETERS, *(law_defaults or {}), *overrides]))
+    node = _controller_node(history, loop, notes)
+    law: dict[str, Any] = {}
+    sources: dict[str, str] = {}
+    changes: list[dict] = []
+    for name in names:
+        recorded = history.at(node, name, task_start_ns) if node is not None else None
+        if name in overrides:
+            law[name], sources[name] = overrides[name]
+            if recorded is not None and recorded.value != law[name]:
+                notes.append(f"{name} = {law[name]!r} from {sources[name]} overrides the "
+                             f"recorded {recorded.value!r} ({recorded.topic}, {node})")
+        elif recorded is not None:
+            law[name], sources[name] = recorded.value, f"{recorded.topic} ({node})"
+            changes += [{"time_s": (change.stamp_ns - task_start_ns) / _NS_PER_S, "name": name,
+                         "value": change.value, "source": f"{change.topic} ({node})"}
+                        for change in history.changes_after(node, name, task_start_ns)]
+        elif name in run_info_law:
+            law[name], sources[name] = run_info_law[name], TOPIC_RUN_INFO
+        elif law_defaults is not None and name in law_defaults:
+            law[name] = law_defaults[name]
+            sources[name] = "assumed: the controller's default"
+            notes.append(f"the bag does not record the law's {name}; assumed the controller's "
+                         f"default {law[name]}")
+        elif name in REQUIRED_LAW_PARAMETERS:
+            notes.append(f"the bag does not record the law's {name}")
+    for change in sorted(changes, key=lambda change: change["time_s"]):
+        notes.append(f"the law's {change['name']} changed to {change['value']!r} at t = "
+                     f"{change['time_s']:.3f} s ({change['source']})")
+    params["law"] = {**run_info_law, **law}
+    params["law_sources"] = sources
+    params["law_changes"] = sorted(changes, key=lambda change: change["time_s"])
     return params
 
 
@@ -488,7 +568,8 @@ def _reference(states: _States, time_s: np.ndarray, recorded: _ReferenceSamples 
 
 def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
              task_start_s: float | None = None, label: str | None = None,
-             law_defaults: Mapping[str, float] | None = None) -> RunData:
+             law_defaults: Mapping[str, Any] | None = None,
+             law_overrides: Mapping[str, tuple[Any, str]] | None = None) -> RunData:
     """Read a recorded run (rosbag2 directory or file, or ROS 1 ``.bag``) as aligned series.
 
     Args:
@@ -499,9 +580,12 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
         task_start_s: the task start, s after the first joint-state stamp; takes precedence
             over what the bag says.
         label: the run's name in legends; the bag's name by default.
-        law_defaults: the law's T (``terminal_time_s``) and ``zeta`` for a bag that does not
-            record them (the controller's defaults, say); without them such a bag's run has
-            none (a note says so), and cannot be summarised.
+        law_defaults: the law's parameters (at least T, ``terminal_time_s``, and ``zeta``)
+            for a bag that does not record them (the controller's defaults, say; said to be
+            assumed); without them such a bag's run has none (a note says so), and cannot be
+            summarised.
+        law_overrides: name -> (value, where it came from) of law parameters given by the
+            user (``ptc analyze --zeta``, ``--params FILE``); they win over the bag's.
 
     Returns:
         The run.  ``extra`` holds ``bag``, ``loop`` (the last status of each reporter on
@@ -524,7 +608,7 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
     states = _states(bag, skipped)
     torque, command_stamps = _command_torque(bag, states, notes, skipped)
     info = _run_info(bag, notes)
-    params = _law_params(info, law_defaults, notes)
+    history = _parameter_history(bag, skipped)
 
     recorded = _reference_samples(bag, skipped)
     if waypoints is not None:
@@ -542,6 +626,8 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
                            "time_from_start 0; pass --task-start S (s after the first joint "
                            "state)")
     task_start_ns, task_start_source = start
+    loop = _loop_statistics(bag)
+    params = _law_params(info, history, loop, task_start_ns, law_defaults, law_overrides, notes)
     time_s = (states.stamp_ns - task_start_ns) / _NS_PER_S
     reference = _reference(states, time_s, recorded, spline, spline_source)
     channels, channel_stamps = _controller_channels(bag, states, skipped)
@@ -560,7 +646,6 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
         stamped[TOPIC_REFERENCE_SAMPLE] = recorded.samples.stamp_ns
     if channel_stamps is not None:
         stamped[TOPIC_CONTROLLER_DIAGNOSTICS] = channel_stamps
-    loop = _loop_statistics(bag)
     lost = _lost_per_topic(stamped, loop)
     return RunData(
         label=label or (path.stem if path.is_file() else path.name),

@@ -55,14 +55,17 @@ DEFAULT_CHUNK_BYTES = 64 * 1024
 METADATA_REFRESH_NS = 1_000_000_000
 
 
-def offered_qos(latched: bool) -> dict:
+def offered_qos(latched: bool, depth: int | None = None) -> dict:
     """The QoS a suite publisher offers, in rosbag2 v9 metadata form.
 
-    Reliable, deep keep-last for streams; transient-local depth 1 for latched topics.
+    Reliable, deep keep-last for streams; transient-local depth 1 (or ``depth``) for latched
+    topics.
     """
     zero = {"sec": 0, "nsec": 0}
+    if depth is None:
+        depth = 1 if latched else STREAM_HISTORY_DEPTH
     return {
-        "history": "keep_last", "depth": 1 if latched else STREAM_HISTORY_DEPTH,
+        "history": "keep_last", "depth": depth,
         "reliability": "reliable",
         "durability": "transient_local" if latched else "volatile", "deadline": zero,
         "lifespan": zero, "liveliness": "automatic", "liveliness_lease_duration": zero,
@@ -107,15 +110,19 @@ class BagWriter:
         self.close()
 
     def add_topic(self, topic: str, msgtype: str, latched: bool = False,
-                  msgdef: str | None = None, rihs01: str | None = None) -> None:
-        """Declare a topic (once) with its type; definitions from the type store by default."""
+                  msgdef: str | None = None, rihs01: str | None = None,
+                  depth: int | None = None) -> None:
+        """Declare a topic (once) with its type; definitions from the type store by default.
+
+        ``latched`` and ``depth`` give the QoS the metadata says its publisher offered.
+        """
         if topic in self._channels:
             return
         if msgdef is None:
             msgdef, _ = TYPESTORE.generate_msgdef(msgtype, ros_version=2)
             rihs01 = TYPESTORE.hash_rihs01(msgtype)
         schema = self._writer.register_schema(msgtype, "ros2msg", msgdef.encode())
-        qos = offered_qos(latched)
+        qos = offered_qos(latched, depth)
         self._channels[topic] = self._writer.register_channel(
             topic, "cdr", schema, {"offered_qos_profiles": yaml.safe_dump([qos])})
         self._topics[topic] = topic_metadata(topic, msgtype, [qos], rihs01 or "")

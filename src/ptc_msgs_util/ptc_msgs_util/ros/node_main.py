@@ -5,8 +5,9 @@ profile file (:mod:`ptc_msgs_util.ros.dds_profile`).
 
 SIGINT and SIGTERM do not tear the ROS context down mid-loop (rclpy's default); they ask the
 node to stop, so its loop ends, it publishes what it must (final statistics, a closed bag)
-and only then shuts down.  A bad parameter or file at start-up is one line on stderr and
-exit code 2, not a traceback.
+and only then shuts down.  Once the node is built, its parameters go on
+``/ptc/parameters`` (:mod:`ptc_msgs_util.ros.parameter_record`).  A bad parameter or file
+at start-up is one line on stderr and exit code 2, not a traceback.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from ptc_msgs_util.ros.dds_profile import use_suite_dds_profile
+from ptc_msgs_util.ros.parameter_record import ParameterRecord
 
 
 class StoppableNode(Node):
@@ -60,6 +62,7 @@ def node_main(factory: Callable[[], StoppableNode], name: str,
     code = 0
     try:
         node = factory()
+        ParameterRecord(node)  # every recording of the run gets this node's parameters
         node.run()
         if rclpy.ok():
             node.finish()

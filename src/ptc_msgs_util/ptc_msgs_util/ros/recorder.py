@@ -24,11 +24,18 @@ from rclpy.subscription import Subscription
 from std_msgs.msg import String
 
 from ptc_msgs_util import baxter
-from ptc_msgs_util.bag.layout import BAXTER_JOINT_COMMAND_TYPE, LATCHED_TOPICS, SUITE_TOPIC_TYPES
+from ptc_msgs_util.bag.layout import (
+    BAXTER_JOINT_COMMAND_TYPE,
+    LATCHED_TOPICS,
+    RECORDED_TOPIC_TYPES,
+    SUITE_TOPIC_TYPES,
+)
 from ptc_msgs_util.bag.writer import BagWriter
+from ptc_msgs_util.parameter_record import PARAMETER_RECORD_DEPTH, TOPIC_PARAMETERS
 from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
+from ptc_msgs_util.ros.parameter_record import PARAMETER_RECORD
 from ptc_msgs_util.ros.params import declare
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
 from ptc_msgs_util.status import RECORDER_STATUS, RecorderStatus
@@ -36,7 +43,7 @@ from ptc_msgs_util.status import RECORDER_STATUS, RecorderStatus
 PARAMETERS = (
     ParameterSpec("output_dir", "", "bag directory to create (default bags/run-<time>)",
                   read_only=True),
-    ParameterSpec("topics", list(SUITE_TOPIC_TYPES), "topics to record", read_only=True),
+    ParameterSpec("topics", list(RECORDED_TOPIC_TYPES), "topics to record", read_only=True),
     ParameterSpec("command_type", "joint_state", "type of the command topic",
                   choices=("joint_state", "baxter_core_msgs"), read_only=True),
     ParameterSpec("run_info", "", "JSON description of the run, written to /ptc/run_info",
@@ -56,6 +63,13 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
+def _reader_qos(topic: str):
+    """Latched topics transient local (depth 1; the parameter record as deep as its writers)."""
+    if topic == TOPIC_PARAMETERS:
+        return PARAMETER_RECORD
+    return qos.LATCHED if topic in LATCHED_TOPICS else qos.RECORDER_READER
+
+
 class RecorderNode(StoppableNode):
     def __init__(self) -> None:
         super().__init__("recorder")
@@ -64,7 +78,7 @@ class RecorderNode(StoppableNode):
         if output.exists():
             raise ValueError(f"{output} exists; a recording never overwrites one")
         output.parent.mkdir(parents=True, exist_ok=True)
-        types = dict(SUITE_TOPIC_TYPES)
+        types = dict(RECORDED_TOPIC_TYPES)
         if values["command_type"] == "baxter_core_msgs":
             types[baxter.TOPIC_JOINT_COMMAND] = BAXTER_JOINT_COMMAND_TYPE
         unknown = [topic for topic in values["topics"] if topic not in types]
@@ -74,10 +88,11 @@ class RecorderNode(StoppableNode):
         self._recorded: dict[str, Subscription] = {}
         for topic in values["topics"]:
             latched = topic in LATCHED_TOPICS
-            self.bag.add_topic(topic, types[topic], latched=latched)
+            self.bag.add_topic(topic, types[topic], latched=latched or topic == TOPIC_PARAMETERS,
+                               depth=PARAMETER_RECORD_DEPTH if topic == TOPIC_PARAMETERS else None)
             self._recorded[topic] = self.create_subscription(
                 message_class(types[topic]), topic, self._writer_for(topic),
-                qos.LATCHED if latched else qos.RECORDER_READER, raw=True)
+                _reader_qos(topic), raw=True)
         if values["run_info"]:
             self.bag.add_topic(baxter.TOPIC_RUN_INFO, SUITE_TOPIC_TYPES[baxter.TOPIC_RUN_INFO],
                                latched=True)
