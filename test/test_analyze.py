@@ -413,7 +413,8 @@ def test_rosbag2_bag_with_baxter_joint_commands(tmp_path):
 
 
 
-def test_malformed_and_foreign_messages_are_skipped_counted_and_named(offline, tmp_path):
+def test_malformed_and_foreign_messages_are_skipped_counted_and_named(offline, tmp_path,
+                                                                      capsys):
     """A clean bag, and the same with what the nodes reject interleaved: the same figures."""
     from ptc_bringup.visitors import malformed_messages
 
@@ -456,3 +457,15 @@ def test_malformed_and_foreign_messages_are_skipped_counted_and_named(offline, t
                                                  "bad names"}
     notes = " | ".join(run.extra["notes"])
     assert f"on {TOPIC_JOINT_STATES}: wrong lengths" in notes and "undecodable" in notes
+    # ptc bag check: the bag is complete (it holds what was sent), and it names the same.
+    capsys.readouterr()
+    assert main(["bag", "check", str(dirty)]) == 0
+    report = capsys.readouterr().out
+    assert "verdict: complete" in report
+    total = sum(injected.values())
+    assert f"content: {total} messages the nodes would reject" in report, report
+    for note in run.extra["notes"]:
+        if note.startswith("skipped "):
+            assert note in report
+    assert main(["bag", "check", str(offline / "bag")]) == 0
+    assert "every message of the analysed topics is usable" in capsys.readouterr().out

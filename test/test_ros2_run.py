@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from bag_scene import check_scene
 from ros_harness import (
     INSTALL,
     START_TIMEOUT_S,
@@ -135,3 +136,13 @@ def test_the_loop_nodes_set_their_own_real_time_scheduling(ros2_run):
     if len(allowed) >= 2:  # cpu_affinity:=auto: the robot the first core, the controller the second
         assert reported["baxter_sim"].endswith(f"cpus [{allowed[0]}]"), reported
         assert reported["pt_controller"].endswith(f"cpus [{allowed[1]}]"), reported
+
+
+def test_the_recording_carries_the_scene(ros2_run):
+    """The recorder's live /tf: the FK of the states it recorded, at 100 Hz of stamps."""
+    summary, _ = ros2_run
+    check = check_scene(Path(summary["bag"]))
+    assert check.static_messages == 1 and check.description.startswith("<?xml")
+    assert check.tf_messages == check.tf_stamps_ns.size >= 0.99 * DURATION_S * 100
+    assert np.all(np.diff(check.tf_stamps_ns) == 10_000_000)
+    np.testing.assert_allclose(check.composed, check.forward_kinematics, rtol=0, atol=1e-9)

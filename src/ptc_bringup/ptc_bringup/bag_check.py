@@ -1,7 +1,11 @@
-"""``ptc bag check BAG [--repair]``: the command line of :mod:`ptc_msgs_util.bag.check`.
+"""``ptc bag check BAG [--repair]`` and ``ptc bag scene BAG --output OUT``.
 
-Prints the report (and, with ``--repair``, what was repaired and the report after it) and
-exits 0 complete, 1 incomplete or truncated, 2 unreadable.  See ``ptc bag check --help``.
+``check``: the command line of :mod:`ptc_msgs_util.bag.check`.  Prints the report (and,
+with ``--repair``, what was repaired and the report after it), then the messages analysis
+would skip (:func:`ptc_msgs_util.bag.rejected_messages`), and exits 0 complete, 1
+incomplete or truncated, 2 unreadable.  ``scene``: a copy of the bag with
+``/robot_description``, ``/tf_static`` and ``/tf`` (:mod:`ptc_msgs_util.bag.scene`).  See
+``ptc bag --help``.
 """
 
 from __future__ import annotations
@@ -10,6 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ptc_msgs_util.bag import BagReadError, rejected_messages
 from ptc_msgs_util.bag.check import (
     COMPLETE,
     INCOMPLETE,
@@ -21,6 +26,8 @@ from ptc_msgs_util.bag.check import (
     format_rosbags_report,
     repair_bag,
 )
+from ptc_msgs_util.bag.scene import add_scene
+from ptc_msgs_util.robot_scene import RobotScene
 
 EXIT_CODES = {COMPLETE: 0, INCOMPLETE: 1, TRUNCATED: 1, UNREADABLE: 2}
 CHECK_DESCRIPTION = """\
@@ -40,8 +47,21 @@ readable message and rebuilds metadata.yaml from the files.  Nothing is deleted:
 originals are kept as <name>.orig.  ROS 1 and sqlite3 bags are only opened with rosbags and
 counted (repair those with `rosbag reindex` / `ros2 bag reindex`).
 
+Then the suite's topics are decoded as `ptc analyze` decodes them, and every message the
+nodes would reject (undecodable bytes, wrong lengths, unknown or duplicate names, NaN/inf,
+another device's joints) is counted per topic and kind, with an example.  They do not
+change the verdict (the bag holds what was sent) and analysis skips them.
+
 Exit status: 0 complete (after the repair, if asked), 1 incomplete or truncated,
 2 unreadable.
+"""
+SCENE_DESCRIPTION = """\
+Copy a rosbag2 bag (MCAP or sqlite3; recorded by `ros2 bag record`, by a real robot's
+bridge, or by the recorder with scene:=false) into a new MCAP bag with what Foxglove's 3D
+panel and RViz need to draw the arm: /robot_description (the URDF), /tf_static (fixed
+joints) and /tf (Pinocchio's forward kinematics of /robot/joint_states, by joint name, at
+--tf-rate Hz of stamps).  Every original message is copied unchanged.  ROS 1 bags: convert
+them first (rosbags-convert).
 """
 
 
@@ -54,9 +74,75 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     check.add_argument("--repair", action="store_true",
                        help="rewrite truncated .mcap files and rebuild metadata.yaml "
                             "(originals kept as *.orig)")
+    scene = commands.add_parser("scene", help="copy a bag with /robot_description, /tf_static "
+                                "and /tf added (to view it in Foxglove or RViz)",
+                                description=SCENE_DESCRIPTION,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    scene.add_argument("bag", metavar="BAG", help="rosbag2 directory (or its .mcap/.db3)")
+    scene.add_argument("--output", "-o", required=True, metavar="DIR",
+                       help="the new bag's directory (must not exist)")
+    scene.add_argument("--urdf", metavar="FILE", help="the robot's URDF (default: "
+                       "example-robot-data's Baxter)")
+    scene.add_argument("--tf-rate", type=float, default=100.0, metavar="HZ",
+                       help="/tf messages per second of stamps; 0: one per joint state "
+                            "(default %(default)s)")
+
+
+def _print_report(text: str, path: Path | None) -> None:
+    """A report; with ``path``, what analysis would skip before its verdict line.
+
+    The content never changes the verdict: the bag holds what was sent.
+    """
+    head, verdict = text.rsplit("\n", 1)
+    print(head)
+    if path is not None:
+        try:
+            skipped = rejected_messages(path)
+        except BagReadError as error:
+            print(f"content: not analysable: {error}")
+        else:
+            notes = skipped.notes()
+            total = sum(sum(kinds.values()) for kinds in skipped.counts.values())
+            print("content: " + (f"{total} messages the nodes would reject (analysis skips "
+                                 "them):" if notes else
+                                 "every message of the analysed topics is usable"))
+            for note in notes:
+                print(f"  {note}")
+    print(verdict)
+
+
+def run_scene(args: argparse.Namespace) -> int:
+    source, destination = Path(args.bag), Path(args.output)
+    if destination.exists():
+        print(f"ptc bag scene: error: {destination} exists; the copy never overwrites one",
+              file=sys.stderr)
+        return 2
+    if not (args.tf_rate >= 0.0):
+        print(f"ptc bag scene: error: --tf-rate must be >= 0, got {args.tf_rate}",
+              file=sys.stderr)
+        return 2
+    try:
+        scene = RobotScene(args.urdf)
+        counts, unusable = add_scene(source, destination, scene,
+                                     int(1e9 / args.tf_rate) if args.tf_rate else 0)
+    except (BagReadError, FileNotFoundError, ValueError) as error:
+        print(f"ptc bag scene: error: {error}", file=sys.stderr)
+        return 2
+    print(f"{destination}: {sum(counts.values())} messages, of which "
+          f"{counts.get('/tf', 0)} /tf, {counts.get('/tf_static', 0)} /tf_static, "
+          f"{counts.get('/robot_description', 0)} /robot_description"
+          + (f"; {unusable} joint states not drawn (undecodable or rejected)" if unusable
+             else ""))
+    return 0
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.bag_command == "scene":
+        return run_scene(args)
+    return run_check(args)
+
+
+def run_check(args: argparse.Namespace) -> int:
     path = Path(args.bag)
     if not path.exists():
         print(f"ptc bag check: error: {path}: no such bag", file=sys.stderr)
@@ -65,13 +151,16 @@ def run(args: argparse.Namespace) -> int:
         path = path.parent
     if path.is_file() or (not any(path.glob("*.mcap")) and any(path.glob("*.db3"))):
         counted = check_with_rosbags(path)
-        print(format_rosbags_report(counted))
+        _print_report(format_rosbags_report(counted),
+                      path if counted.verdict != UNREADABLE else None)
         if args.repair and counted.verdict != COMPLETE:
             print("  --repair handles rosbag2 MCAP bags only (ROS 1: `rosbag reindex`)")
         return EXIT_CODES[counted.verdict]
     report = check_bag(path)
-    print(format_report(report))
-    if not args.repair or report.verdict == COMPLETE:
+    final = not args.repair or report.verdict == COMPLETE
+    _print_report(format_report(report),
+                  path if final and report.verdict != UNREADABLE else None)
+    if final:
         return EXIT_CODES[report.verdict]
     if report.verdict == UNREADABLE:
         print("nothing to repair from: no readable .mcap file", file=sys.stderr)
@@ -79,5 +168,5 @@ def run(args: argparse.Namespace) -> int:
     for action in repair_bag(report):
         print(f"repair: {action}")
     repaired = check_bag(path)
-    print(format_report(repaired))
+    _print_report(format_report(repaired), path)
     return EXIT_CODES[repaired.verdict]

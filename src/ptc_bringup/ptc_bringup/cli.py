@@ -17,7 +17,8 @@ COMMANDS = {
     "demo": (demo, "run the closed-loop pick-and-place demo, record and analyse it"),
     "bench": (bench, "print benchmark numbers (e.g. 'ptc bench offline')"),
     "analyze": (analyze, "summarize recorded runs (bags): table, JSON, figures, CSV"),
-    "bag": (bag_check, "check a bag is complete and repair it ('ptc bag check BAG --repair')"),
+    "bag": (bag_check, "check a bag is complete, repair it, add the scene "
+            "('ptc bag check BAG --repair', 'ptc bag scene BAG -o OUT')"),
 }
 
 

@@ -83,6 +83,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                           "core each")
     out = parser.add_argument_group("output")
     out.add_argument("--no-record", action="store_true", help="do not record a bag")
+    out.add_argument("--no-scene", action="store_true",
+                     help="record without /robot_description, /tf_static and /tf (the 3-D "
+                          "view; `ptc bag scene` adds them later)")
     out.add_argument("--output", metavar="DIR", default=None,
                      help="run directory (default bags/demo-<time>)")
     out.add_argument("--json", metavar="FILE", help="also write the summary here")
@@ -143,7 +146,7 @@ def demo_nodes(args: argparse.Namespace, scenario: Scenario, q0: np.ndarray, bag
     if record:
         nodes.append(NodeSpec("ptc_msgs_util", "recorder", {
             "output_dir": str(bag_dir), "command_type": args.command_type,
-            "run_info": run_info}))
+            "run_info": run_info, "scene": not getattr(args, "no_scene", False)}))
     waypoints = {"waypoints_file": str(Path(args.waypoints).resolve())} if args.waypoints else {}
     nodes.append(NodeSpec("ptc_trajectory", "pick_and_place", waypoints))
     nodes.append(NodeSpec("ptc_controller", "pt_controller", {

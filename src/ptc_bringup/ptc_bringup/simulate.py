@@ -18,6 +18,7 @@ from ptc_msgs_util.metrics import (
     law_times,
     summarize,
 )
+from ptc_msgs_util.robot_scene import RobotScene
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -85,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
         Path(args.bag).parent.mkdir(parents=True, exist_ok=True)
         counts = write_offline_bag(args.bag, result.run, reference,
                                    {"source": "ptc simulate", "scenario": scenario.describe(),
-                                    "task_start_stamp_ns": 0})
+                                    "task_start_stamp_ns": 0},
+                                   scene=RobotScene(model.urdf_path))
         print(f"bag: {args.bag} ({sum(counts.values())} messages)")
     return 0

@@ -6,13 +6,14 @@
 * :mod:`~ptc_msgs_util.bag.source`: opening a rosbag2 (MCAP, sqlite3) or ROS 1 bag;
 * :mod:`~ptc_msgs_util.bag.decode`: decoding a topic in bulk, layout by layout;
 * :mod:`~ptc_msgs_util.bag.run`: :func:`read_run`, the topics aligned into a ``RunData``;
-* :mod:`~ptc_msgs_util.bag.check`: ``ptc bag check``: complete, truncated, repaired.
+* :mod:`~ptc_msgs_util.bag.check`: ``ptc bag check``: complete, truncated, repaired;
+* :mod:`~ptc_msgs_util.bag.scene`: ``/robot_description``, ``/tf_static``, ``/tf`` of a bag.
 """
 
 from ptc_msgs_util.bag.check import BagReport, check_bag, repair_bag
-from ptc_msgs_util.bag.run import lost_messages, read_run
+from ptc_msgs_util.bag.run import lost_messages, read_run, rejected_messages
 from ptc_msgs_util.bag.source import BagReadError
 from ptc_msgs_util.bag.writer import BagWriter, write_offline_bag
 
 __all__ = ["BagReadError", "BagReport", "BagWriter", "check_bag", "lost_messages", "read_run",
-           "repair_bag", "write_offline_bag"]
+           "rejected_messages", "repair_bag", "write_offline_bag"]

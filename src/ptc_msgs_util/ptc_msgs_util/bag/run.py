@@ -674,3 +674,26 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
             "notes": notes,
         },
     )
+
+
+def rejected_messages(path: str | Path) -> Skipped:
+    """What analysis of the bag would skip, per topic and kind (``ptc bag check``).
+
+    The same checks as :func:`read_run` (undecodable bytes, wrong lengths, unknown or
+    duplicate names, non-finite values, another device's joints) on every topic the suite
+    analyses, without needing what an analysis needs (a reference, a task start).
+
+    Raises:
+        BagReadError: the bag cannot be opened, or none of its joint states is usable.
+    """
+    bag = open_bag(Path(path))
+    skipped = Skipped()
+    notes: list[str] = []
+    if bag.messages(TOPIC_JOINT_STATES) is not None:
+        states = _states(bag, skipped)
+        if bag.messages(TOPIC_JOINT_COMMAND) is not None:
+            _command_torque(bag, states, notes, skipped)
+        _controller_channels(bag, states, skipped)
+    _reference_samples(bag, skipped)
+    _parameter_history(bag, skipped)
+    return skipped

@@ -46,6 +46,7 @@ from ptc_msgs_util.baxter import (
     TOPIC_REFERENCE_TRAJECTORY,
     TOPIC_RUN_INFO,
 )
+from ptc_msgs_util.robot_scene import RobotScene
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.spline import PiecewiseQuintic
 
@@ -212,14 +213,17 @@ def trajectory_message(stamp_ns: int, joint_names: tuple[str, ...], times_s: np.
 
 
 def write_offline_bag(path: str | Path, run: RunData, reference: PiecewiseQuintic,
-                      run_info: dict, full_state_position: dict[str, float] | None = None
-                      ) -> dict[str, int]:
+                      run_info: dict, full_state_position: dict[str, float] | None = None,
+                      scene: RobotScene | None = None) -> dict[str, int]:
     """Write an offline run in the suite's layout; returns the message count per topic.
 
     Stamps are the run's task time (the offline clock starts at 0 ns with the task).
     Joints the run does not simulate appear on ``/robot/joint_states`` at rest
     (``full_state_position`` gives their positions; 0 otherwise), as the real robot lists all.
+    With ``scene``, the bag also gets ``/robot_description``, ``/tf_static`` and ``/tf``
+    (:mod:`ptc_msgs_util.bag.scene`), as the recorder writes them.
     """
+    from ptc_msgs_util.bag.scene import SceneWriter  # it builds on this module
     stamps = np.round(run.time_s * 1e9).astype(np.int64)
     arm_index = [BAXTER_JOINT_STATE_ORDER.index(name) for name in run.joint_names]
     rest = np.array([(full_state_position or {}).get(name, 0.0)
@@ -230,6 +234,7 @@ def write_offline_bag(path: str | Path, run: RunData, reference: PiecewiseQuinti
     with BagWriter(path) as bag:
         for topic, msgtype in SUITE_TOPIC_TYPES.items():
             bag.add_topic(topic, msgtype, latched=topic in LATCHED_TOPICS)
+        scene_writer = SceneWriter(bag, scene) if scene is not None else None
         first = int(stamps[0])
         bag.write(TOPIC_RUN_INFO, first, _String(data=json.dumps(run_info)))
         bag.write(TOPIC_REFERENCE_TRAJECTORY, first, trajectory_message(
@@ -249,6 +254,8 @@ def write_offline_bag(path: str | Path, run: RunData, reference: PiecewiseQuinti
         for k, stamp in enumerate(stamps.tolist()):
             bag.write(TOPIC_JOINT_STATES, stamp, joint_state_message(
                 stamp, full_names, position[k], velocity[k], effort[k]))
+            if scene_writer is not None:
+                scene_writer.add_state(stamp, stamp, full_names, position[k])
             bag.write(TOPIC_JOINT_COMMAND, stamp, joint_state_message(
                 stamp, arm_names, _EMPTY, _EMPTY, run.command_torque[k]))
             bag.write(TOPIC_REFERENCE_SAMPLE, stamp, trajectory_message(

@@ -1,7 +1,9 @@
 """``ros2 run ptc_msgs_util recorder``: the suite's topics into a rosbag2 MCAP bag, losslessly.
 
 Subscribes to each topic with raw (serialised) delivery and writes the bytes as received, with
-the DDS receive time as log time; nothing is decoded.  Readers are RELIABLE with a 5000-deep
+the DDS receive time as log time; nothing is decoded but the joint states' stamps and
+positions, from which it also writes the scene (``/robot_description``, ``/tf_static``,
+``/tf`` at ``tf_rate_hz``; :mod:`ptc_msgs_util.bag.scene`).  Readers are RELIABLE with a 5000-deep
 history (streams) or TRANSIENT_LOCAL (latched topics, so what was published before the
 recorder started still arrives).  On SIGINT/SIGTERM the recorder drains what has arrived,
 then writes the MCAP summary and metadata.yaml; after a SIGKILL the bag is readable up to its
@@ -30,9 +32,12 @@ from ptc_msgs_util.bag.layout import (
     RECORDED_TOPIC_TYPES,
     SUITE_TOPIC_TYPES,
 )
+from ptc_msgs_util.bag.scene import SceneWriter
 from ptc_msgs_util.bag.writer import BagWriter
+from ptc_msgs_util.cdr import CdrError, JointStateReader
 from ptc_msgs_util.parameter_record import PARAMETER_RECORD_DEPTH, TOPIC_PARAMETERS
 from ptc_msgs_util.parameters import ParameterSpec
+from ptc_msgs_util.robot_scene import RobotScene
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.parameter_record import PARAMETER_RECORD
@@ -52,6 +57,13 @@ PARAMETERS = (
                   4, 65536, read_only=True),
     ParameterSpec("compression", "lz4", "MCAP chunk compression",
                   choices=("lz4", "zstd", "none"), read_only=True),
+    ParameterSpec("scene", True, "also write /robot_description, /tf_static and /tf, computed "
+                  "from the recorded /robot/joint_states (what Foxglove and RViz draw)",
+                  read_only=True),
+    ParameterSpec("tf_rate_hz", 100.0, "/tf messages per second of joint-state stamps "
+                  "(0: one per state)", 0.0, 1e6, read_only=True),
+    ParameterSpec("urdf_path", "", "URDF of the scene (empty: example-robot-data's Baxter, "
+                  "the models' default)", read_only=True),
 )
 DRAIN_ON_STOP_S = 0.3
 STATUS_PERIOD_NS = 1_000_000_000
@@ -86,6 +98,12 @@ class RecorderNode(StoppableNode):
             raise ValueError(f"no known type for topics {unknown}; known: {sorted(types)}")
         self.bag = BagWriter(output, values["chunk_kib"] * 1024, values["compression"])
         self._recorded: dict[str, Subscription] = {}
+        self.scene: SceneWriter | None = None
+        if values["scene"] and baxter.TOPIC_JOINT_STATES in values["topics"]:
+            period_ns = int(1e9 / values["tf_rate_hz"]) if values["tf_rate_hz"] else 0
+            self.scene = SceneWriter(self.bag, RobotScene(values["urdf_path"] or None),
+                                     period_ns)
+            self._state_reader = JointStateReader()
         for topic in values["topics"]:
             latched = topic in LATCHED_TOPICS
             self.bag.add_topic(topic, types[topic], latched=latched or topic == TOPIC_PARAMETERS,
@@ -108,11 +126,24 @@ class RecorderNode(StoppableNode):
 
     def _writer_for(self, topic: str):
         write = self.bag.write_serialized
+        if topic == baxter.TOPIC_JOINT_STATES and self.scene is not None:
+            return self._record_state
 
         def record(data: bytes, info: dict) -> None:
             write(topic, info.get("received_timestamp") or time.time_ns(), data)
 
         return record
+
+    def _record_state(self, data: bytes, info: dict) -> None:
+        """Record a joint state as received, then add its ``/tf`` if one is due."""
+        log_time = info.get("received_timestamp") or time.time_ns()
+        self.bag.write_serialized(baxter.TOPIC_JOINT_STATES, log_time, data)
+        try:
+            state = self._state_reader.read(data)
+        except CdrError:
+            self.scene.rejected += 1  # recorded all the same: analysis counts it
+            return
+        self.scene.add_state(log_time, state.stamp_ns, state.names, state.position)
 
     def status(self) -> DiagnosticStatus:
         """Messages recorded and publishers matched, per topic."""
