@@ -24,6 +24,7 @@ class SceneCheck:
     forward_kinematics: np.ndarray  # ArmModel's FK of the state with that stamp, (n, 3) m
     tf_messages: int
     static_messages: int
+    reference_paths: int  # /ptc/reference_path messages
 
 
 def _row(transform) -> np.ndarray:
@@ -45,9 +46,11 @@ def check_scene(bag: Path, model: ArmModel | None = None,
     static: dict[str, tuple[str, np.ndarray]] = {}
     moving: list[tuple[int, dict]] = []
     description = ""
-    counts = {"/tf": 0, "/tf_static": 0}
+    counts = {"/tf": 0, "/tf_static": 0, baxter.TOPIC_REFERENCE_PATH: 0}
     with AnyReader([bag]) as reader:
         for connection, _, raw in reader.messages():
+            if connection.topic == baxter.TOPIC_REFERENCE_PATH:
+                counts[connection.topic] += 1
             if connection.topic not in (baxter.TOPIC_JOINT_STATES, "/tf", "/tf_static",
                                         "/robot_description"):
                 continue
@@ -79,4 +82,4 @@ def check_scene(bag: Path, model: ArmModel | None = None,
         expected.append(model.end_effector_position(states[stamp]))
     return SceneCheck(description, np.array(stamps, dtype=np.int64),
                       np.array(composed).reshape(-1, 3), np.array(expected).reshape(-1, 3),
-                      counts["/tf"], counts["/tf_static"])
+                      counts["/tf"], counts["/tf_static"], counts[baxter.TOPIC_REFERENCE_PATH])

@@ -146,3 +146,4 @@ def test_the_recording_carries_the_scene(ros2_run):
     assert check.tf_messages == check.tf_stamps_ns.size >= 0.99 * DURATION_S * 100
     assert np.all(np.diff(check.tf_stamps_ns) == 10_000_000)
     np.testing.assert_allclose(check.composed, check.forward_kinematics, rtol=0, atol=1e-9)
+    assert check.reference_paths == 1  # the reference's gripper path, as markers

@@ -141,7 +141,7 @@ def test_bag_scene_adds_the_scene_to_a_bag_without_one(simulated_bag, tmp_path, 
     from rosbags.highlevel import AnyReader
     from rosbags.rosbag2 import StoragePlugin, Writer
 
-    scene_topics = ("/tf", "/tf_static", "/robot_description")
+    scene_topics = ("/tf", "/tf_static", "/robot_description", baxter.TOPIC_REFERENCE_PATH)
     plain = tmp_path / "plain"  # as `ros2 bag record` of the suite's topics (sqlite3) leaves it
     with AnyReader([simulated_bag]) as reader, Writer(
             plain, version=9, storage_plugin=StoragePlugin.SQLITE3) as writer:
@@ -177,3 +177,25 @@ def bag_string(text: str):
     from ptc_msgs_util.bag.writer import TYPESTORE
 
     return TYPESTORE.types["std_msgs/msg/String"](data=text)
+
+
+def test_the_reference_path_is_drawn_as_markers(simulated_bag, model):
+    from rosbags.highlevel import AnyReader
+
+    from ptc_trajectory.pick_and_place import pick_and_place_reference
+
+    with AnyReader([simulated_bag]) as reader:
+        found = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
+                 if c.topic == baxter.TOPIC_REFERENCE_PATH]
+    assert len(found) == 1
+    line, knots = found[0].markers
+    assert (line.type, knots.type) == (4, 7) and line.header.frame_id == "base"
+    reference = pick_and_place_reference()
+    times = np.append(np.arange(reference.times_s[0], reference.times_s[-1], 0.01),
+                      reference.times_s[-1])
+    expected = model.end_effector_path(reference.sample_many(times)[0])
+    drawn = np.array([[p.x, p.y, p.z] for p in line.points])
+    np.testing.assert_allclose(drawn, expected, rtol=0, atol=TOLERANCE_M)
+    np.testing.assert_allclose([[p.x, p.y, p.z] for p in knots.points],
+                               model.end_effector_path(reference.positions), rtol=0,
+                               atol=TOLERANCE_M)

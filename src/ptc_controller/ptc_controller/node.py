@@ -42,12 +42,13 @@ from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWr
 from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_state_map
 from ptc_msgs_util.metrics import RunningSummary
 from ptc_msgs_util.ros import qos
-from ptc_msgs_util.ros.messages import reference_sample_message, spline_from_trajectory
+from ptc_msgs_util.ros.messages import reference_sample_message
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare, validating_callback
 from ptc_msgs_util.ros.rejections import RejectionLog
 from ptc_msgs_util.ros.scheduling import apply_realtime_parameters
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
+from ptc_msgs_util.spline import spline_from_trajectory
 from ptc_msgs_util.status import CONTROLLER_STATUS, ControllerStatus
 
 STATUS_PERIOD_S = 1.0

@@ -76,6 +76,8 @@ TOPIC_ROBOT_DESCRIPTION = "/robot_description"
 #: tf2's transform topics (tf2_msgs/TFMessage): moving joints, and fixed ones (latched).
 TOPIC_TF = "/tf"
 TOPIC_TF_STATIC = "/tf_static"
+#: The reference's gripper path as markers (visualization_msgs/MarkerArray, latched).
+TOPIC_REFERENCE_PATH = "/ptc/reference_path"
 #: Standard aggregated diagnostics (diagnostic_msgs/DiagnosticArray): loop statistics, 1 Hz.
 TOPIC_DIAGNOSTICS = "/diagnostics"
 

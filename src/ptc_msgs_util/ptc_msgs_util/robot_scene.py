@@ -112,6 +112,19 @@ class RobotScene:
         """Whether any of ``names`` is a joint of the URDF."""
         return any(name in self._joint_q_index for name in names)
 
+    def frame_path(self, names: Sequence[str], positions: np.ndarray,
+                   frame: str = "right_gripper") -> np.ndarray:
+        """(N, 3): the origin of ``frame`` in the root frame, m, for (N, len(names)) joints."""
+        frame_id = self.model.getFrameId(frame)
+        if frame_id >= len(self.model.frames):
+            raise ValueError(f"the URDF has no frame {frame!r}")
+        path = np.empty((len(positions), 3))
+        for row, values in enumerate(np.asarray(positions, dtype=float)):
+            pin.framesForwardKinematics(self.model, self._data,
+                                        self.configuration(names, values))
+            path[row] = self._data.oMf[frame_id].translation
+        return path
+
     def transforms_at(self, q: np.ndarray) -> np.ndarray:
         """(len(moving_edges), 7): the joint-dependent transforms at the full model's q."""
         return self._rows(q, moving=True)

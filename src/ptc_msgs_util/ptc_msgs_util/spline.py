@@ -15,9 +15,11 @@ from __future__ import annotations
 
 import bisect
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
+
+from ptc_msgs_util.joint_map import JointMap, JointMapError
 
 
 def _quintic_coefficients(
@@ -187,3 +189,27 @@ class GridSampledReference:
         if 0 <= k < self.times_s.size and t_s == self.times_s[k]:
             return ReferenceSample(self.position[k], self.velocity[k], self.acceleration[k])
         return self.reference.sample(t_s)
+
+
+def spline_from_trajectory(message: Any, mapping: JointMap) -> PiecewiseQuintic:
+    """The reference a JointTrajectory describes, columns mapped to ``mapping``'s joints.
+
+    ``message`` is read through attributes only: an rclpy message or a rosbags one.
+
+    Every point must carry positions, velocities and accelerations (the knots of C2
+    quintic segments); anything else raises ValueError with the reason.
+    """
+    if len(message.points) < 2:
+        raise ValueError(f"a reference needs at least two points, got {len(message.points)}")
+    names = list(message.joint_names)
+    columns = {field: [] for field in ("positions", "velocities", "accelerations")}
+    times = []
+    for index, point in enumerate(message.points):
+        for field, values in columns.items():
+            try:
+                values.append(mapping.gather(names, getattr(point, field), field))
+            except JointMapError as error:
+                raise ValueError(f"point {index}: {error}") from None
+        times.append(point.time_from_start.sec + point.time_from_start.nanosec * 1e-9)
+    return PiecewiseQuintic(mapping.joint_names, np.array(times), np.array(columns["positions"]),
+                            np.array(columns["velocities"]), np.array(columns["accelerations"]))

@@ -24,9 +24,10 @@ topic                               type                                  stamp 
 /robot_description                  std_msgs/msg/String (the URDF)        once (latched)
 /tf_static                          tf2_msgs/msg/TFMessage                once (latched)
 /tf                                 tf2_msgs/msg/TFMessage                state stamps, 100 Hz
+/ptc/reference_path                 visualization_msgs/msg/MarkerArray    once (latched)
 ==================================  ====================================  =====================
 
-The last three are the scene (:mod:`ptc_msgs_util.robot_scene`): what Foxglove's 3D panel
+The last four are the scene (:mod:`ptc_msgs_util.robot_scene`): what Foxglove's 3D panel
 and RViz need to draw the arm; the recorder computes them from the joint states it records.
 
 The log time of every message is its receive time (recorder) or its stamp (offline loop).  A
@@ -40,6 +41,7 @@ from ptc_msgs_util.baxter import (
     TOPIC_DIAGNOSTICS,
     TOPIC_JOINT_COMMAND,
     TOPIC_JOINT_STATES,
+    TOPIC_REFERENCE_PATH,
     TOPIC_REFERENCE_SAMPLE,
     TOPIC_REFERENCE_TRAJECTORY,
     TOPIC_ROBOT_DESCRIPTION,
@@ -59,6 +61,7 @@ STRING_TYPE = "std_msgs/msg/String"
 DIAGNOSTIC_ARRAY_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 BAXTER_JOINT_COMMAND_TYPE = "baxter_core_msgs/msg/JointCommand"
 TF_MESSAGE_TYPE = "tf2_msgs/msg/TFMessage"
+MARKER_ARRAY_TYPE = "visualization_msgs/msg/MarkerArray"
 
 #: Topic -> message type of a run recorded with the default (JointState) command type.
 SUITE_TOPIC_TYPES: dict[str, str] = {
@@ -82,6 +85,7 @@ SCENE_TOPIC_TYPES: dict[str, str] = {
     TOPIC_ROBOT_DESCRIPTION: STRING_TYPE,
     TOPIC_TF_STATIC: TF_MESSAGE_TYPE,
     TOPIC_TF: TF_MESSAGE_TYPE,
+    TOPIC_REFERENCE_PATH: MARKER_ARRAY_TYPE,
 }
 
 #: What the recorder records by default (the scene it writes itself, see ``scene``).
@@ -96,7 +100,7 @@ ACCEPTED_TYPES: dict[str, tuple[str, ...]] = {
 
 #: Topics published once and latched (transient local, depth 1) rather than streamed.
 LATCHED_TOPICS = frozenset({TOPIC_REFERENCE_TRAJECTORY, TOPIC_RUN_INFO, TOPIC_ROBOT_DESCRIPTION,
-                            TOPIC_TF_STATIC})
+                            TOPIC_TF_STATIC, TOPIC_REFERENCE_PATH})
 
 #: The ROS 1 message definition of Baxter's command, for bags a real robot recorded.
 BAXTER_JOINT_COMMAND_MSG = """int32 mode

@@ -3,7 +3,8 @@
 What Foxglove's 3D panel and RViz need to draw Baxter moving through a recorded run
 (:mod:`ptc_msgs_util.robot_scene` gives the transforms).  :class:`SceneWriter` adds them to
 a :class:`~ptc_msgs_util.bag.writer.BagWriter` as the joint states go in: the URDF and the
-fixed transforms once (latched), and the moving transforms for a joint state every
+fixed transforms once (latched), the reference's gripper path as markers
+(``/ptc/reference_path``) once per reference, and the moving transforms for a joint state every
 ``period_ns`` of stamps (one per period; stamped with that state's stamp, so each ``/tf``
 message is the forward kinematics of one recorded state).  The recorder does it live, the
 offline loop as it writes, ``ptc bag scene`` for a bag recorded without them.  tf2_msgs
@@ -26,11 +27,15 @@ from ptc_msgs_util.bag.source import BagReadError
 from ptc_msgs_util.bag.writer import TYPESTORE, BagWriter
 from ptc_msgs_util.baxter import (
     TOPIC_JOINT_STATES,
+    TOPIC_REFERENCE_PATH,
+    TOPIC_REFERENCE_TRAJECTORY,
     TOPIC_ROBOT_DESCRIPTION,
     TOPIC_TF,
     TOPIC_TF_STATIC,
 )
+from ptc_msgs_util.joint_map import arm_command_map
 from ptc_msgs_util.robot_scene import FrameEdge, RobotScene
+from ptc_msgs_util.spline import PiecewiseQuintic, spline_from_trajectory
 
 #: Default spacing of ``/tf`` messages in stamps, ns: 100 Hz, smooth in a 3-D view and a
 #: tenth of the bag a 1 kHz tf would add.
@@ -45,6 +50,16 @@ _Transform = _types["geometry_msgs/msg/Transform"]
 _TransformStamped = _types["geometry_msgs/msg/TransformStamped"]
 _TFMessage = _types["tf2_msgs/msg/TFMessage"]
 _String = _types["std_msgs/msg/String"]
+_Marker = _types["visualization_msgs/msg/Marker"]
+_MarkerArray = _types["visualization_msgs/msg/MarkerArray"]
+_MeshFile = _types["visualization_msgs/msg/MeshFile"]
+_CompressedImage = _types["sensor_msgs/msg/CompressedImage"]
+_Point = _types["geometry_msgs/msg/Point"]
+_Pose = _types["geometry_msgs/msg/Pose"]
+_ColorRGBA = _types["std_msgs/msg/ColorRGBA"]
+_Duration = _types["builtin_interfaces/msg/Duration"]
+#: Samples of the reference per second of task time in its path marker.
+REFERENCE_PATH_RATE_HZ = 100.0
 
 
 def tf_message(stamp_ns: int, edges: Sequence[FrameEdge], rows: np.ndarray) -> object:
@@ -56,6 +71,37 @@ def tf_message(stamp_ns: int, edges: Sequence[FrameEdge], rows: np.ndarray) -> o
             transform=_Transform(translation=_Vector3(x=row[0], y=row[1], z=row[2]),
                                  rotation=_Quaternion(x=row[3], y=row[4], z=row[5], w=row[6])))
         for edge, row in zip(edges, rows.tolist(), strict=True)])
+
+
+def _marker(stamp, frame: str, marker_id: int, kind: int, points: np.ndarray, width_m: float,
+            rgba: tuple[float, float, float, float]) -> object:
+    return _Marker(
+        header=_Header(stamp=stamp, frame_id=frame), ns="ptc_reference", id=marker_id,
+        type=kind, action=0,
+        pose=_Pose(position=_Point(x=0.0, y=0.0, z=0.0),
+                   orientation=_Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)),
+        scale=_Vector3(x=width_m, y=width_m, z=width_m), color=_ColorRGBA(*rgba),
+        lifetime=_Duration(sec=0, nanosec=0), frame_locked=False,
+        points=[_Point(x=x, y=y, z=z) for x, y, z in points.tolist()], colors=[],
+        texture_resource="", texture=_CompressedImage(
+            header=_Header(stamp=stamp, frame_id=""), format="", data=np.zeros(0, np.uint8)),
+        uv_coordinates=[], text="", mesh_resource="", mesh_file=_MeshFile(
+            filename="", data=np.zeros(0, np.uint8)), mesh_use_embedded_materials=False)
+
+
+def reference_path_message(frame: str, path: np.ndarray, knots: np.ndarray) -> object:
+    """The reference's gripper path: a LINE_STRIP (id 0) and its knots as a SPHERE_LIST (1).
+
+    Args:
+        frame: the frame the points are in (the tree's root).
+        path: (N, 3) points along the path, m.
+        knots: (K, 3) the gripper at the reference's knots (waypoints), m.
+    """
+    stamp = _Time(sec=0, nanosec=0)  # with frame_locked False: drawn in the frame as it is
+    line_strip, sphere_list = 4, 7
+    return _MarkerArray(markers=[
+        _marker(stamp, frame, 0, line_strip, path, 0.005, (0.1, 0.8, 0.2, 1.0)),
+        _marker(stamp, frame, 1, sphere_list, knots, 0.03, (1.0, 0.6, 0.0, 0.8))])
 
 
 def tf_cdr(stamp_ns: int, edges: Sequence[FrameEdge], rows: np.ndarray) -> bytes:
@@ -90,6 +136,7 @@ class SceneWriter:
         self._q = scene.configuration((), ())
         self._seen_joint = False
         self._last_bin: int | None = None
+        self._first_stamp_ns = 0
         self._started = False
         for topic, msgtype in SCENE_TOPIC_TYPES.items():
             bag.add_topic(topic, msgtype, latched=topic != TOPIC_TF)
@@ -100,11 +147,29 @@ class SceneWriter:
         self.bag.write(TOPIC_TF_STATIC, log_time_ns, tf_message(
             stamp_ns, self.scene.static_edges, self.scene.static_transforms()))
 
+    def add_reference(self, log_time_ns: int, reference: PiecewiseQuintic) -> None:
+        """Write the reference's gripper path (``/ptc/reference_path``), once per reference."""
+        times = np.arange(reference.times_s[0], reference.times_s[-1],
+                          1.0 / REFERENCE_PATH_RATE_HZ)
+        positions, _, _ = reference.sample_many(np.append(times, reference.times_s[-1]))
+        names = list(reference.joint_names)
+        self.bag.write(TOPIC_REFERENCE_PATH, log_time_ns, reference_path_message(
+            self.scene.root, self.scene.frame_path(names, positions),
+            self.scene.frame_path(names, reference.positions)))
+
+    def _bin(self, stamp_ns: int) -> int:
+        """Which period (counted from the first drawn state's stamp) a stamp falls in."""
+        return (stamp_ns - self._first_stamp_ns) // self.period_ns
+
     def due(self, stamp_ns: int) -> bool:
-        """Whether a state with this stamp gets a ``/tf`` (the first of each period)."""
-        if not self.period_ns:
+        """Whether a state with this stamp gets a ``/tf``: the first state of each period.
+
+        Periods start at the first drawn state, so 1 kHz states give one ``/tf`` every
+        ``period_ns`` exactly, and states slower than the period with jitter one each.
+        """
+        if not self.period_ns or self._last_bin is None:
             return True
-        return self._last_bin is None or stamp_ns // self.period_ns > self._last_bin
+        return self._bin(stamp_ns) > self._last_bin
 
     def add_state(self, log_time_ns: int, stamp_ns: int, names: Sequence[str],
                   positions: np.ndarray) -> bool:
@@ -120,8 +185,10 @@ class SceneWriter:
         self._seen_joint = self._seen_joint or self.scene.knows_any(names)
         if not self._seen_joint or not self.due(stamp_ns):
             return False
+        if self._last_bin is None:
+            self._first_stamp_ns = stamp_ns
         if self.period_ns:
-            self._last_bin = stamp_ns // self.period_ns
+            self._last_bin = self._bin(stamp_ns)
         rows = self.scene.transforms_at(self._q)
         self.bag.write_serialized(TOPIC_TF, log_time_ns, tf_cdr(stamp_ns, self._moving, rows))
         return True
@@ -160,6 +227,12 @@ def add_scene(source: Path, destination: Path, scene: RobotScene,
                 writer = SceneWriter(bag, scene, period_ns)
                 for connection, log_time, raw in reader.messages(connections=kept):
                     bag.write_serialized(connection.topic, log_time, raw)
+                    if connection.topic == TOPIC_REFERENCE_TRAJECTORY:
+                        try:
+                            writer.add_reference(log_time, spline_from_trajectory(
+                                reader.deserialize(raw, connection.msgtype), arm_command_map()))
+                        except (SerdeError, ValueError, KeyError, IndexError, struct.error):
+                            pass  # no path drawn: analysis reports an unusable reference
                     if connection.topic != TOPIC_JOINT_STATES:
                         continue
                     try:

@@ -235,6 +235,8 @@ def write_offline_bag(path: str | Path, run: RunData, reference: PiecewiseQuinti
         for topic, msgtype in SUITE_TOPIC_TYPES.items():
             bag.add_topic(topic, msgtype, latched=topic in LATCHED_TOPICS)
         scene_writer = SceneWriter(bag, scene) if scene is not None else None
+        if scene_writer is not None:
+            scene_writer.add_reference(int(stamps[0]), reference)
         first = int(stamps[0])
         bag.write(TOPIC_RUN_INFO, first, _String(data=json.dumps(run_info)))
         bag.write(TOPIC_REFERENCE_TRAJECTORY, first, trajectory_message(

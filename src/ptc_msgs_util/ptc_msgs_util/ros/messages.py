@@ -9,7 +9,6 @@ import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from ptc_msgs_util.joint_map import JointMap, JointMapError
 from ptc_msgs_util.spline import PiecewiseQuintic
 
 NANOSECONDS = 1_000_000_000
@@ -42,28 +41,6 @@ def trajectory_from_spline(reference: PiecewiseQuintic) -> JointTrajectory:
             positions=q.tolist(), velocities=dq.tolist(), accelerations=ddq.tolist(),
             time_from_start=_duration(float(t))))
     return message
-
-
-def spline_from_trajectory(message: JointTrajectory, mapping: JointMap) -> PiecewiseQuintic:
-    """The reference a JointTrajectory describes, columns mapped to ``mapping``'s joints.
-
-    Every point must carry positions, velocities and accelerations (the knots of C2
-    quintic segments); anything else raises ValueError with the reason.
-    """
-    if len(message.points) < 2:
-        raise ValueError(f"a reference needs at least two points, got {len(message.points)}")
-    names = list(message.joint_names)
-    columns = {field: [] for field in ("positions", "velocities", "accelerations")}
-    times = []
-    for index, point in enumerate(message.points):
-        for field, values in columns.items():
-            try:
-                values.append(mapping.gather(names, getattr(point, field), field))
-            except JointMapError as error:
-                raise ValueError(f"point {index}: {error}") from None
-        times.append(duration_s(point.time_from_start))
-    return PiecewiseQuintic(mapping.joint_names, np.array(times), np.array(columns["positions"]),
-                            np.array(columns["velocities"]), np.array(columns["accelerations"]))
 
 
 def reference_sample_message(stamp: int, joint_names: list[str], task_time_s: float,

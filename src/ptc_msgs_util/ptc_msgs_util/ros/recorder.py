@@ -2,8 +2,9 @@
 
 Subscribes to each topic with raw (serialised) delivery and writes the bytes as received, with
 the DDS receive time as log time; nothing is decoded but the joint states' stamps and
-positions, from which it also writes the scene (``/robot_description``, ``/tf_static``,
-``/tf`` at ``tf_rate_hz``; :mod:`ptc_msgs_util.bag.scene`).  Readers are RELIABLE with a 5000-deep
+positions (and the reference's knots), from which it also writes the scene
+(``/robot_description``, ``/tf_static``, ``/tf`` at ``tf_rate_hz``, the reference path as
+markers; :mod:`ptc_msgs_util.bag.scene`).  Readers are RELIABLE with a 5000-deep
 history (streams) or TRANSIENT_LOCAL (latched topics, so what was published before the
 recorder started still arrives).  On SIGINT/SIGTERM the recorder drains what has arrived,
 then writes the MCAP summary and metadata.yaml; after a SIGKILL the bag is readable up to its
@@ -21,9 +22,10 @@ from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.subscription import Subscription
 from std_msgs.msg import String
+from trajectory_msgs.msg import JointTrajectory
 
 from ptc_msgs_util import baxter
 from ptc_msgs_util.bag.layout import (
@@ -35,6 +37,7 @@ from ptc_msgs_util.bag.layout import (
 from ptc_msgs_util.bag.scene import SceneWriter
 from ptc_msgs_util.bag.writer import BagWriter
 from ptc_msgs_util.cdr import CdrError, JointStateReader
+from ptc_msgs_util.joint_map import arm_command_map
 from ptc_msgs_util.parameter_record import PARAMETER_RECORD_DEPTH, TOPIC_PARAMETERS
 from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.robot_scene import RobotScene
@@ -43,6 +46,7 @@ from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.parameter_record import PARAMETER_RECORD
 from ptc_msgs_util.ros.params import declare
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
+from ptc_msgs_util.spline import spline_from_trajectory
 from ptc_msgs_util.status import RECORDER_STATUS, RecorderStatus
 
 PARAMETERS = (
@@ -128,6 +132,8 @@ class RecorderNode(StoppableNode):
         write = self.bag.write_serialized
         if topic == baxter.TOPIC_JOINT_STATES and self.scene is not None:
             return self._record_state
+        if topic == baxter.TOPIC_REFERENCE_TRAJECTORY and self.scene is not None:
+            return self._record_reference
 
         def record(data: bytes, info: dict) -> None:
             write(topic, info.get("received_timestamp") or time.time_ns(), data)
@@ -144,6 +150,18 @@ class RecorderNode(StoppableNode):
             self.scene.rejected += 1  # recorded all the same: analysis counts it
             return
         self.scene.add_state(log_time, state.stamp_ns, state.names, state.position)
+
+    def _record_reference(self, data: bytes, info: dict) -> None:
+        """Record the reference as received, then draw its gripper path (the scene)."""
+        log_time = info.get("received_timestamp") or time.time_ns()
+        self.bag.write_serialized(baxter.TOPIC_REFERENCE_TRAJECTORY, log_time, data)
+        try:
+            reference = spline_from_trajectory(deserialize_message(data, JointTrajectory),
+                                               arm_command_map())
+        except (ValueError, TypeError) as error:
+            self.get_logger().warning(f"reference not drawn in the scene: {error}")
+            return
+        self.scene.add_reference(log_time, reference)
 
     def status(self) -> DiagnosticStatus:
         """Messages recorded and publishers matched, per topic."""
