@@ -1,10 +1,11 @@
 """Test helper: build the `baxter_core_msgs` fixture package and give the environment to use it.
 
-Baxter's command message (`baxter_core_msgs/msg/JointCommand`) is on no package registry, so
-the tests build a minimal copy of it (test/fixtures/baxter_core_msgs, an ament_cmake rosidl
+Baxter's messages (`baxter_core_msgs/msg/JointCommand`, `EndEffectorCommand`,
+`EndEffectorState`, `AssemblyState`, `SEAJointState`) are on no package registry, so
+the tests build a minimal copy of them (test/fixtures/baxter_core_msgs, an ament_cmake rosidl
 package) with the venv's colcon, into a scratch directory.  That needs the ament_cmake and
 rosidl generator wheels listed in requirements.in, plus cmake and a C/C++ compiler from the
-machine.  It takes a few seconds.
+machine.  It takes about 20 s here.
 
 The venv need not be activated (tests run as `.venv/bin/python -m pytest`): the venv that runs
 this module is the ROS prefix, and it is put on AMENT_PREFIX_PATH, CMAKE_PREFIX_PATH and PATH.

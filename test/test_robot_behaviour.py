@@ -369,6 +369,19 @@ def test_disabling_a_commanded_arm_removes_torque_and_enabling_holds(model):
     assert arm.timeouts == 0  # disabling is not a command timeout
 
 
+def test_the_e_stop_disables_and_enabling_waits_for_a_reset(model):
+    arm = make_arm(model)
+    run_commanding(arm, np.full(7, 0.5), 0.05)
+    arm.stop()
+    assert arm.stopped and arm.mode is ArmMode.DISABLED
+    arm.command_torque(arm.plant.time_s, np.full(7, 0.5))  # ignored while stopped
+    np.testing.assert_array_equal(arm.step(arm.plant.time_s).applied_torque, ZERO)
+    assert not arm.set_enabled(True) and arm.mode is ArmMode.DISABLED
+    arm.reset()
+    assert not arm.stopped and arm.mode is ArmMode.DISABLED  # reset alone does not enable
+    assert arm.set_enabled(True) and arm.mode is ArmMode.HOLD
+
+
 def test_enabling_at_rest_holds_exactly_there(model):
     arm = make_arm(model, enabled=False)
     for _ in range(ticks(0.2)):

@@ -4,7 +4,11 @@ Steps the plant at 1 kHz in its own loop (wall clock; or lock-step, publishing /
 behaves like the robot: ``/robot/joint_states`` with all 17 joints in the robot's order,
 effort commands on ``/robot/limb/right/joint_command`` (``sensor_msgs/JointState`` or
 ``baxter_core_msgs/JointCommand`` in TORQUE_MODE) applied with a zero-order hold, the command
-timeout, its own gravity compensation unless suppressed, enable/disable, limits.  One
+timeout, its own gravity compensation unless suppressed, enable/disable, limits; the right
+electric gripper on its topics (:mod:`ptc_baxter_sim.gripper`: commands on
+``/robot/end_effector/right_gripper/command``, state at 100 Hz; the plant carries
+``payload_mass_kg`` while it holds the object) and, with Baxter's types, ``/robot/state``
+(AssemblyState) at 100 Hz and SEAJointState on the gravity topic.  One
 commander at a time (:mod:`ptc_baxter_sim.commander_lease`): commands are told apart by
 their publisher's GID (:mod:`ptc_msgs_util.ros.publisher_take`).  Loop statistics
 (fresh/stale commands, round trip, commanders) go to ``/diagnostics`` at 1 Hz.  The process
@@ -29,14 +33,22 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty, Float64, UInt16
 
 from ptc_baxter_sim.commander_lease import CommanderLease
+from ptc_baxter_sim.gripper import SimulatedGripper
 from ptc_baxter_sim.loop_stats import LoopStatistics
 from ptc_baxter_sim.parameters import PARAMETERS, arm_model, disturbance
 from ptc_baxter_sim.plant import ArmPlant
 from ptc_baxter_sim.robot import ArmMode, RobotConfig, SimulatedRightArm
 from ptc_msgs_util import baxter
 from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWriter
+from ptc_msgs_util.gripper import (
+    TOPIC_GRIPPER_COMMAND,
+    TOPIC_GRIPPER_STATE,
+    GripperCommand,
+    GripperCommandError,
+)
 from ptc_msgs_util.joint_map import JointMapError, arm_command_map
 from ptc_msgs_util.ros import qos
+from ptc_msgs_util.ros.gripper_messages import GripperMessages
 from ptc_msgs_util.ros.messages import set_stamp
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare
@@ -54,6 +66,8 @@ from ptc_msgs_util.status import (
 STEP_PERIOD_NS = int(round(1e9 / baxter.MOTOR_LOOP_RATE_HZ))  # Baxter's motor loop
 STATISTICS_PERIOD_NS = 1_000_000_000
 GRAVITY_TOPIC_PERIOD_NS = 10_000_000  # 100 Hz
+#: Gripper state and /robot/state: every this many steps of plant time (100 Hz).
+STATE_TOPICS_EVERY_STEPS = 10
 LOCKSTEP_EPOCH_NS = 1_000_000_000  # simulated time starts at 1 s (0 reads as "unset")
 RESEND_WHILE_WAITING_NS = 100_000_000  # lock-step, before the loop closes
 #: Wall clock: the executor's other work (services, parameters) runs only when a tick has
@@ -71,13 +85,13 @@ SENT_RING = 4096
 FINAL_ACK_TIMEOUT = Duration(seconds=2)
 
 
-def load_joint_command_type():
-    """``baxter_core_msgs.msg.JointCommand`` (from the user's workspace), or a clear error."""
+def load_baxter_type(name: str):
+    """``baxter_core_msgs.msg.<name>`` (from the user's workspace), or a clear error."""
     try:
-        return importlib.import_module("baxter_core_msgs.msg").JointCommand
-    except ImportError as error:
+        return getattr(importlib.import_module("baxter_core_msgs.msg"), name)
+    except (ImportError, AttributeError) as error:
         raise ValueError("command_type 'baxter_core_msgs' needs the baxter_core_msgs package "
-                         f"(source its workspace first): {error}") from None
+                         f"with {name} (source its workspace first): {error}") from None
 
 
 class BaxterSimNode(StoppableNode):
@@ -96,6 +110,9 @@ class BaxterSimNode(StoppableNode):
                          np.zeros(model.nv))
         self.arm = SimulatedRightArm(
             plant, RobotConfig(command_timeout_s=values["command_timeout_s"]), values["enabled"])
+        self.gripper = SimulatedGripper(values["payload_mass_kg"],
+                                        calibrated=values["gripper_calibrated"])
+        self._gripper_pending: list[GripperCommand] = []
         self.lease = CommanderLease(values["command_timeout_s"], values["commander_lease"])
         #: GID -> node name of every command publisher the graph has shown (kept after it
         #: leaves, to name its rejected commands); the ones in the graph now.
@@ -128,14 +145,24 @@ class BaxterSimNode(StoppableNode):
         self._efforts = np.zeros_like(self._positions)
         self._state_publisher = self.create_publisher(JointState, baxter.TOPIC_JOINT_STATES,
                                                       qos.STREAM_PUBLISHER)
-        self._gravity_publisher = self.create_publisher(JointState, baxter.TOPIC_GRAVITY_TORQUES,
-                                                        qos.CONTROL)
+        baxter_types = values["command_type"] == "baxter_core_msgs"
+        self._sea_type = load_baxter_type("SEAJointState") if baxter_types else None
+        self._gravity_publisher = self.create_publisher(
+            self._sea_type or JointState, baxter.TOPIC_GRAVITY_TORQUES, qos.CONTROL)
+        self._assembly_type = load_baxter_type("AssemblyState") if baxter_types else None
+        self._assembly_publisher = (self.create_publisher(
+            self._assembly_type, baxter.TOPIC_ROBOT_STATE, qos.CONTROL)
+            if baxter_types else None)
+        self._gripper_messages = GripperMessages(baxter_types)
+        self._gripper_state_publisher = self.create_publisher(
+            self._gripper_messages.state_type, TOPIC_GRIPPER_STATE, qos.CONTROL)
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray,
                                                             baxter.TOPIC_DIAGNOSTICS, qos.CONTROL)
         self._clock_publisher = (self.create_publisher(Clock, "/clock", qos.CONTROL)
                                  if self.lockstep else None)
-        if values["command_type"] == "baxter_core_msgs":
-            command_type, command_callback = load_joint_command_type(), self._on_joint_command
+        if baxter_types:
+            command_type = load_baxter_type("JointCommand")
+            command_callback = self._on_joint_command
         else:
             command_type, command_callback = JointState, self._on_effort_command
         self._command_type = command_type
@@ -149,14 +176,20 @@ class BaxterSimNode(StoppableNode):
         # ahead of its first torque, which must never meet the robot's own gravity as well.
         suppression = self.create_subscription(Empty, baxter.TOPIC_SUPPRESS_GRAVITY,
                                                self._on_suppress, qos.CONTROL)
+        # Gripper commands too (a controller sends them ahead of the torque of their tick).
+        gripper = self.create_subscription(self._gripper_messages.command_type,
+                                           TOPIC_GRIPPER_COMMAND, self._on_gripper_command,
+                                           qos.LOOP_READER)
         self.create_subscription(Float64, baxter.TOPIC_COMMAND_TIMEOUT, self._on_timeout,
                                  qos.CONTROL)
         self.create_subscription(Bool, baxter.TOPIC_SUPER_ENABLE, self._on_enable, qos.CONTROL)
+        self.create_subscription(Empty, baxter.TOPIC_SUPER_STOP, self._on_stop, qos.CONTROL)
+        self.create_subscription(Empty, baxter.TOPIC_SUPER_RESET, self._on_reset, qos.CONTROL)
         self.create_subscription(UInt16, baxter.TOPIC_JOINT_STATE_PUBLISH_RATE, self._on_rate,
                                  qos.CONTROL)
         self.executor_for_others = SingleThreadedExecutor()
         self.executor_for_others.add_node(self)
-        self._hot = HotSubscriptions(self, [suppression, self._command_subscription],
+        self._hot = HotSubscriptions(self, [suppression, gripper, self._command_subscription],
                                      self.executor_for_others, service_period_s=0.05,
                                      takers={self._command_subscription: self._command_take.take})
         self.step_index = 0
@@ -166,7 +199,8 @@ class BaxterSimNode(StoppableNode):
             f"simulated Baxter right arm: {values['clock_mode']} clock, 1 kHz steps, joint "
             f"states at {1000.0 / self.publish_every:g} Hz, commands as "
             f"{values['command_type']}, timeout {values['command_timeout_s']} s, commander "
-            f"lease {'on' if values['commander_lease'] else 'off'}")
+            f"lease {'on' if values['commander_lease'] else 'off'}, payload "
+            f"{values['payload_mass_kg']:g} kg")
 
     # --- inputs ------------------------------------------------------------------------------
     def _reject(self, kind: str, reason: str) -> None:
@@ -228,6 +262,38 @@ class BaxterSimNode(StoppableNode):
         if self._leased(taken):
             self._accept_command(torque, None)
 
+    def _on_gripper_command(self, message) -> None:
+        try:
+            command = self._gripper_messages.parse_command(message)
+        except (GripperCommandError, ValueError) as error:
+            self._reject("gripper_command", str(error))
+            return
+        self._gripper_pending.append(command)
+
+    def _apply_gripper_commands(self) -> None:
+        """The gripper commands received since the last step, in order, and the payload."""
+        commands, self._gripper_pending = self._gripper_pending, []
+        for command in commands:
+            where = self.arm.model.end_effector_position(self.arm.plant.q)
+            if self.gripper.apply(command, where):
+                self.arm.plant.set_payload(self.gripper.carried_mass_kg)
+                self.get_logger().info(
+                    f"gripper {command.command} at t = {self.plant_time_s:.3f} s: "
+                    f"{'holding' if self.gripper.holding else 'released'} the object "
+                    f"({self.gripper.payload_mass_kg:g} kg)")
+
+    def _publish_state_topics(self, stamp: int, decision) -> None:
+        """Gripper state and, with Baxter's types, /robot/state (both at 100 Hz)."""
+        enabled = self.arm.mode is not ArmMode.DISABLED
+        self._gripper_state_publisher.publish(
+            self._gripper_messages.state(self.gripper.state(stamp, enabled)))
+        if self._assembly_publisher is not None:
+            stopped = self.arm.stopped
+            self._assembly_publisher.publish(self._assembly_type(
+                ready=enabled, enabled=enabled, stopped=stopped, error=False,
+                estop_button=0,  # UNPRESSED: the software stop is not the button
+                estop_source=4 if stopped else 0))  # ESTOP_SOURCE_BRAIN (software), NONE
+
     def _on_suppress(self, _message: Empty) -> None:
         self.arm.suppress_gravity_compensation(self.plant_time_s)
 
@@ -239,8 +305,19 @@ class BaxterSimNode(StoppableNode):
             self._reject("timeout", str(error))
 
     def _on_enable(self, message: Bool) -> None:
-        self.arm.set_enabled(bool(message.data))
+        if not self.arm.set_enabled(bool(message.data)):
+            self._reject("enable", "enable refused: the E-stop is asserted "
+                         f"(publish {baxter.TOPIC_SUPER_RESET} first)")
+            return
         self.get_logger().info("motors enabled" if message.data else "motors disabled")
+
+    def _on_stop(self, _message: Empty) -> None:
+        self.arm.stop()
+        self.get_logger().warn("E-stop: motors disabled until reset and enable")
+
+    def _on_reset(self, _message: Empty) -> None:
+        self.arm.reset()
+        self.get_logger().info("E-stop reset (the motors stay disabled until enabled)")
 
     @staticmethod
     def _ticks_per_state(rate_hz: float) -> int:
@@ -296,10 +373,18 @@ class BaxterSimNode(StoppableNode):
             self._clock_publisher.publish(clock)
 
     def _publish_gravity(self, stamp: int, gravity: np.ndarray) -> None:
-        message = JointState()
+        """The robot's own gravity compensation: JointState effort, or SEAJointState."""
+        if self._sea_type is None:
+            message = JointState()
+            message.effort = gravity.tolist()
+        else:
+            plant = self.arm.plant
+            message = self._sea_type(
+                actual_position=plant.q.tolist(), actual_velocity=plant.dq.tolist(),
+                gravity_model_effort=self.arm.model.gravity(plant.q).tolist(),
+                gravity_only=gravity.tolist())
         set_stamp(message.header.stamp, stamp)
         message.name = list(baxter.RIGHT_ARM_JOINTS)
-        message.effort = gravity.tolist()
         self._gravity_publisher.publish(message)
 
     def statistics_status(self) -> DiagnosticStatus:
@@ -434,12 +519,16 @@ class BaxterSimNode(StoppableNode):
         """
         if not self._hot.wait(0):  # a command that arrived at the last moment
             self._hot.poll()  # (or one whose wake-up went missing)
+        if self._gripper_pending:
+            self._apply_gripper_commands()
         self._apply_newest_command()
         stamp = self._epoch_ns + self.step_index * STEP_PERIOD_NS
         decision = self.arm.decide(self.plant_time_s)
         publish = self.step_index % self.publish_every == 0
         if publish:
             self._publish_state(stamp, decision.applied_torque)
+        if self.step_index % STATE_TOPICS_EVERY_STEPS == 0:
+            self._publish_state_topics(stamp, decision)
         self.arm.plant.step(decision.motor_torque)
         self.step_index += 1
         now = time.monotonic_ns()

@@ -20,8 +20,10 @@ PARAMETERS = realtime.PARAMETERS + (
                   "command timeout at start, s (at run time: the robot's "
                   "joint_command_timeout topic)", 1e-3, 60.0, read_only=True),
     ParameterSpec("command_type", "joint_state",
-                  "message type on the command topic", choices=("joint_state", "baxter_core_msgs"),
-                  read_only=True),
+                  "message types: joint_state (std types: JointState commands and gravity, "
+                  "gripper as std_msgs/String JSON) or baxter_core_msgs (JointCommand, "
+                  "SEAJointState, EndEffectorCommand/State, AssemblyState on /robot/state)",
+                  choices=("joint_state", "baxter_core_msgs"), read_only=True),
     ParameterSpec("clock_mode", "wall", "wall: real time at 1 kHz; lockstep: publish /clock "
                   "and step only once the command answering the last state arrived",
                   choices=("wall", "lockstep"), read_only=True),
@@ -48,6 +50,12 @@ PARAMETERS = realtime.PARAMETERS + (
                   "valid commands holds the arm until it has been silent for the command "
                   "timeout; the others' commands are rejected and counted (false: apply "
                   "every valid command, as the real robot does)", read_only=True),
+    ParameterSpec("payload_mass_kg", 0.0, "mass of the object the right gripper picks up: "
+                  "carried at the right_gripper frame from a grip that closes on it to the "
+                  "release, kg (0: nothing to pick; Baxter's rated payload is 2.2)", 0.0, 10.0,
+                  read_only=True),
+    ParameterSpec("gripper_calibrated", True, "the electric gripper starts calibrated (else it "
+                  "ignores motion commands until a calibrate command)", read_only=True),
     ParameterSpec("wait_for_subscribers", 0, "start the loop once /robot/joint_states has this "
                   "many subscribers (e.g. controller and recorder: nothing goes unrecorded)",
                   0, 100, read_only=True),

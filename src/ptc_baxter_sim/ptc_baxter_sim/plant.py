@@ -66,6 +66,9 @@ class ArmPlant:
         self.dt_s = float(dt_s)
         self.disturbance = disturbance
         self._pin_model = model.pin_model
+        self._payload_models: dict[float, object] = {0.0: model.pin_model}
+        #: The point mass carried at the gripper frame now, kg (see :meth:`set_payload`).
+        self.payload_mass_kg = 0.0
         self._stage_data = [model.new_data() for _ in range(4)]  # ABA returns views into these
         self._lower = model.position_lower
         self._upper = model.position_upper
@@ -93,6 +96,21 @@ class ArmPlant:
         self.steps = 0
         self.limit_hits = 0
         self._on_stop = self._resting_on_stop(self.q)
+
+    def set_payload(self, mass_kg: float) -> None:
+        """Carry ``mass_kg`` at the gripper frame from the next step on (0: nothing).
+
+        Only the dynamics change (ABA on the model with the mass,
+        :meth:`ArmModel.with_payload`); ``self.model``, which the robot's own gravity
+        compensation and hold servo use, stays the arm without it, as the real robot's
+        model knows nothing of what the gripper holds.
+        """
+        mass_kg = float(mass_kg)
+        if mass_kg not in self._payload_models:
+            self._payload_models[mass_kg] = self.model.with_payload(
+                self.model.payload_mass_kg + mass_kg).pin_model
+        self._pin_model = self._payload_models[mass_kg]
+        self.payload_mass_kg = mass_kg
 
     @property
     def time_s(self) -> float:

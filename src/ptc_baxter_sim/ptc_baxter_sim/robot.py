@@ -8,6 +8,8 @@ What the real robot does with a torque command (Rethink SDK, the Baxter wiki):
   and holds the position it has at that moment (a stiff position servo with its own
   gravity compensation: here a PD + gravity servo on the robot's model).
 - Disabled (``set_super_enable`` false): no motor torque at all; the arm sags onto its stops.
+- Stopped (``set_super_stop``, the software E-stop): disabled, and enabling is refused until
+  ``set_super_reset``; ``/robot/state`` (AssemblyState) reports ``stopped``.
 - Torque limits (50/15 Nm) and joint stops: in the plant.
 Time is an argument (seconds of plant time); nothing here reads a clock.
 """
@@ -101,6 +103,8 @@ class SimulatedRightArm:
         self._zero = np.zeros(self.model.nv)
         #: Number of command timeouts so far.
         self.timeouts = 0
+        #: The software E-stop is asserted (``stop``), until ``reset``.
+        self.stopped = False
 
     # --- inputs ------------------------------------------------------------------------
     def command_torque(self, t_s: float, torque: np.ndarray) -> None:
@@ -117,11 +121,24 @@ class SimulatedRightArm:
     def set_command_timeout(self, timeout_s: float) -> None:
         self.command_timeout_s = validate_timeout(timeout_s)
 
-    def set_enabled(self, enabled: bool) -> None:
+    def set_enabled(self, enabled: bool) -> bool:
+        """Enable or disable the motors; False if refused (enabling while stopped)."""
+        if enabled and self.stopped:
+            return False
         if enabled and self.mode is ArmMode.DISABLED:
             self._enter_hold()
         elif not enabled:
             self.mode = ArmMode.DISABLED
+        return True
+
+    def stop(self) -> None:
+        """The E-stop: motors off at once; they stay off until :meth:`reset` and enable."""
+        self.stopped = True
+        self.mode = ArmMode.DISABLED
+
+    def reset(self) -> None:
+        """Clear the E-stop (the motors stay disabled until enabled)."""
+        self.stopped = False
 
     def gravity_compensation_suppressed(self, t_s: float) -> bool:
         return t_s < self._suppressed_until_s

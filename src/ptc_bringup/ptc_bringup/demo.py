@@ -151,6 +151,7 @@ def demo_nodes(args: argparse.Namespace, scenario: Scenario, q0: np.ndarray, bag
     nodes.append(NodeSpec("ptc_trajectory", "pick_and_place", waypoints))
     nodes.append(NodeSpec("ptc_controller", "pt_controller", {
         **law_values(scenario.law), "command_type": args.command_type, **realtime,
+        "payload_known": scenario.payload_known, "payload_mass_kg": scenario.payload_mass_kg,
         **({"use_sim_time": True} if args.lockstep else {})},
         params_file=str(args.params or default_config_path())))
     nodes.append(NodeSpec("ptc_baxter_sim", "baxter_sim", {
@@ -158,6 +159,7 @@ def demo_nodes(args: argparse.Namespace, scenario: Scenario, q0: np.ndarray, bag
         **plant_values(scenario.disturbance, scenario.mismatch),
         "clock_mode": "lockstep" if args.lockstep else "wall",
         "command_type": args.command_type, "duration_s": duration_s,
+        "payload_mass_kg": scenario.payload_mass_kg,
         "wait_for_subscribers": 2 if record else 1, **realtime}))
     return nodes
 

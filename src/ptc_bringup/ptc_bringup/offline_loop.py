@@ -21,12 +21,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ptc_baxter_sim.gripper import SimulatedGripper
 from ptc_baxter_sim.plant import ArmPlant, Disturbance
 from ptc_baxter_sim.robot import SimulatedRightArm
 from ptc_controller.law import PrescribedTimeLaw, PrescribedTimeParams
 from ptc_controller.parameters import law_values
 from ptc_controller.tracking import Command, TrackingController
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
+from ptc_msgs_util.gripper import GripperCommand, GripperEvent, check_event_order
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.spline import GridSampledReference, PiecewiseQuintic
 from ptc_trajectory.pick_and_place import pick_and_place_reference
@@ -46,6 +48,9 @@ class Scenario:
         dt_s: plant and controller period, s.
         delay_ticks: ticks between sampling a state and applying its answer (>= 0).
         duration_s: length of the run; None runs to the end of the reference.
+        gripper_events: the task's grips and releases (task time), sent by the controller.
+        payload_mass_kg: the object's mass; the plant carries it from a grip to the release.
+        payload_known: the controller's estimate includes it while gripping.
     """
 
     law: PrescribedTimeParams = PrescribedTimeParams()
@@ -55,6 +60,9 @@ class Scenario:
     dt_s: float = 1e-3
     delay_ticks: int = 1
     duration_s: float | None = None
+    gripper_events: tuple[GripperEvent, ...] = ()
+    payload_mass_kg: float = 0.0
+    payload_known: bool = False
 
     def __post_init__(self) -> None:
         if not (self.dt_s > 0.0 and np.isfinite(self.dt_s)):
@@ -65,6 +73,9 @@ class Scenario:
             raise ValueError(f"duration_s must be > 0, got {self.duration_s}")
         if not np.isfinite(self.initial_offset_deg):
             raise ValueError("initial_offset_deg must be finite")
+        if not (np.isfinite(self.payload_mass_kg) and self.payload_mass_kg >= 0.0):
+            raise ValueError(f"payload_mass_kg must be >= 0, got {self.payload_mass_kg}")
+        check_event_order(list(self.gripper_events))
 
     def describe(self) -> dict:
         """JSON-ready description (the ``params`` of the summary)."""
@@ -75,6 +86,8 @@ class Scenario:
             "initial_offset_deg": self.initial_offset_deg,
             "dt_s": self.dt_s,
             "delay_ticks": self.delay_ticks,
+            "payload": {"mass_kg": self.payload_mass_kg, "known": self.payload_known},
+            "gripper_events": [dataclasses.asdict(event) for event in self.gripper_events],
         }
 
 
@@ -131,6 +144,13 @@ def run_offline(
     plant = ArmPlant(plant_model, dt_ns / NS_PER_S, scenario.disturbance, q0,
                      np.zeros(estimate.nv))
     arm = SimulatedRightArm(plant)
+    gripper = SimulatedGripper(scenario.payload_mass_kg)
+    if scenario.gripper_events:
+        controller.set_gripper_events(scenario.gripper_events)
+    if scenario.payload_known and scenario.payload_mass_kg:
+        controller.know_payload(estimate.with_payload(scenario.payload_mass_kg))
+    carrying = np.zeros(num_ticks, dtype=bool)
+    sequence = 0
 
     num_joints = estimate.nv
     position = np.empty((num_ticks, num_joints))
@@ -158,9 +178,15 @@ def run_offline(
         in_flight.append(answer)
         delivered = in_flight.popleft()
         if isinstance(delivered, Command):  # what the robot does with an arriving command
+            for event in delivered.gripper:  # sent before the torque, as the node does
+                sequence += 1
+                if gripper.apply(GripperCommand(event.action, None, "offline", sequence),
+                                 plant_model.end_effector_position(plant.q)):
+                    plant.set_payload(gripper.carried_mass_kg)
             if delivered.suppress_gravity:
                 arm.suppress_gravity_compensation(t)
             arm.command_torque(t, delivered.torque)
+        carrying[k] = gripper.holding
         applied[k] = arm.step(t).applied_torque
     wall_time = time.perf_counter() - started
 
@@ -179,6 +205,7 @@ def run_offline(
                      "psi": psi},
         torque_limit_nm=estimate.torque_limit.copy(),
         params=scenario.describe(),
+        carrying=carrying if scenario.gripper_events else None,
     )
     return OfflineResult(run=run, wall_time_s=wall_time, plant_limit_hits=plant.limit_hits,
                          controller=controller, robot=arm)

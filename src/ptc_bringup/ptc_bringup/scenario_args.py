@@ -7,6 +7,7 @@ same flags with the same defaults (the paper's Sec. 6).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 
 from ptc_baxter_sim.plant import Disturbance
@@ -16,8 +17,8 @@ from ptc_controller.parameters import LAW_PARAMETERS
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
 from ptc_msgs_util.parameters import defaults
 from ptc_msgs_util.spline import PiecewiseQuintic
-from ptc_trajectory.pick_and_place import check_admissible, pick_and_place_reference
-from ptc_trajectory.waypoints import load_waypoints
+from ptc_trajectory.pick_and_place import check_admissible, pick_and_place_task
+from ptc_trajectory.waypoints import Task, load_task
 
 #: The controller node's defaults (the paper's Sec. 6): the flags start where the node does.
 _LAW = defaults(LAW_PARAMETERS)
@@ -56,6 +57,14 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, offline: bool = True
                        help="rotor inertia the plant has and the estimate lacks")
     plant.add_argument("--coulomb", type=float, default=0.0, metavar="NM",
                        help="Coulomb friction the plant has and the estimate lacks")
+    payload = parser.add_argument_group("payload (the gripper's object)")
+    payload.add_argument("--payload-kg", type=float, default=0.0, metavar="KG",
+                         help="mass of the object the gripper picks at the task's grip and "
+                              "leaves at its release (default 0: nothing; Baxter's rated "
+                              "payload is 2.2 kg)")
+    payload.add_argument("--payload-known", action="store_true",
+                         help="the controller's estimate includes the object while gripping "
+                              "(default: unknown to it, the law's robustness carries it)")
     run = parser.add_argument_group("run")
     run.add_argument("--waypoints", default=None, metavar="FILE",
                      help="reference from a waypoint YAML file (default: built-in pick-and-place)")
@@ -85,21 +94,26 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         dt_s=getattr(args, "dt", 1e-3),
         delay_ticks=getattr(args, "delay_ticks", 1),
         duration_s=args.duration,
+        payload_mass_kg=getattr(args, "payload_kg", 0.0),
+        payload_known=getattr(args, "payload_known", False),
     )
 
 
-def reference_from_args(args: argparse.Namespace, model: ArmModel) -> tuple[PiecewiseQuintic,
-                                                                           list[str]]:
-    """The reference and the admissibility warnings about it (torque margin 80 %)."""
-    reference = (load_waypoints(args.waypoints, model) if args.waypoints
-                 else pick_and_place_reference())
-    warnings = check_admissible(reference, model).problems(torque_margin=0.8)
-    return reference, warnings
+def task_from_args(args: argparse.Namespace, model: ArmModel) -> tuple[Task, list[str]]:
+    """The task (reference and gripper events) and the warnings about it.
+
+    Warnings: the waypoint file's (events while moving) and the reference's admissibility
+    (torque margin 80 %).
+    """
+    task = load_task(args.waypoints, model) if args.waypoints else pick_and_place_task()
+    warnings = list(task.warnings)
+    warnings += check_admissible(task.reference, model).problems(torque_margin=0.8)
+    return task, warnings
 
 
 def prepare_run(args: argparse.Namespace, command: str
                 ) -> tuple[Scenario, ArmModel, PiecewiseQuintic] | None:
-    """Scenario, model and reference from the flags.
+    """Scenario (with the task's gripper events), model and reference from the flags.
 
     On a bad value, says why on stderr (``ptc <command>: error: ...``) and returns None.
     Reference warnings are printed.
@@ -107,7 +121,9 @@ def prepare_run(args: argparse.Namespace, command: str
     try:
         scenario = scenario_from_args(args)
         model = ArmModel(getattr(args, "urdf", None))
-        reference, warnings = reference_from_args(args, model)
+        task, warnings = task_from_args(args, model)
+        scenario = dataclasses.replace(scenario, gripper_events=task.gripper_events)
+        reference = task.reference
     except (ValueError, FileNotFoundError) as error:
         print(f"ptc {command}: error: {error}", file=sys.stderr)
         return None

@@ -87,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
         counts = write_offline_bag(args.bag, result.run, reference,
                                    {"source": "ptc simulate", "scenario": scenario.describe(),
                                     "task_start_stamp_ns": 0},
-                                   scene=RobotScene(model.urdf_path))
+                                   scene=RobotScene(model.urdf_path),
+                                   gripper_events=scenario.gripper_events)
         print(f"bag: {args.bag} ({sum(counts.values())} messages)")
     return 0

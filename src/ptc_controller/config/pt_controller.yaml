@@ -15,5 +15,7 @@ pt_controller:
     state_period_s: 0.001       # expected period of /robot/joint_states
     stale_after_periods: 5      # states older than this are not answered
     urdf_path: ""               # estimate model (empty: example-robot-data's Baxter)
+    payload_known: false        # the estimate includes the gripper's object while gripping
+    payload_mass_kg: 0.0        # its mass, kg (with payload_known)
     realtime_priority: 50       # SCHED_FIFO priority in real time (0: normal scheduling)
     cpu_affinity: auto          # auto (a core of its own: the second allowed) | none | "2,3"

@@ -13,6 +13,10 @@ process applies its own real-time settings (``realtime_priority``, ``cpu_affinit
 
 Published alongside, per answered state: ``/ptc/reference`` (the reference sample used) and
 ``/ptc/controller/diagnostics`` (named channels: t, mu1, |z|, |w|, psi, compute time, errors).
+The task's gripper events (``/ptc/gripper_events``, latched) are sent to the gripper on
+``/robot/end_effector/right_gripper/command`` (EndEffectorCommand with Baxter's types, else
+the std_msgs/String JSON fallback) with the first answer that reaches their time; with
+``payload_known`` the law's estimate holds ``payload_mass_kg`` from grip to release.
 """
 
 from __future__ import annotations
@@ -39,9 +43,15 @@ from ptc_controller.tracking import Command, Rejection, TrackingController, Trac
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWriter
+from ptc_msgs_util.gripper import (
+    TOPIC_GRIPPER_COMMAND,
+    TOPIC_GRIPPER_EVENTS,
+    events_from_trajectory,
+)
 from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_state_map
 from ptc_msgs_util.metrics import RunningSummary
 from ptc_msgs_util.ros import qos
+from ptc_msgs_util.ros.gripper_messages import GripperMessages
 from ptc_msgs_util.ros.messages import reference_sample_message
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare, validating_callback
@@ -69,6 +79,7 @@ class PrescribedTimeControllerNode(StoppableNode):
         self.estimate = ArmModel(self.values["urdf_path"] or None)
         self.controller = TrackingController(
             PrescribedTimeLaw(law_params(self.values), self.estimate), self._policy(self.values))
+        self._know_payload(self.values)
         self.add_on_set_parameters_callback(validating_callback(
             PARAMETERS, lambda: self.values, law_params, self._apply_parameters))
         self._state_map = arm_state_map()
@@ -90,6 +101,10 @@ class PrescribedTimeControllerNode(StoppableNode):
         if baxter_command:
             self._joint_command = command_type(mode=baxter.TORQUE_MODE, names=self._arm_names)
         self._command_writer = JointStateWriter(self._arm_names, effort_size=len(self._arm_names))
+        self._gripper_messages = GripperMessages(baxter_command)
+        self._gripper_publisher = self.create_publisher(
+            self._gripper_messages.command_type, TOPIC_GRIPPER_COMMAND, qos.CONTROL)
+        self._gripper_sequence = 0
         self._baxter_command = baxter_command
         self._suppress_publisher = self.create_publisher(Empty, baxter.TOPIC_SUPPRESS_GRAVITY,
                                                          qos.CONTROL)
@@ -106,6 +121,8 @@ class PrescribedTimeControllerNode(StoppableNode):
             JointState, baxter.TOPIC_JOINT_STATES, self._on_state, qos.LOOP_READER, raw=True)
         self.create_subscription(JointTrajectory, baxter.TOPIC_REFERENCE_TRAJECTORY,
                                  self._on_reference, qos.LATCHED)
+        self.create_subscription(JointTrajectory, TOPIC_GRIPPER_EVENTS, self._on_gripper_events,
+                                 qos.LATCHED)
         self.create_service(Trigger, "~/start", self._on_start)
         self.create_service(Trigger, "~/stop", self._on_stop)
         self.create_service(Trigger, "~/rearm", self._on_rearm)
@@ -135,9 +152,15 @@ class PrescribedTimeControllerNode(StoppableNode):
         return RunningSummary(self.estimate.torque_limit, params.terminal_time_s,
                               params.clip_time_s)
 
+    def _know_payload(self, values: dict) -> None:
+        known = values["payload_known"] and values["payload_mass_kg"] > 0.0
+        self.controller.know_payload(
+            self.estimate.with_payload(values["payload_mass_kg"]) if known else None)
+
     def _apply_parameters(self, values: dict) -> None:
         self.values = values
-        self.controller.law = PrescribedTimeLaw(law_params(values), self.estimate)
+        self.controller.set_law_params(law_params(values))
+        self._know_payload(values)
         self.controller.policy = self._policy(values)
         self.tracking = self._new_tracking_summary()
         self.get_logger().info(f"parameters set: {self.controller.law.params}")
@@ -177,6 +200,23 @@ class PrescribedTimeControllerNode(StoppableNode):
         self.get_logger().info(
             f"reference: {len(message.points)} knots over {reference.end_time_s:.2f} s")
 
+    def _on_gripper_events(self, message: JointTrajectory) -> None:
+        try:
+            events = events_from_trajectory(message)
+            self.controller.set_gripper_events(events)
+        except ValueError as error:
+            self._reject("rejected_references", f"gripper events: {error}")
+            return
+        self.get_logger().info("gripper events: " + (", ".join(
+            f"{event.action} at {event.time_s:g} s" for event in events) or "none"))
+
+    def _send_gripper(self, events) -> None:
+        for event in events:
+            self._gripper_sequence += 1
+            self._gripper_publisher.publish(self._gripper_messages.command(
+                event.action, "", self.get_fully_qualified_name(), self._gripper_sequence))
+            self.get_logger().info(f"gripper: {event.action} at t = {event.time_s:g} s")
+
     def _on_state(self, data: bytes) -> None:
         """Read and validate one joint state (raw CDR bytes); the newest valid is answered."""
         started = time.perf_counter_ns()
@@ -206,6 +246,8 @@ class PrescribedTimeControllerNode(StoppableNode):
             return
         if starting:
             self.get_logger().info("task started (t = 0)")
+        if answer.gripper:
+            self._send_gripper(answer.gripper)
         if answer.suppress_gravity:
             self._suppress_publisher.publish(Empty())
         if self._baxter_command:

@@ -36,6 +36,11 @@ PARAMETERS = LAW_PARAMETERS + realtime.PARAMETERS + (
                   "answered (the robot's timeout takes over)", 1, 10000),
     ParameterSpec("urdf_path", "", "URDF of the estimate model (empty: example-robot-data's)",
                   read_only=True),
+    ParameterSpec("payload_known", False, "the estimate includes the gripper's object "
+                  "(payload_mass_kg at the right_gripper frame) from the grip it sends to the "
+                  "release (false: the payload is unknown to the law)"),
+    ParameterSpec("payload_mass_kg", 0.0, "the object's mass as the user knows it, kg (used "
+                  "with payload_known)", 0.0, 10.0),
 )
 
 

@@ -16,6 +16,11 @@ to answer and with what torque.  The ROS node (``pt_controller``) and the offlin
 6. While commanding, the robot's gravity compensation is suppressed: every answer at least
    ``suppression_period_ns`` after the last suppression asks for another (the robot's
    threshold is 5 Hz; the law carries G_hat itself).
+7. The task's gripper events (grip, release) go out with the first answer whose t reaches
+   their time, in order (``Command.gripper``).  With a known payload
+   (:meth:`TrackingController.know_payload`) the law's estimate carries the mass from the
+   grip it sends to the release (the estimate with the payload); by default it does not
+   (the payload is unknown: the law's robustness is what carries it).
 
 Time, state and parameters are arguments; nothing here reads a clock or imports ROS.
 """
@@ -28,7 +33,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ptc_controller.law import LawOutput, PrescribedTimeExpired, PrescribedTimeLaw
+from ptc_controller.law import (
+    LawOutput,
+    PrescribedTimeExpired,
+    PrescribedTimeLaw,
+    PrescribedTimeParams,
+)
+from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.gripper import GRIP, GripperEvent, check_event_order
 from ptc_msgs_util.spline import Reference, ReferenceSample
 
 
@@ -67,6 +79,7 @@ class Command:
         law: the law's output (unsaturated torque, mu1, w, z, psi).
         reference: q_r, dq_r, ddq_r used.
         suppress_gravity: ask the robot to suppress its gravity compensation with it.
+        gripper: the task's gripper events due with it (sent before the torque).
     """
 
     stamp_ns: int
@@ -75,6 +88,7 @@ class Command:
     law: LawOutput
     reference: ReferenceSample
     suppress_gravity: bool
+    gripper: tuple[GripperEvent, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -101,6 +115,48 @@ class TrackingController:
         self.commanding = True
         self._start_requested = False
         self._last_suppression_ns: int | None = None
+        self.gripper_events: tuple[GripperEvent, ...] = ()
+        self._next_event = 0
+        self.holding = False
+        self._estimate = law.estimate
+        self._estimate_holding: ArmModel | None = None
+
+    # --- the estimate, the payload, the gripper events ------------------------------------
+    def set_law_params(self, params: PrescribedTimeParams) -> None:
+        """New law parameters (a ``ros2 param set``), on the estimate in use now."""
+        self.law = PrescribedTimeLaw(params, self.law.estimate)
+
+    def know_payload(self, estimate_holding: ArmModel | None) -> None:
+        """The estimate to use while the gripper holds the object.
+
+        None: the payload is unknown, and the estimate never changes.
+        """
+        self._estimate_holding = estimate_holding
+        self._use_estimate()
+
+    def _use_estimate(self) -> None:
+        wanted = self._estimate_holding if self.holding and self._estimate_holding else \
+            self._estimate
+        if self.law.estimate is not wanted:
+            self.law = PrescribedTimeLaw(self.law.params, wanted)
+
+    def set_gripper_events(self, events: tuple[GripperEvent, ...] | list[GripperEvent]) -> None:
+        """The task's gripper events (ValueError if they do not alternate grip, release)."""
+        events = tuple(events)
+        check_event_order(list(events))
+        self.gripper_events = events
+        self._next_event = 0
+
+    def _due_events(self, t: float) -> tuple[GripperEvent, ...]:
+        due = []
+        while self._next_event < len(self.gripper_events) and \
+                self.gripper_events[self._next_event].time_s <= t:
+            due.append(self.gripper_events[self._next_event])
+            self._next_event += 1
+        if due:
+            self.holding = due[-1].action == GRIP
+            self._use_estimate()
+        return tuple(due)
 
     @property
     def state(self) -> ControllerState:
@@ -131,10 +187,14 @@ class TrackingController:
         self.commanding = False
 
     def rearm(self) -> None:
-        """Restart the task at t = 0: at the next state (``auto_start``) or on start."""
+        """Restart the task at t = 0: at the next state (``auto_start``) or on start.
+
+        The gripper events run again from the first (the gripper is as it was left).
+        """
         self.task_start_ns = None
         self.commanding = True
         self._start_requested = self.policy.auto_start
+        self._next_event = 0
 
     # --- one state -----------------------------------------------------------------------
     def _task_time_s(self, stamp_ns: int) -> float | None:
@@ -163,6 +223,7 @@ class TrackingController:
         t = self._task_time_s(stamp_ns)
         if t is None or t < 0.0:
             return None
+        gripper = self._due_events(t) if self.gripper_events else ()
         sample = self.reference.sample(t)
         try:
             out = self.law.compute(t, q, dq, sample.position, sample.velocity,
@@ -177,4 +238,4 @@ class TrackingController:
         suppress = last is None or stamp_ns - last >= self.policy.suppression_period_ns
         if suppress:
             self._last_suppression_ns = stamp_ns
-        return Command(stamp_ns, t, torque, out, sample, suppress)
+        return Command(stamp_ns, t, torque, out, sample, suppress, gripper)

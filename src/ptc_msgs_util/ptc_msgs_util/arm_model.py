@@ -75,6 +75,10 @@ class ArmModel:
         joint_names: the joints kept, in kinematic order; all others are locked.
         mismatch: optional change of the rigid-body parameters (for a plant that differs
             from the controller's estimate).
+        payload_mass_kg: a point mass held at the origin of the ``right_gripper`` frame
+            (an object in the gripper), added to the last joint's body: G(q) gains
+            m g J_z(q) (J the frame's translation Jacobian; the gravity force [0, 0, -m g]
+            as a generalized force is J^T [0, 0, -m g] = -m g J_z), M(q) gains m J^T J.
     """
 
     def __init__(
@@ -82,6 +86,7 @@ class ArmModel:
         urdf_path: str | Path | None = None,
         joint_names: tuple[str, ...] = RIGHT_ARM_JOINTS,
         mismatch: ModelMismatch = ModelMismatch(),
+        payload_mass_kg: float = 0.0,
     ) -> None:
         self.urdf_path = Path(urdf_path) if urdf_path is not None else default_urdf_path()
         if not self.urdf_path.is_file():
@@ -108,6 +113,14 @@ class ArmModel:
                     mismatch.mass_scale * inertia.inertia,
                 )
         model.armature = model.armature + mismatch.rotor_inertia_kg_m2
+        if not (np.isfinite(payload_mass_kg) and payload_mass_kg >= 0.0):
+            raise ValueError(f"payload_mass_kg must be >= 0, got {payload_mass_kg}")
+        self.payload_mass_kg = float(payload_mass_kg)
+        if payload_mass_kg:
+            frame = model.frames[model.getFrameId(END_EFFECTOR_FRAME)]
+            point_mass = pin.Inertia(float(payload_mass_kg), np.zeros(3), np.zeros((3, 3)))
+            model.inertias[frame.parentJoint] = (model.inertias[frame.parentJoint]
+                                                 + frame.placement.act(point_mass))
         self.pin_model = model
         self._data = model.createData()
         #: Viscous friction coefficients, Nm s/rad (URDF ``<dynamics damping>``).
@@ -132,7 +145,11 @@ class ArmModel:
 
     def with_mismatch(self, mismatch: ModelMismatch) -> ArmModel:
         """The same URDF and joints with other rigid-body parameters."""
-        return ArmModel(self.urdf_path, self.joint_names, mismatch)
+        return ArmModel(self.urdf_path, self.joint_names, mismatch, self.payload_mass_kg)
+
+    def with_payload(self, payload_mass_kg: float) -> ArmModel:
+        """The same arm holding a point mass at the gripper frame (0: holding nothing)."""
+        return ArmModel(self.urdf_path, self.joint_names, self.mismatch, payload_mass_kg)
 
     # --- terms of eq. (1) -------------------------------------------------------------------
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:

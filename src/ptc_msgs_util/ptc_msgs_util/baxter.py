@@ -61,6 +61,10 @@ TOPIC_COMMAND_TIMEOUT = "/robot/limb/right/joint_command_timeout"
 TOPIC_SUPPRESS_GRAVITY = "/robot/limb/right/suppress_gravity_compensation"
 TOPIC_GRAVITY_TORQUES = "/robot/limb/right/gravity_compensation_torques"
 TOPIC_SUPER_ENABLE = "/robot/set_super_enable"
+TOPIC_SUPER_STOP = "/robot/set_super_stop"  # std_msgs/Empty: the software E-stop
+TOPIC_SUPER_RESET = "/robot/set_super_reset"  # std_msgs/Empty: clears it
+#: baxter_core_msgs/AssemblyState: ready, enabled, stopped, error, E-stop (~100 Hz).
+TOPIC_ROBOT_STATE = "/robot/state"
 
 # --- topics of this suite ---------------------------------------------------------------------
 #: The whole reference as knots (trajectory_msgs/JointTrajectory, latched).

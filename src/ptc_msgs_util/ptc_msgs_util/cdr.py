@@ -278,6 +278,21 @@ _ARRAYS = ("position", "velocity", "effort")
 _CDR_LE = ENCAPSULATION_CDR_LE[:2]
 
 
+_STAMP = struct.Struct("<iI")
+
+
+def header_stamp_ns(data: bytes | memoryview) -> int | None:
+    """The ``header.stamp`` of a little-endian CDR message that starts with a Header, ns.
+
+    Reads 8 bytes after the encapsulation (no walk: for deciding whether a message is worth
+    decoding at all); None if the bytes are too short or not little-endian CDR.
+    """
+    if len(data) < 12 or data[1] != 1:
+        return None
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    return sec * NANOSECONDS + nanosec
+
+
 def encode_joint_state(stamp_ns: int, names: Sequence[str], position: Sequence[float] = (),
                        velocity: Sequence[float] = (), effort: Sequence[float] = (),
                        frame_id: str = "") -> bytes:

@@ -5,6 +5,7 @@ All errors are the true tracking error at every sample (eq. (8)), in degrees.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -86,6 +87,10 @@ class TrackingSummary:
         torque_limit_nm: the limits.
         saturated_fraction: share of commands at the limit.
         max_torque_step_nm: max |tau(k+1) - tau(k)|: chattering shows here.
+        carry_intervals_s: [start, end] task times while the gripper held the object
+            (empty: it never did, or the run has no gripper record).
+        max_abs_error_carrying_deg, peak_abs_torque_carrying_nm: max |e| and max |tau|
+            over those samples (None without them).
     """
 
     joints: list[str]
@@ -100,6 +105,9 @@ class TrackingSummary:
     torque_limit_nm: list[float]
     saturated_fraction: list[float]
     max_torque_step_nm: list[float]
+    carry_intervals_s: list[list[float]] = dataclasses.field(default_factory=list)
+    max_abs_error_carrying_deg: list[float] | None = None
+    peak_abs_torque_carrying_nm: list[float] | None = None
 
     def to_dict(self) -> dict:
         """The JSON form (``ptc simulate --json``, ``ptc analyze --json``)."""
@@ -114,7 +122,29 @@ class TrackingSummary:
             "torque_limit_nm": self.torque_limit_nm,
             "saturated_fraction": self.saturated_fraction,
             "max_torque_step_nm": self.max_torque_step_nm,
+            "carrying": {"intervals_s": self.carry_intervals_s,
+                         "max_abs_error_deg": self.max_abs_error_carrying_deg,
+                         "peak_abs_torque_nm": self.peak_abs_torque_carrying_nm},
         }
+
+
+def intervals(time_s: np.ndarray, flags: np.ndarray) -> list[list[float]]:
+    """[first, last] times of each run of True samples in ``flags``."""
+    padded = np.concatenate([[False], np.asarray(flags, dtype=bool), [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    return [[float(time_s[start]), float(time_s[end - 1])]
+            for start, end in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def _carrying_figures(run: RunData, error_deg: np.ndarray, torque: np.ndarray
+                      ) -> tuple[list[list[float]], list[float] | None, list[float] | None]:
+    if run.carrying is None or not run.carrying.any():
+        return [], None, None
+    held = run.carrying
+    torque_held = torque[held & ~np.isnan(torque).any(axis=1)]
+    peak = [float(x) for x in np.abs(torque_held).max(axis=0)] if torque_held.size else None
+    return (intervals(run.time_s, held),
+            [float(x) for x in np.abs(error_deg[held]).max(axis=0)], peak)
 
 
 def summarize(run: RunData, terminal_time_s: float, clip_time_s: float,
@@ -152,6 +182,9 @@ def summarize(run: RunData, terminal_time_s: float, clip_time_s: float,
         torque_limit_nm=[float(x) for x in limit],
         saturated_fraction=[float(x) for x in saturated],
         max_torque_step_nm=[float(x) for x in max_step],
+        **dict(zip(("carry_intervals_s", "max_abs_error_carrying_deg",
+                    "peak_abs_torque_carrying_nm"),
+                   _carrying_figures(run, error_deg, torque), strict=True)),
     )
 
 
@@ -178,6 +211,12 @@ def format_table(summary: TrackingSummary) -> str:
         )
     lines.append(f"errors in deg; settle = time after which |e| < {summary.settling_band_deg} deg;"
                  " torques in Nm")
+    if summary.max_abs_error_carrying_deg is not None:
+        spans = ", ".join(f"{start:.2f}-{end:.2f} s" for start, end in summary.carry_intervals_s)
+        lines.append(f"carrying the object ({spans}): max|e| deg / peak|tau| Nm per joint")
+        peaks = summary.peak_abs_torque_carrying_nm or [math.nan] * len(summary.joints)
+        lines += [f"  {name:<10} {error:>8.4f} {peak:>8.2f}" for name, error, peak in
+                  zip(summary.joints, summary.max_abs_error_carrying_deg, peaks, strict=True)]
     return "\n".join(lines)
 
 

@@ -16,6 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ptc_msgs_util.arm_model import ArmModel  # noqa: E402
+from ptc_msgs_util.metrics import intervals
 from ptc_msgs_util.run_data import RunData  # noqa: E402
 
 #: Resolution of the saved figures.
@@ -48,6 +49,15 @@ def _mark_times(ax, terminal_time_s: float | None, clip_time_s: float | None) ->
                     bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.7, "pad": 1})
 
 
+def _shade_carrying(ax, run: RunData) -> None:
+    """Shade the intervals where the gripper held the object (first run's)."""
+    if run.carrying is None:
+        return
+    for index, (start, end) in enumerate(intervals(run.time_s, run.carrying)):
+        ax.axvspan(start, end, color="tab:orange", alpha=0.12, linewidth=0,
+                   label="carrying" if index == 0 else None)
+
+
 def _joint_grid(runs: list[RunData], title: str, ylabel: str, draw, path: Path,
                 terminal_time_s: float | None, clip_time_s: float | None,
                 logy: bool = False) -> Path:
@@ -68,6 +78,7 @@ def _joint_grid(runs: list[RunData], title: str, ylabel: str, draw, path: Path,
     for j, name in enumerate(runs[0].joint_names):
         ax = flat[j]
         draw(ax, j)
+        _shade_carrying(ax, runs[0])
         _mark_times(ax, terminal_time_s, clip_time_s)
         if logy:
             ax.set_yscale("log")

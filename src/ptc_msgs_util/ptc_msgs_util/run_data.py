@@ -32,6 +32,8 @@ class RunData:
         torque_limit_nm: per-joint torque limits, (J,).
         params: law parameters and scenario, as recorded.
         extra: anything else a producer wants to pass on (loop statistics, lost counts...).
+        carrying: (N,) bool, the gripper holds the object at sample k; None: the run has
+            no gripper record.
     """
 
     label: str
@@ -48,6 +50,7 @@ class RunData:
     torque_limit_nm: np.ndarray
     params: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
+    carrying: np.ndarray | None = None
 
     @property
     def error(self) -> np.ndarray:

@@ -6,7 +6,10 @@ carries q_r, dq_r, ddq_r by joint name and its ``time_from_start``.  A consumer 
 q_r(t), dq_r(t), ddq_r(t) exactly at the instant it needs (the controller: at each state's
 stamp), so no sample is ever stale.  The reference is the built-in pick-and-place or a
 waypoint YAML file (parameter ``waypoints_file``, settable at run time; a bad file is
-rejected with its line and the old reference stays).
+rejected with its line and the old reference stays).  The task's gripper events (the
+built-in grip at the pick and release at the place, or the file's ``gripper:`` entries) go
+out with it, latched, on ``/ptc/gripper_events`` (JointTrajectory of joint
+``right_gripper``: position 0 = grip, 100 = release, at the event's time).
 """
 
 from __future__ import annotations
@@ -18,14 +21,15 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.gripper import TOPIC_GRIPPER_EVENTS
 from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.ros import qos
-from ptc_msgs_util.ros.messages import trajectory_from_spline
+from ptc_msgs_util.ros.messages import gripper_events_message, trajectory_from_spline
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare, validating_callback
 from ptc_msgs_util.spline import PiecewiseQuintic
-from ptc_trajectory.pick_and_place import check_admissible, pick_and_place_reference
-from ptc_trajectory.waypoints import load_waypoints
+from ptc_trajectory.pick_and_place import check_admissible, pick_and_place_task
+from ptc_trajectory.waypoints import Task, load_task
 
 PARAMETERS = (
     ParameterSpec("waypoints_file", "", "waypoint YAML file (empty: the built-in pick-and-place)"),
@@ -41,25 +45,33 @@ class PickAndPlaceNode(StoppableNode):
         self.model = ArmModel()
         self._publisher = self.create_publisher(JointTrajectory,
                                                 baxter.TOPIC_REFERENCE_TRAJECTORY, qos.LATCHED)
-        self.reference = self._load(self.values)
+        self._events_publisher = self.create_publisher(JointTrajectory, TOPIC_GRIPPER_EVENTS,
+                                                       qos.LATCHED)
+        self.task = self._load(self.values)
         self.add_on_set_parameters_callback(validating_callback(
             PARAMETERS, lambda: self.values, self._load, self._apply))
         self._publish()
 
-    def _load(self, values: dict) -> PiecewiseQuintic:
-        """The reference the values describe (raises ValueError naming the file's line)."""
+    def _load(self, values: dict) -> Task:
+        """The task the values describe (raises ValueError naming the file's line)."""
         path = values["waypoints_file"]
-        return load_waypoints(path, self.model) if path else pick_and_place_reference()
+        return load_task(path, self.model) if path else pick_and_place_task()
 
     def _apply(self, values: dict) -> None:
         self.values = values
-        self.reference = self._load(values)
+        self.task = self._load(values)
         self._publish()
 
+    @property
+    def reference(self) -> PiecewiseQuintic:
+        return self.task.reference
+
     def _publish(self) -> None:
-        for problem in check_admissible(self.reference, self.model).problems(
-                self.values["torque_margin"]):
+        for problem in [*self.task.warnings, *check_admissible(self.reference, self.model)
+                        .problems(self.values["torque_margin"])]:
             self.get_logger().warn(f"reference: {problem}")
+        # The events first: a controller that has the reference has its events too.
+        self._events_publisher.publish(gripper_events_message(self.task.gripper_events))
         self._publisher.publish(trajectory_from_spline(self.reference))
         source = self.values["waypoints_file"] or "built-in pick-and-place"
         self.get_logger().info(

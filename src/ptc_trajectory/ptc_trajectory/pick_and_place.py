@@ -2,7 +2,8 @@
 
 The task (the paper's Sec. 6 uses a pick-and-place from its Ref. [33]; this is ours):
 home -> above the pick -> descend -> grasp dwell -> lift -> transfer -> descend -> place
-dwell -> retreat -> home, joined by rest-to-rest minimum-jerk segments (C2, bounded: the
+dwell -> retreat -> home (the gripper closes at the pick and opens at the place), joined by
+rest-to-rest minimum-jerk segments (C2, bounded: the
 paper's Assumption 3).  The joint waypoints were solved by inverse kinematics for the gripper
 points listed beside them (base frame, m, gripper pointing down) in postures that keep the
 shoulder's gravity load (s1) below ~37 Nm of its 50 Nm, so that the paper's 20-degree initial
@@ -17,7 +18,9 @@ import numpy as np
 
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.baxter import HOME_POSE_RAD, RIGHT_ARM_JOINTS
+from ptc_msgs_util.gripper import GRIP, RELEASE, GripperEvent
 from ptc_msgs_util.spline import PiecewiseQuintic
+from ptc_trajectory.waypoints import Task
 
 _HOME = HOME_POSE_RAD  # gripper at (0.50, -0.60, 0.22)
 _ABOVE_PICK = (0.307, -1.185, 0.055, 1.802, -0.025, 0.955, 0.372)  # (0.58, -0.50, 0.10)
@@ -40,11 +43,21 @@ PICK_AND_PLACE_WAYPOINTS: tuple[tuple[str, float, tuple[float, ...]], ...] = (
 )
 
 
+#: The built-in task's gripper events: grip on arriving at the pick (the grasp dwell's
+#: start), release on arriving at the place (the place dwell's start).
+PICK_AND_PLACE_GRIPPER_EVENTS = (GripperEvent(4.5, GRIP), GripperEvent(11.5, RELEASE))
+
+
 def pick_and_place_reference() -> PiecewiseQuintic:
     """The built-in pick-and-place as a rest-to-rest piecewise quintic (17 s)."""
     times = np.array([time for _, time, _ in PICK_AND_PLACE_WAYPOINTS])
     positions = np.array([pose for _, _, pose in PICK_AND_PLACE_WAYPOINTS])
     return PiecewiseQuintic.rest_to_rest(RIGHT_ARM_JOINTS, times, positions)
+
+
+def pick_and_place_task() -> Task:
+    """The built-in pick-and-place with its grip and release."""
+    return Task(pick_and_place_reference(), PICK_AND_PLACE_GRIPPER_EVENTS)
 
 
 @dataclass(frozen=True)

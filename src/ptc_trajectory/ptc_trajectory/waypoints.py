@@ -9,12 +9,17 @@ are joined by rest-to-rest quintic, i.e. minimum-jerk, segments; a repeated q is
       - {t: 3.0, q: [0.5, -0.35, 0.2, 1.0, -0.2, 1.0, 0.3]}
 
 ``joints`` may list the seven right-arm joints in any order; columns are mapped by name.
-Every fault raises :class:`WaypointFileError` naming the file and line.
+A waypoint may carry a gripper event, ``gripper: grip`` or ``gripper: release``, which
+happens at that waypoint's ``t``, instantly.  Grips and releases alternate, a grip first;
+an event where the arm is moving (the waypoint is neither end of a dwell: its q differs from
+both neighbours') is allowed with a warning.  Every fault raises :class:`WaypointFileError`
+naming the file and line.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +27,7 @@ import yaml
 
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.baxter import RIGHT_ARM_JOINTS
+from ptc_msgs_util.gripper import EVENT_ACTIONS, GRIP, RELEASE, GripperEvent
 from ptc_msgs_util.spline import PiecewiseQuintic
 
 #: Peak speed of a rest-to-rest minimum-jerk segment is this times |dq| / duration.
@@ -30,6 +36,29 @@ MIN_JERK_PEAK_SPEED_FACTOR = 1.875
 
 class WaypointFileError(ValueError):
     """A waypoint file that cannot be turned into a reference; the message names the line."""
+
+
+@dataclass(frozen=True)
+class Task:
+    """What a waypoint file describes: the reference, the gripper events, and warnings."""
+
+    reference: PiecewiseQuintic
+    gripper_events: tuple[GripperEvent, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+
+def moving_event_warnings(times: list[float], positions: list[np.ndarray],
+                          events: dict[int, GripperEvent], where: dict[int, str]) -> list[str]:
+    """Warnings for events on waypoints that are at neither end of a dwell."""
+    warnings = []
+    for index, event in events.items():
+        dwell = any(0 <= other < len(positions) and np.array_equal(positions[other],
+                                                                    positions[index])
+                    for other in (index - 1, index + 1))
+        if not dwell:
+            warnings.append(f"{where[index]}: {event.action} at t = {event.time_s} s while the "
+                            "arm is moving (not at either end of a dwell)")
+    return warnings
 
 
 def _where(path: str, node: yaml.Node) -> str:
@@ -60,6 +89,11 @@ def _mapping_get(node: yaml.MappingNode, key: str) -> yaml.Node | None:
 
 def parse_waypoints(text: str, path: str = "<waypoints>", model: ArmModel | None = None
                     ) -> PiecewiseQuintic:
+    """The reference of waypoint YAML ``text`` (see :func:`parse_task`)."""
+    return parse_task(text, path, model).reference
+
+
+def parse_task(text: str, path: str = "<waypoints>", model: ArmModel | None = None) -> Task:
     """Parse waypoint YAML ``text``; with ``model``, also check position and velocity limits."""
     try:
         root = yaml.compose(text)
@@ -95,6 +129,9 @@ def parse_waypoints(text: str, path: str = "<waypoints>", model: ArmModel | None
 
     times: list[float] = []
     positions: list[np.ndarray] = []
+    events: dict[int, GripperEvent] = {}
+    event_where: dict[int, str] = {}
+    holding = False
     for entry in waypoints_node.value:
         where = _where(path, entry)
         if not isinstance(entry, yaml.MappingNode):
@@ -133,16 +170,39 @@ def parse_waypoints(text: str, path: str = "<waypoints>", model: ArmModel | None
                         f"{RIGHT_ARM_JOINTS[i]} (limit {model.velocity_limit[i]:.2f}); "
                         f"allow more time"
                     )
+        gripper_node = _mapping_get(entry, "gripper")
+        if gripper_node is not None:
+            action = gripper_node.value if isinstance(gripper_node, yaml.ScalarNode) else None
+            at = _where(path, gripper_node)
+            if action not in EVENT_ACTIONS:
+                raise WaypointFileError(f"{at}: 'gripper' must be one of {list(EVENT_ACTIONS)}, "
+                                        f"got {action!r}")
+            if action == GRIP and holding:
+                raise WaypointFileError(f"{at}: grip at t = {t} while already gripping (two "
+                                        "grips in a row)")
+            if action == RELEASE and not holding:
+                raise WaypointFileError(f"{at}: release at t = {t} without an earlier grip")
+            holding = action == GRIP
+            events[len(times)] = GripperEvent(t, action)
+            event_where[len(times)] = at
         times.append(t)
         positions.append(q)
-    return PiecewiseQuintic.rest_to_rest(RIGHT_ARM_JOINTS, np.array(times), np.array(positions))
+    reference = PiecewiseQuintic.rest_to_rest(RIGHT_ARM_JOINTS, np.array(times),
+                                              np.array(positions))
+    return Task(reference, tuple(events.values()),
+                tuple(moving_event_warnings(times, positions, events, event_where)))
 
 
-def load_waypoints(path: str | Path, model: ArmModel | None = None) -> PiecewiseQuintic:
-    """Read and parse a waypoint file (see :func:`parse_waypoints`)."""
+def load_task(path: str | Path, model: ArmModel | None = None) -> Task:
+    """Read and parse a waypoint file: reference, gripper events, warnings."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as error:
         raise WaypointFileError(f"{path}: cannot read ({error.strerror})") from None
-    return parse_waypoints(text, str(path), model)
+    return parse_task(text, str(path), model)
+
+
+def load_waypoints(path: str | Path, model: ArmModel | None = None) -> PiecewiseQuintic:
+    """Read and parse a waypoint file's reference (see :func:`parse_task`)."""
+    return load_task(path, model).reference

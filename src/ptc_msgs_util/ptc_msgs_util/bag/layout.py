@@ -18,6 +18,13 @@ topic                               type                                  stamp 
 /ptc/reference_trajectory           trajectory_msgs/msg/JointTrajectory   once (the knots)
 /ptc/run_info                       std_msgs/msg/String (JSON)            once
 /diagnostics                        diagnostic_msgs/msg/DiagnosticArray   1 Hz (loop quality)
+/ptc/gripper_events                 trajectory_msgs/msg/JointTrajectory   once (the task's
+                                    (joint right_gripper; 0 grip, 100     grips and releases)
+                                    release)
+/robot/end_effector/right_gripper/  std_msgs/msg/String (JSON) or         when sent
+command                             baxter_core_msgs/msg/EndEffectorCommand
+/robot/end_effector/right_gripper/  std_msgs/msg/String (JSON) or         100 Hz
+state                               baxter_core_msgs/msg/EndEffectorState
 /ptc/parameters                     rcl_interfaces/msg/ParameterEvent     node clock; start-up
                                     (latched, 1000 deep)                  and every set
 /parameter_events                   rcl_interfaces/msg/ParameterEvent     ROS's own events
@@ -49,6 +56,7 @@ from ptc_msgs_util.baxter import (
     TOPIC_TF,
     TOPIC_TF_STATIC,
 )
+from ptc_msgs_util.gripper import TOPIC_GRIPPER_COMMAND, TOPIC_GRIPPER_EVENTS, TOPIC_GRIPPER_STATE
 from ptc_msgs_util.parameter_record import (
     PARAMETER_EVENT_TYPE,
     TOPIC_PARAMETER_EVENTS,
@@ -60,6 +68,8 @@ JOINT_TRAJECTORY_TYPE = "trajectory_msgs/msg/JointTrajectory"
 STRING_TYPE = "std_msgs/msg/String"
 DIAGNOSTIC_ARRAY_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 BAXTER_JOINT_COMMAND_TYPE = "baxter_core_msgs/msg/JointCommand"
+BAXTER_GRIPPER_COMMAND_TYPE = "baxter_core_msgs/msg/EndEffectorCommand"
+BAXTER_GRIPPER_STATE_TYPE = "baxter_core_msgs/msg/EndEffectorState"
 TF_MESSAGE_TYPE = "tf2_msgs/msg/TFMessage"
 MARKER_ARRAY_TYPE = "visualization_msgs/msg/MarkerArray"
 
@@ -72,6 +82,16 @@ SUITE_TOPIC_TYPES: dict[str, str] = {
     TOPIC_REFERENCE_TRAJECTORY: JOINT_TRAJECTORY_TYPE,
     TOPIC_RUN_INFO: STRING_TYPE,
     TOPIC_DIAGNOSTICS: DIAGNOSTIC_ARRAY_TYPE,
+    TOPIC_GRIPPER_EVENTS: JOINT_TRAJECTORY_TYPE,
+    TOPIC_GRIPPER_COMMAND: STRING_TYPE,
+    TOPIC_GRIPPER_STATE: STRING_TYPE,
+}
+
+#: The types of the topics that change with ``command_type:=baxter_core_msgs``.
+BAXTER_TOPIC_TYPES: dict[str, str] = {
+    TOPIC_JOINT_COMMAND: BAXTER_JOINT_COMMAND_TYPE,
+    TOPIC_GRIPPER_COMMAND: BAXTER_GRIPPER_COMMAND_TYPE,
+    TOPIC_GRIPPER_STATE: BAXTER_GRIPPER_STATE_TYPE,
 }
 
 #: The nodes' parameters (:mod:`ptc_msgs_util.parameter_record`), recorded from the graph.
@@ -95,12 +115,13 @@ RECORDED_TOPIC_TYPES: dict[str, str] = {**SUITE_TOPIC_TYPES, **PARAMETER_TOPIC_T
 ACCEPTED_TYPES: dict[str, tuple[str, ...]] = {
     **{topic: (msgtype,) for topic, msgtype in
        {**RECORDED_TOPIC_TYPES, **SCENE_TOPIC_TYPES}.items()},
-    TOPIC_JOINT_COMMAND: (JOINT_STATE_TYPE, BAXTER_JOINT_COMMAND_TYPE),
+    **{topic: (SUITE_TOPIC_TYPES[topic], msgtype) for topic, msgtype in
+       BAXTER_TOPIC_TYPES.items()},
 }
 
 #: Topics published once and latched (transient local, depth 1) rather than streamed.
 LATCHED_TOPICS = frozenset({TOPIC_REFERENCE_TRAJECTORY, TOPIC_RUN_INFO, TOPIC_ROBOT_DESCRIPTION,
-                            TOPIC_TF_STATIC, TOPIC_REFERENCE_PATH})
+                            TOPIC_TF_STATIC, TOPIC_REFERENCE_PATH, TOPIC_GRIPPER_EVENTS})
 
 #: The ROS 1 message definition of Baxter's command, for bags a real robot recorded.
 BAXTER_JOINT_COMMAND_MSG = """int32 mode
@@ -111,4 +132,33 @@ int32 POSITION_MODE=1
 int32 VELOCITY_MODE=2
 int32 TORQUE_MODE=3
 int32 RAW_POSITION_MODE=4
+"""
+
+#: Baxter's gripper messages (ROS 2 port), for bags and the type store.
+BAXTER_GRIPPER_COMMAND_MSG = """uint32 id
+string command
+string args
+string sender
+uint32 sequence
+"""
+BAXTER_GRIPPER_STATE_MSG = """builtin_interfaces/Time timestamp
+uint32 id
+uint8 enabled
+uint8 calibrated
+uint8 ready
+uint8 moving
+uint8 gripping
+uint8 missed
+uint8 error
+uint8 reverse
+float32 position
+float32 force
+string state
+string command
+string command_sender
+uint32 command_sequence
+
+uint8 STATE_FALSE=0
+uint8 STATE_TRUE=1
+uint8 STATE_UNKNOWN=2
 """

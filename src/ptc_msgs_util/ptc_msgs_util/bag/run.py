@@ -44,7 +44,7 @@ import numpy as np
 from rosbags.serde import SerdeError
 
 from ptc_msgs_util.bag.decode import Group, Skipped, decode_topic
-from ptc_msgs_util.bag.layout import JOINT_STATE_TYPE
+from ptc_msgs_util.bag.layout import JOINT_STATE_TYPE, STRING_TYPE
 from ptc_msgs_util.bag.source import BagReadError, RawBag, open_bag
 from ptc_msgs_util.baxter import (
     CONTROLLER_SCALAR_CHANNELS,
@@ -58,6 +58,14 @@ from ptc_msgs_util.baxter import (
     TOPIC_RUN_INFO,
     TORQUE_LIMITS_NM,
     TORQUE_MODE,
+)
+from ptc_msgs_util.gripper import (
+    TOPIC_GRIPPER_EVENTS,
+    TOPIC_GRIPPER_STATE,
+    GripperEvent,
+    carry_intervals,
+    events_from_trajectory,
+    state_from_json,
 )
 from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_command_map, arm_state_map
 from ptc_msgs_util.parameter_record import (
@@ -400,6 +408,66 @@ def _law_params(info: dict, history: ParameterHistory, loop: dict, task_start_ns
     return params
 
 
+def _gripper_states(bag: RawBag, skipped: Skipped) -> tuple[np.ndarray, np.ndarray] | None:
+    """(timestamps ns, gripping) of the gripper's state messages, by timestamp; None: none."""
+    recorded = bag.messages(TOPIC_GRIPPER_STATE)
+    if recorded is None:
+        return None
+    stamps, gripping = [], []
+    for row, raw in enumerate(recorded.raw):
+        try:
+            message = bag.deserialize(raw, recorded.msgtype)
+            if recorded.msgtype == STRING_TYPE:
+                state = state_from_json(message.data)
+                stamp, held = state.timestamp_ns, bool(state.gripping)
+            else:
+                stamp = message.timestamp.sec * _NS_PER_S + message.timestamp.nanosec
+                held = int(message.gripping) == 1
+        except (ValueError, KeyError, TypeError, struct.error, SerdeError) as error:
+            skipped.add(TOPIC_GRIPPER_STATE, "undecodable", 1,
+                        f"message {row} is not a gripper state ({error})")
+            continue
+        stamps.append(stamp)
+        gripping.append(held)
+    if not stamps:
+        return None
+    order = np.argsort(np.asarray(stamps, dtype=np.int64), kind="stable")
+    return np.asarray(stamps, dtype=np.int64)[order], np.asarray(gripping, dtype=bool)[order]
+
+
+def _gripper_events(bag: RawBag, notes: list[str]) -> tuple[GripperEvent, ...]:
+    recorded = bag.messages(TOPIC_GRIPPER_EVENTS)
+    if recorded is None:
+        return ()
+    try:
+        return events_from_trajectory(bag.deserialize(recorded.raw[-1], recorded.msgtype))
+    except (ValueError, KeyError, TypeError, struct.error, SerdeError) as error:
+        notes.append(f"{TOPIC_GRIPPER_EVENTS} unusable ({error}); ignored")
+        return ()
+
+
+def _carrying(states: _States, time_s: np.ndarray, gripper: tuple | None,
+              events: tuple[GripperEvent, ...]) -> tuple[np.ndarray | None, str]:
+    """Per state row, whether the gripper held the object, and where that came from.
+
+    The gripper's own state (the latest at or before each joint state's stamp), else the
+    task's events (grip to release, in task time), else unknown (None).
+    """
+    if gripper is not None:
+        stamps, gripping = gripper
+        latest = np.searchsorted(stamps, states.stamp_ns, side="right") - 1
+        held = np.zeros(states.stamp_ns.size, dtype=bool)
+        known = latest >= 0
+        held[known] = gripping[latest[known]]
+        return held, f"{TOPIC_GRIPPER_STATE} gripping"
+    if events:
+        held = np.zeros(time_s.size, dtype=bool)
+        for start, end in carry_intervals(list(events)):
+            held |= (time_s >= start) & (time_s < end)
+        return held, f"{TOPIC_GRIPPER_EVENTS} (grip to release)"
+    return None, "no gripper record"
+
+
 def _reference_spline(bag: RawBag) -> PiecewiseQuintic | None:
     """The reference knots of ``/ptc/reference_trajectory``, as the spline the controller used."""
     recorded = bag.messages(TOPIC_REFERENCE_TRAJECTORY)
@@ -631,6 +699,8 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
     time_s = (states.stamp_ns - task_start_ns) / _NS_PER_S
     reference = _reference(states, time_s, recorded, spline, spline_source)
     channels, channel_stamps = _controller_channels(bag, states, skipped)
+    carrying, carrying_source = _carrying(states, time_s, _gripper_states(bag, skipped),
+                                          _gripper_events(bag, notes))
     notes.extend(skipped.notes())
 
     keep = reference.known
@@ -661,7 +731,9 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
         diagnostics={name: values[keep] for name, values in channels.items()},
         torque_limit_nm=TORQUE_LIMITS_NM.copy(),
         params=params,
+        carrying=carrying[keep] if carrying is not None else None,
         extra={
+            "carrying_source": carrying_source,
             "bag": str(path),
             "loop": loop,
             "lost_messages": lost,
@@ -696,4 +768,5 @@ def rejected_messages(path: str | Path) -> Skipped:
         _controller_channels(bag, states, skipped)
     _reference_samples(bag, skipped)
     _parameter_history(bag, skipped)
+    _gripper_states(bag, skipped)
     return skipped

@@ -112,8 +112,9 @@ def tf_cdr(stamp_ns: int, edges: Sequence[FrameEdge], rows: np.ndarray) -> bytes
 class SceneWriter:
     """Adds the scene topics to a bag while its joint states are written.
 
-    Each joint state updates the joints it names (as robot_state_publisher does: other
-    publishers of ``/robot/joint_states`` name other joints); one whose names and positions
+    Each joint state given updates the joints it names (as robot_state_publisher does: other
+    publishers of ``/robot/joint_states`` name other joints; the recorder gives only the
+    states that are due); one whose names and positions
     the nodes would reject (lengths differ, a name twice, a non-finite position) changes
     nothing and is counted in ``rejected``.  The first ``/tf`` goes out once a state has
     named a joint of the URDF.

@@ -28,6 +28,10 @@ from mcap.writer import Writer as McapWriter
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from ptc_msgs_util.bag.layout import (
+    BAXTER_GRIPPER_COMMAND_MSG,
+    BAXTER_GRIPPER_COMMAND_TYPE,
+    BAXTER_GRIPPER_STATE_MSG,
+    BAXTER_GRIPPER_STATE_TYPE,
     BAXTER_JOINT_COMMAND_MSG,
     BAXTER_JOINT_COMMAND_TYPE,
     LATCHED_TOPICS,
@@ -46,12 +50,24 @@ from ptc_msgs_util.baxter import (
     TOPIC_REFERENCE_TRAJECTORY,
     TOPIC_RUN_INFO,
 )
+from ptc_msgs_util.gripper import (
+    EVENT_JOINT,
+    HOLD_FORCE_PERCENT,
+    HOLD_POSITION,
+    POSITION_OPEN,
+    TOPIC_GRIPPER_EVENTS,
+    TOPIC_GRIPPER_STATE,
+    GripperEvent,
+    GripperState,
+)
 from ptc_msgs_util.robot_scene import RobotScene
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.spline import PiecewiseQuintic
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 TYPESTORE.register(get_types_from_msg(BAXTER_JOINT_COMMAND_MSG, BAXTER_JOINT_COMMAND_TYPE))
+TYPESTORE.register(get_types_from_msg(BAXTER_GRIPPER_COMMAND_MSG, BAXTER_GRIPPER_COMMAND_TYPE))
+TYPESTORE.register(get_types_from_msg(BAXTER_GRIPPER_STATE_MSG, BAXTER_GRIPPER_STATE_TYPE))
 DEFAULT_CHUNK_BYTES = 64 * 1024
 METADATA_REFRESH_NS = 1_000_000_000
 
@@ -212,16 +228,43 @@ def trajectory_message(stamp_ns: int, joint_names: tuple[str, ...], times_s: np.
                             points=points)
 
 
+#: Samples between two gripper states in an offline bag (100 Hz at 1 kHz).
+GRIPPER_STATE_EVERY = 10
+
+
+def gripper_events_message(events: tuple[GripperEvent, ...]) -> object:
+    """``/ptc/gripper_events`` (type store): joint right_gripper, 0 grip / 100 release."""
+    return _JointTrajectory(
+        header=_header(0), joint_names=[EVENT_JOINT],
+        points=[_JointTrajectoryPoint(positions=np.array([event.target_position]),
+                                      velocities=_EMPTY, accelerations=_EMPTY, effort=_EMPTY,
+                                      time_from_start=_duration(event.time_s))
+                for event in events])
+
+
+def offline_gripper_state(stamp_ns: int, holding: bool) -> GripperState:
+    """What the simulated gripper reports when it holds the object or not."""
+    return GripperState(timestamp_ns=stamp_ns, enabled=True, calibrated=True, ready=True,
+                        moving=False, gripping=holding, missed=False, error=False,
+                        position=HOLD_POSITION if holding else POSITION_OPEN,
+                        force=HOLD_FORCE_PERCENT if holding else 0.0,
+                        command="grip" if holding else "release", command_sender="offline",
+                        command_sequence=0)
+
+
 def write_offline_bag(path: str | Path, run: RunData, reference: PiecewiseQuintic,
                       run_info: dict, full_state_position: dict[str, float] | None = None,
-                      scene: RobotScene | None = None) -> dict[str, int]:
+                      scene: RobotScene | None = None,
+                      gripper_events: tuple[GripperEvent, ...] = ()) -> dict[str, int]:
     """Write an offline run in the suite's layout; returns the message count per topic.
 
     Stamps are the run's task time (the offline clock starts at 0 ns with the task).
     Joints the run does not simulate appear on ``/robot/joint_states`` at rest
     (``full_state_position`` gives their positions; 0 otherwise), as the real robot lists all.
     With ``scene``, the bag also gets ``/robot_description``, ``/tf_static`` and ``/tf``
-    (:mod:`ptc_msgs_util.bag.scene`), as the recorder writes them.
+    (:mod:`ptc_msgs_util.bag.scene`), as the recorder writes them.  With ``gripper_events``,
+    ``/ptc/gripper_events``, and the gripper's state from ``run.carrying`` (the
+    std_msgs/String JSON form) at 100 Hz and at each change.
     """
     from ptc_msgs_util.bag.scene import SceneWriter  # it builds on this module
     stamps = np.round(run.time_s * 1e9).astype(np.int64)
@@ -239,6 +282,9 @@ def write_offline_bag(path: str | Path, run: RunData, reference: PiecewiseQuinti
             scene_writer.add_reference(int(stamps[0]), reference)
         first = int(stamps[0])
         bag.write(TOPIC_RUN_INFO, first, _String(data=json.dumps(run_info)))
+        if gripper_events:
+            bag.write(TOPIC_GRIPPER_EVENTS, first, gripper_events_message(gripper_events))
+        carrying = run.carrying if gripper_events and run.carrying is not None else None
         bag.write(TOPIC_REFERENCE_TRAJECTORY, first, trajectory_message(
             0, reference.joint_names, reference.times_s, reference.positions,
             reference.velocities, reference.accelerations))
@@ -258,6 +304,10 @@ def write_offline_bag(path: str | Path, run: RunData, reference: PiecewiseQuinti
                 stamp, full_names, position[k], velocity[k], effort[k]))
             if scene_writer is not None:
                 scene_writer.add_state(stamp, stamp, full_names, position[k])
+            if carrying is not None and (k % GRIPPER_STATE_EVERY == 0
+                                         or carrying[k] != carrying[k - 1]):
+                bag.write(TOPIC_GRIPPER_STATE, stamp, _String(data=offline_gripper_state(
+                    stamp, bool(carrying[k])).to_json()))
             bag.write(TOPIC_JOINT_COMMAND, stamp, joint_state_message(
                 stamp, arm_names, _EMPTY, _EMPTY, run.command_torque[k]))
             bag.write(TOPIC_REFERENCE_SAMPLE, stamp, trajectory_message(

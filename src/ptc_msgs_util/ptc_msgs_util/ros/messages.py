@@ -54,3 +54,18 @@ def reference_sample_message(stamp: int, joint_names: list[str], task_time_s: fl
         positions=position.tolist(), velocities=velocity.tolist(),
         accelerations=acceleration.tolist(), time_from_start=_duration(task_time_s))]
     return message
+
+
+def gripper_events_message(events) -> JointTrajectory:
+    """The task's gripper events as a JointTrajectory of joint ``right_gripper``.
+
+    One point per event: position 0 (grip) or 100 (release), at its ``time_from_start``.
+    """
+    from ptc_msgs_util.gripper import EVENT_JOINT
+
+    message = JointTrajectory()
+    message.joint_names = [EVENT_JOINT]
+    message.points = [JointTrajectoryPoint(positions=[event.target_position],
+                                           time_from_start=_duration(event.time_s))
+                      for event in events]
+    return message

@@ -29,14 +29,14 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ptc_msgs_util import baxter
 from ptc_msgs_util.bag.layout import (
-    BAXTER_JOINT_COMMAND_TYPE,
+    BAXTER_TOPIC_TYPES,
     LATCHED_TOPICS,
     RECORDED_TOPIC_TYPES,
     SUITE_TOPIC_TYPES,
 )
 from ptc_msgs_util.bag.scene import SceneWriter
 from ptc_msgs_util.bag.writer import BagWriter
-from ptc_msgs_util.cdr import CdrError, JointStateReader
+from ptc_msgs_util.cdr import CdrError, JointStateReader, header_stamp_ns
 from ptc_msgs_util.joint_map import arm_command_map
 from ptc_msgs_util.parameter_record import PARAMETER_RECORD_DEPTH, TOPIC_PARAMETERS
 from ptc_msgs_util.parameters import ParameterSpec
@@ -96,7 +96,7 @@ class RecorderNode(StoppableNode):
         output.parent.mkdir(parents=True, exist_ok=True)
         types = dict(RECORDED_TOPIC_TYPES)
         if values["command_type"] == "baxter_core_msgs":
-            types[baxter.TOPIC_JOINT_COMMAND] = BAXTER_JOINT_COMMAND_TYPE
+            types.update(BAXTER_TOPIC_TYPES)
         unknown = [topic for topic in values["topics"] if topic not in types]
         if unknown:
             raise ValueError(f"no known type for topics {unknown}; known: {sorted(types)}")
@@ -141,9 +141,17 @@ class RecorderNode(StoppableNode):
         return record
 
     def _record_state(self, data: bytes, info: dict) -> None:
-        """Record a joint state as received, then add its ``/tf`` if one is due."""
+        """Record a joint state as received, then add its ``/tf`` if one is due.
+
+        Only a state whose stamp makes a ``/tf`` due is decoded (a peek at its stamp
+        decides): the cost stays at ``tf_rate_hz`` decodes a second whatever arrives (a
+        flood of malformed states cost the recorder most of a core when each was decoded).
+        """
         log_time = info.get("received_timestamp") or time.time_ns()
         self.bag.write_serialized(baxter.TOPIC_JOINT_STATES, log_time, data)
+        stamp = header_stamp_ns(data)
+        if stamp is None or not self.scene.due(stamp):
+            return
         try:
             state = self._state_reader.read(data)
         except CdrError:
