@@ -300,7 +300,19 @@ def test_with_stand_ins_the_launch_arguments_reach_the_nodes(with_stand_ins, tmp
     robot = " ".join(nodes[-1]["ros_arguments"])
     assert "duration_s:=4.0" in robot and "wait_for_subscribers:=1" in robot
     assert "realtime_priority:=0" in robot and "command_type:='baxter_core_msgs'" in robot
+    assert "payload_mass_kg:=0.0" in robot
     assert all(n["additional_env"] == {} for n in nodes)
+
+
+def test_with_stand_ins_the_payload_reaches_robot_and_controller(with_stand_ins, tmp_path):
+    actions = _stand_in_actions(with_stand_ins, tmp_path, record="false", payload_kg="0.75",
+                                payload_known="true")
+    nodes = [a for a in actions if type(a).__name__ == "Node"]
+    nodes += [n for a in actions if type(a).__name__ == "TimerAction" for n in a["actions"]]
+    by_name = {n["executable"]: " ".join(n["ros_arguments"]) for n in nodes}
+    assert "payload_mass_kg:=0.75" in by_name["baxter_sim"]
+    assert "payload_mass_kg:=0.75" in by_name["pt_controller"]
+    assert "payload_known:=true" in by_name["pt_controller"]
 
 
 def test_with_stand_ins_lockstep_gives_the_demo_lockstep_nodes(with_stand_ins, tmp_path):
@@ -312,6 +324,8 @@ def test_with_stand_ins_lockstep_gives_the_demo_lockstep_nodes(with_stand_ins, t
 @pytest.mark.parametrize(("argument", "value", "message"), [
     ("record", "maybe", "record must be true or false"),
     ("initial_offset_deg", "twenty", "initial_offset_deg must be a number"),
+    ("payload_kg", "heavy", "payload_kg must be a number"),
+    ("payload_known", "perhaps", "payload_known must be true or false"),
     ("realtime_priority", "high", "realtime-priority"),
 ])
 def test_with_stand_ins_a_bad_launch_argument_is_an_error_naming_it(

@@ -199,3 +199,57 @@ def test_the_reference_path_is_drawn_as_markers(simulated_bag, model):
     np.testing.assert_allclose([[p.x, p.y, p.z] for p in knots.points],
                                model.end_effector_path(reference.positions), rtol=0,
                                atol=TOLERANCE_M)
+
+
+def test_a_flood_of_bad_states_is_decoded_a_few_times_a_period(scene, tmp_path):
+    from ptc_msgs_util.bag.scene import MAX_DECODES_PER_PERIOD
+
+    with BagWriter(tmp_path / "bag") as bag:
+        writer = SceneWriter(bag, scene, period_ns=10_000_000)
+        arm = list(baxter.RIGHT_ARM_JOINTS)
+        good = np.array(baxter.HOME_POSE_RAD)
+        decoded = 0
+        for k in range(100):  # 100 bad states in one period, then a good one
+            if writer.worth_decoding(1_000_000 + k):
+                decoded += 1
+                writer.add_state(k, 1_000_000 + k, arm, np.full(7, np.nan))
+        assert decoded == MAX_DECODES_PER_PERIOD
+        assert writer.worth_decoding(11_000_000)  # the next period: worth it again
+        assert writer.add_state(200, 11_000_000, arm, good)
+        assert not writer.worth_decoding(11_500_000)  # drawn: the rest of the period waits
+
+
+def test_batched_transforms_equal_the_frames_forward_kinematics(scene):
+    rng = np.random.default_rng(11)
+    for _ in range(30):
+        q = rng.uniform(-2.0, 2.0, scene.model.nq)
+        batched, per_frame = scene.transforms_at(q), scene._rows(q, moving=True)
+        for fast, slow in zip(batched, per_frame, strict=True):
+            np.testing.assert_allclose(fast[:3], slow[:3], rtol=0, atol=1e-12)
+            rotation = pin.Quaternion(fast[6], fast[3], fast[4], fast[5]).matrix()
+            expected = pin.Quaternion(slow[6], slow[3], slow[4], slow[5]).matrix()
+            np.testing.assert_allclose(rotation, expected, rtol=0, atol=1e-12)
+
+
+def test_quaternions_of_rotations_including_half_turns():
+    from ptc_msgs_util.robot_scene import quaternions
+
+    rng = np.random.default_rng(12)
+    rotations = np.array([pin.rpy.rpyToMatrix(*rng.uniform(-3.2, 3.2, 3)) for _ in range(500)]
+                         + [np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]),
+                            np.diag([-1.0, -1.0, 1.0]), np.eye(3)])
+    result = quaternions(rotations)
+    np.testing.assert_allclose(np.linalg.norm(result, axis=1), 1.0, atol=1e-12)
+    assert np.all(result[:, 3] >= 0.0)
+    for rotation, (x, y, z, w) in zip(rotations, result, strict=True):
+        np.testing.assert_allclose(pin.Quaternion(w, x, y, z).matrix(), rotation, atol=1e-12)
+
+
+def test_the_tf_encoder_writes_what_rosbags_serialises(scene):
+    from ptc_msgs_util.bag.scene import TfEncoder, tf_cdr
+
+    encoder = TfEncoder(scene.moving_edges)
+    rng = np.random.default_rng(13)
+    for stamp in (0, 1, 1_797_296_076_619_930_612, 2_147_483_647_999_999_999):
+        rows = scene.transforms_at(rng.uniform(-1.0, 1.0, scene.model.nq))
+        assert encoder.encode(stamp, rows) == tf_cdr(stamp, scene.moving_edges, rows)

@@ -73,6 +73,9 @@ RESEND_WHILE_WAITING_NS = 100_000_000  # lock-step, before the loop closes
 #: Wall clock: the executor's other work (services, parameters) runs only when a tick has
 #: this much time left.
 SERVICE_SLACK_NS = 700_000
+#: ... but at least this often, slack or not: ticks slower than 0.3 ms (the plant on its
+#: joint stops while disabled takes ~0.4 ms) left the robot deaf to enable and reset.
+SERVICE_MAX_GAP_NS = 100_000_000
 DISCOVERY_SETTLE_S = 0.5
 #: After its readers matched: how long to listen to /diagnostics for the suite's readers
 #: (controller, recorder) to confirm their side of the match (their statuses come at 1 Hz),
@@ -557,18 +560,19 @@ class BaxterSimNode(StoppableNode):
         """
         next_tick = time.monotonic_ns()
         next_statistics = next_tick + STATISTICS_PERIOD_NS
+        last_service = next_tick
         while self._running():
             stamp, _ = self._step()
             now = time.monotonic_ns()
             next_tick += STEP_PERIOD_NS
             if now - next_tick > STEP_PERIOD_NS:  # more than a period late: count, catch up
                 self.stats.missed_ticks += 1
-            if next_tick - now > SERVICE_SLACK_NS:
+            if next_tick - now > SERVICE_SLACK_NS or now - last_service > SERVICE_MAX_GAP_NS:
                 if now >= next_statistics:
                     next_statistics = now + STATISTICS_PERIOD_NS
                     self._publish_statistics(stamp)
-                else:
-                    self._hot.service_others(now)
+                elif self._hot.service_others(now):
+                    last_service = now
             self._hot.wait_until(next_tick)
 
 

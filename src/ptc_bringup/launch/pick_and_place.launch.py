@@ -91,6 +91,10 @@ def launch_arguments(timestamp: str) -> list[tuple[str, str, str, tuple[str, ...
         ("initial_offset_deg", str(defaults.offset_deg),
          "initial error on every joint, deg", None),
         ("duration_s", "0", "seconds of the task to run (0: the whole reference)", None),
+        ("payload_kg", str(defaults.payload_kg), "mass of the object the gripper picks at "
+         "the task's grip and leaves at its release, kg (0: nothing)", None),
+        ("payload_known", "false", "the controller's estimate includes the object while "
+         "gripping (false: unknown to the law)", None),
         ("realtime_priority", str(defaults.realtime_priority), "SCHED_FIFO priority of "
          "baxter_sim and pt_controller in real time (0: normal scheduling)", None),
         ("start_delay_s", str(START_DELAY_S),
@@ -122,7 +126,10 @@ def demo_arguments(config: Mapping[str, str]) -> argparse.Namespace:
     """``ptc demo``'s flags for the launch arguments ``config`` (name -> text)."""
     argv = [f"--offset-deg={number(config, 'initial_offset_deg')}",
             f"--command-type={config['command_type']}",
-            f"--realtime-priority={config['realtime_priority']}"]
+            f"--realtime-priority={config['realtime_priority']}",
+            f"--payload-kg={number(config, 'payload_kg')}"]
+    if flag(config, "payload_known"):
+        argv.append("--payload-known")
     if flag(config, "lockstep"):
         argv.append("--lockstep")
     if not flag(config, "record"):

@@ -40,6 +40,29 @@ class FrameEdge:
     moving: bool
 
 
+def quaternions(rotations: np.ndarray) -> np.ndarray:
+    """(n, 4) unit quaternions x, y, z, w of (n, 3, 3) rotation matrices, w >= 0.
+
+    Each from the largest of 4 w^2, 4 x^2, 4 y^2, 4 z^2 (Shepperd's method: no division by
+    a small number).
+    """
+    r = rotations
+    trace = r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2]
+    candidates = np.stack([1.0 + 2.0 * r[:, 0, 0] - trace, 1.0 + 2.0 * r[:, 1, 1] - trace,
+                           1.0 + 2.0 * r[:, 2, 2] - trace, 1.0 + trace], axis=1)  # 4x^2 ...
+    xy, xz, yz = r[:, 0, 1] + r[:, 1, 0], r[:, 0, 2] + r[:, 2, 0], r[:, 1, 2] + r[:, 2, 1]
+    wx, wy, wz = r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1]
+    c0, c1, c2, c3 = candidates.T
+    # Row k: 4 |q_k| q (x, y, z, w) when q_k is the largest component, i.e. 2 big q.
+    numerators = np.stack([np.stack([c0, xy, xz, wx], 1), np.stack([xy, c1, yz, wy], 1),
+                           np.stack([xz, yz, c2, wz], 1), np.stack([wx, wy, wz, c3], 1)], 1)
+    rows = np.arange(len(r))
+    pick = candidates.argmax(axis=1)
+    result = numerators[rows, pick] / (2.0 * np.sqrt(candidates[rows, pick]))[:, None]
+    result *= np.where(result[:, 3:] < 0.0, -1.0, 1.0)
+    return result
+
+
 def _pose_row(placement: pin.SE3) -> np.ndarray:
     quaternion = pin.Quaternion(placement.rotation).coeffs()  # x, y, z, w
     return np.concatenate([placement.translation, quaternion])
@@ -72,7 +95,7 @@ class RobotScene:
                 index, parent = parent, frames[parent].parentFrame
             return parent if frames[parent].type == pin.FrameType.BODY else None
 
-        edges, indices = [], []
+        edges, indices = [], []  # one per link but the root: (parent frame, child frame)
         for index in bodies[1:]:
             parent = parent_body(index)
             if parent is None:
@@ -81,11 +104,35 @@ class RobotScene:
             edges.append(FrameEdge(frames[parent].name, frames[index].name, moving))
             indices.append((parent, index))
         self.edges: tuple[FrameEdge, ...] = tuple(edges)
-        self._indices = indices
+        self._pairs = {moving: [pair for pair, edge in zip(indices, edges, strict=True)
+                                if edge.moving == moving] for moving in (False, True)}
         self._joint_q_index = {
             self.model.names[j]: self.model.joints[j].idx_q
             for j in range(1, self.model.njoints) if self.model.joints[j].nq == 1}
         self._static_rows = self._rows(pin.neutral(self.model), moving=False)
+        self._moving_batch = self._batch_of_moving_edges()
+
+    def _batch_of_moving_edges(self) -> tuple | None:
+        """Constants of parent_T_child = L M_j(q_j) R for every moving edge, or None.
+
+        L = (parent link in its joint)^-1 (joint j in its parent), R = child link in joint
+        j, M_j the joint's own motion: a rotation about z (RZ) or a translation along y
+        (PY), Baxter's only kinds.  None (the slow, per-frame path) for anything else.
+        """
+        model, frames = self.model, self.model.frames
+        lefts, rights, q_index, revolute = [], [], [], []
+        for parent, child in self._pairs[True]:
+            joint = frames[child].parentJoint
+            kind = model.joints[joint].shortname()
+            if model.parents[joint] != frames[parent].parentJoint or kind not in (
+                    "JointModelRZ", "JointModelPY"):
+                return None
+            left = frames[parent].placement.inverse() * model.jointPlacements[joint]
+            lefts.append(left.homogeneous)
+            rights.append(frames[child].placement.homogeneous)
+            q_index.append(model.joints[joint].idx_q)
+            revolute.append(kind == "JointModelRZ")
+        return (np.array(lefts), np.array(rights), np.array(q_index), np.array(revolute))
 
     @property
     def static_edges(self) -> list[FrameEdge]:
@@ -126,16 +173,28 @@ class RobotScene:
         return path
 
     def transforms_at(self, q: np.ndarray) -> np.ndarray:
-        """(len(moving_edges), 7): the joint-dependent transforms at the full model's q."""
-        return self._rows(q, moving=True)
+        """(len(moving_edges), 7): the joint-dependent transforms at the full model's q.
+
+        Batched: parent_T_child = L M_j(q_j) R for all edges at once (numpy), equal to the
+        forward kinematics' (oMf_parent)^-1 oMf_child (tested to 1e-12).
+        """
+        if self._moving_batch is None:
+            return self._rows(q, moving=True)
+        lefts, rights, q_index, revolute = self._moving_batch
+        values = np.asarray(q, dtype=float)[q_index]
+        motion = np.tile(np.eye(4), (values.size, 1, 1))
+        cos, sin = np.cos(values[revolute]), np.sin(values[revolute])
+        motion[revolute, 0, 0], motion[revolute, 0, 1] = cos, -sin
+        motion[revolute, 1, 0], motion[revolute, 1, 1] = sin, cos
+        motion[~revolute, 1, 3] = values[~revolute]
+        transforms = lefts @ motion @ rights
+        return np.column_stack([transforms[:, :3, 3], quaternions(transforms[:, :3, :3])])
 
     def _rows(self, q: np.ndarray, moving: bool) -> np.ndarray:
         pin.framesForwardKinematics(self.model, self._data, q)
         placements = self._data.oMf
-        return np.array([
-            _pose_row(placements[parent].actInv(placements[child]))
-            for (parent, child), edge in zip(self._indices, self.edges, strict=True)
-            if edge.moving == moving]).reshape(-1, TRANSFORM_WIDTH)
+        return np.array([_pose_row(placements[parent].actInv(placements[child]))
+                         for parent, child in self._pairs[moving]]).reshape(-1, TRANSFORM_WIDTH)
 
     def static_transforms(self) -> np.ndarray:
         """(len(static_edges), 7): the fixed transforms, translation then quaternion xyzw."""

@@ -22,7 +22,7 @@ import numpy as np
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.serde import SerdeError
 
-from ptc_msgs_util.bag.layout import LATCHED_TOPICS, SCENE_TOPIC_TYPES
+from ptc_msgs_util.bag.layout import LATCHED_TOPICS, SCENE_TOPIC_TYPES, TF_MESSAGE_TYPE
 from ptc_msgs_util.bag.source import BagReadError
 from ptc_msgs_util.bag.writer import TYPESTORE, BagWriter
 from ptc_msgs_util.baxter import (
@@ -33,6 +33,7 @@ from ptc_msgs_util.baxter import (
     TOPIC_TF,
     TOPIC_TF_STATIC,
 )
+from ptc_msgs_util.cdr import walk
 from ptc_msgs_util.joint_map import arm_command_map
 from ptc_msgs_util.robot_scene import FrameEdge, RobotScene
 from ptc_msgs_util.spline import PiecewiseQuintic, spline_from_trajectory
@@ -58,6 +59,10 @@ _Point = _types["geometry_msgs/msg/Point"]
 _Pose = _types["geometry_msgs/msg/Pose"]
 _ColorRGBA = _types["std_msgs/msg/ColorRGBA"]
 _Duration = _types["builtin_interfaces/msg/Duration"]
+#: States a caller that decodes only what is due (the recorder) decodes per ``/tf`` period at
+#: most: a rejected state does not use up its period (the next may be good), but a flood of
+#: bad states must not be decoded one by one.
+MAX_DECODES_PER_PERIOD = 4
 #: Samples of the reference per second of task time in its path marker.
 REFERENCE_PATH_RATE_HZ = 100.0
 
@@ -105,8 +110,40 @@ def reference_path_message(frame: str, path: np.ndarray, knots: np.ndarray) -> o
 
 
 def tf_cdr(stamp_ns: int, edges: Sequence[FrameEdge], rows: np.ndarray) -> bytes:
-    return bytes(TYPESTORE.serialize_cdr(tf_message(stamp_ns, edges, rows),
-                                         "tf2_msgs/msg/TFMessage"))
+    """The CDR bytes of :func:`tf_message` (rosbags' serializer: the reference)."""
+    return bytes(TYPESTORE.serialize_cdr(tf_message(stamp_ns, edges, rows), TF_MESSAGE_TYPE))
+
+
+class TfEncoder:
+    """CDR bytes of TFMessages over fixed ``edges``: a template, numbers written in place.
+
+    The frame names fix every offset, so the template is serialised once (rosbags) and
+    walked once (:func:`ptc_msgs_util.cdr.walk`); each message is then a copy with its
+    stamps and the (n, 7) poses written at those offsets: ~20 us against ~180 us for a
+    serialisation, in the recorder's path.  Equal to :func:`tf_cdr` byte for byte.
+    """
+
+    def __init__(self, edges: Sequence[FrameEdge]) -> None:
+        rows = np.tile([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], (len(edges), 1))
+        template = tf_cdr(0, edges, rows)
+        leaves = walk(TYPESTORE.fielddefs, TF_MESSAGE_TYPE, template, cdr=True).leaves
+        fields = ("translation.x", "translation.y", "translation.z", "rotation.x",
+                  "rotation.y", "rotation.z", "rotation.w")
+        pose = [leaves[f"transforms[{i}].transform.{name}"].offset
+                for i in range(len(edges)) for name in fields]
+        stamp = [leaves[f"transforms[{i}].header.stamp.{name}"].offset
+                 for i in range(len(edges)) for name in ("sec", "nanosec")]
+        self._template = np.frombuffer(template, dtype=np.uint8).copy()
+        self._pose_bytes = (np.asarray(pose)[:, None] + np.arange(8)).ravel()
+        self._stamp_bytes = (np.asarray(stamp)[:, None] + np.arange(4)).ravel()
+        self._count = len(edges)
+
+    def encode(self, stamp_ns: int, rows: np.ndarray) -> bytes:
+        data = self._template.copy()
+        data[self._pose_bytes] = np.ascontiguousarray(rows, dtype="<f8").view(np.uint8).ravel()
+        stamp = np.array([stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000], dtype="<u4")
+        data[self._stamp_bytes] = np.tile(stamp.view(np.uint8), self._count)
+        return data.tobytes()
 
 
 class SceneWriter:
@@ -134,10 +171,13 @@ class SceneWriter:
         self.period_ns = int(period_ns)
         self.rejected = 0
         self._moving = scene.moving_edges
+        self._tf = TfEncoder(self._moving)
         self._q = scene.configuration((), ())
         self._seen_joint = False
         self._last_bin: int | None = None
         self._first_stamp_ns = 0
+        self._decode_bin: int | None = None
+        self._decodes = 0
         self._started = False
         for topic, msgtype in SCENE_TOPIC_TYPES.items():
             bag.add_topic(topic, msgtype, latched=topic != TOPIC_TF)
@@ -172,6 +212,22 @@ class SceneWriter:
             return True
         return self._bin(stamp_ns) > self._last_bin
 
+    def worth_decoding(self, stamp_ns: int) -> bool:
+        """For a caller that decodes states only when due: whether to decode this one.
+
+        Due, and fewer than :data:`MAX_DECODES_PER_PERIOD` states of its period decoded.
+        """
+        if not self.due(stamp_ns):
+            return False
+        if not self.period_ns:
+            return True
+        period = self._bin(stamp_ns) if self._last_bin is not None else \
+            stamp_ns // self.period_ns
+        if period != self._decode_bin:
+            self._decode_bin, self._decodes = period, 0
+        self._decodes += 1
+        return self._decodes <= MAX_DECODES_PER_PERIOD
+
     def add_state(self, log_time_ns: int, stamp_ns: int, names: Sequence[str],
                   positions: np.ndarray) -> bool:
         """Take a joint state; write the ``/tf`` it is due.  True if one was written."""
@@ -190,8 +246,8 @@ class SceneWriter:
             self._first_stamp_ns = stamp_ns
         if self.period_ns:
             self._last_bin = self._bin(stamp_ns)
-        rows = self.scene.transforms_at(self._q)
-        self.bag.write_serialized(TOPIC_TF, log_time_ns, tf_cdr(stamp_ns, self._moving, rows))
+        self.bag.write_serialized(TOPIC_TF, log_time_ns,
+                                  self._tf.encode(stamp_ns, self.scene.transforms_at(self._q)))
         return True
 
 

@@ -14,6 +14,7 @@ last flushed chunk (see :mod:`ptc_msgs_util.bag.writer`).  It publishes its coun
 
 from __future__ import annotations
 
+import collections
 import gc
 import importlib
 import sys
@@ -34,7 +35,7 @@ from ptc_msgs_util.bag.layout import (
     RECORDED_TOPIC_TYPES,
     SUITE_TOPIC_TYPES,
 )
-from ptc_msgs_util.bag.scene import SceneWriter
+from ptc_msgs_util.bag.scene import MAX_DECODES_PER_PERIOD, SceneWriter
 from ptc_msgs_util.bag.writer import BagWriter
 from ptc_msgs_util.cdr import CdrError, JointStateReader, header_stamp_ns
 from ptc_msgs_util.joint_map import arm_command_map
@@ -103,6 +104,9 @@ class RecorderNode(StoppableNode):
         self.bag = BagWriter(output, values["chunk_kib"] * 1024, values["compression"])
         self._recorded: dict[str, Subscription] = {}
         self.scene: SceneWriter | None = None
+        #: The last joint states received, for the scene (raw, as recorded).
+        self._recent_states: collections.deque = collections.deque(
+            maxlen=MAX_DECODES_PER_PERIOD)
         if values["scene"] and baxter.TOPIC_JOINT_STATES in values["topics"]:
             period_ns = int(1e9 / values["tf_rate_hz"]) if values["tf_rate_hz"] else 0
             self.scene = SceneWriter(self.bag, RobotScene(values["urdf_path"] or None),
@@ -141,23 +145,35 @@ class RecorderNode(StoppableNode):
         return record
 
     def _record_state(self, data: bytes, info: dict) -> None:
-        """Record a joint state as received, then add its ``/tf`` if one is due.
-
-        Only a state whose stamp makes a ``/tf`` due is decoded (a peek at its stamp
-        decides): the cost stays at ``tf_rate_hz`` decodes a second whatever arrives (a
-        flood of malformed states cost the recorder most of a core when each was decoded).
-        """
+        """Record a joint state as received, and keep it for the scene (:meth:`_draw_scene`)."""
         log_time = info.get("received_timestamp") or time.time_ns()
         self.bag.write_serialized(baxter.TOPIC_JOINT_STATES, log_time, data)
-        stamp = header_stamp_ns(data)
-        if stamp is None or not self.scene.due(stamp):
-            return
-        try:
-            state = self._state_reader.read(data)
-        except CdrError:
-            self.scene.rejected += 1  # recorded all the same: analysis counts it
-            return
-        self.scene.add_state(log_time, state.stamp_ns, state.names, state.position)
+        self._recent_states.append((log_time, data))
+
+    def _draw_scene(self) -> None:
+        """The ``/tf`` of the newest states received, if one is due (after each wait).
+
+        Nothing is decoded per message: after a wait, the newest state's stamp (a peek)
+        says whether a ``/tf`` is due; then the newest states are decoded, newest first,
+        until one is drawn, a few per period at most (``SceneWriter.worth_decoding``).  A
+        flood of malformed states cost the recorder most of a core when each was decoded.
+        """
+        recent = self._recent_states
+        stamp = header_stamp_ns(recent[-1][1])
+        if stamp is not None and self.scene.due(stamp):
+            while recent:
+                log_time, data = recent.pop()
+                stamp = header_stamp_ns(data)
+                if stamp is None or not self.scene.worth_decoding(stamp):
+                    break
+                try:
+                    state = self._state_reader.read(data)
+                except CdrError:
+                    self.scene.rejected += 1  # recorded all the same: analysis counts it
+                    continue
+                if self.scene.add_state(log_time, state.stamp_ns, state.names, state.position):
+                    break
+        recent.clear()
 
     def _record_reference(self, data: bytes, info: dict) -> None:
         """Record the reference as received, then draw its gripper path (the scene)."""
@@ -188,6 +204,8 @@ class RecorderNode(StoppableNode):
         next_status = time.monotonic_ns()
         while not self.stop_requested and self.context.ok():
             self._hot.wait(50_000_000)
+            if self._recent_states:
+                self._draw_scene()
             now = time.monotonic_ns()
             self._hot.service_others(now)
             if now >= next_status:
