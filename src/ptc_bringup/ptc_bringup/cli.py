@@ -3,6 +3,10 @@
 ptc simulate   offline closed loop (law + plant + reference, no ROS), summary/figures/bag
 ptc demo       the closed-loop pick-and-place demo, recorded and analysed
 ptc bench      benchmarks that print numbers (real-time factor, per-step costs)
+ptc analyze    summaries, figures and series of recorded runs (bags)
+ptc bag        check, repair, add the 3-D scene to a bag
+ptc check-gains  Theorem 1's gain conditions (23)-(24) for the law's gains
+ptc check-rate   the sampled-data limit of zeta at a control rate
 """
 
 from __future__ import annotations
@@ -10,7 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ptc_bringup import analyze, bag_check, bench, demo, simulate
+from ptc_bringup import analyze, bag_check, bench, check_gains, check_rate, demo, simulate
 
 COMMANDS = {
     "simulate": (simulate, "run the offline closed loop (the paper's scenario by default)"),
@@ -19,6 +23,10 @@ COMMANDS = {
     "analyze": (analyze, "summarize recorded runs (bags): table, JSON, figures, CSV"),
     "bag": (bag_check, "check a bag is complete, repair it, add the scene "
             "('ptc bag check BAG --repair', 'ptc bag scene BAG -o OUT')"),
+    "check-gains": (check_gains, "are the law's gains covered by Theorem 1's conditions "
+                    "(23)-(24)? (lambda_M of (25) sampled)"),
+    "check-rate": (check_rate, "the largest zeta whose clipped gain stays stable at a control "
+                   "rate and delay"),
 }
 
 

@@ -37,8 +37,9 @@ from std_msgs.msg import Empty
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
-from ptc_controller.law import PrescribedTimeLaw
+from ptc_controller.law import GainSchedule, PrescribedTimeLaw
 from ptc_controller.parameters import PARAMETERS, law_params
+from ptc_controller.sampled_data import zeta_limit
 from ptc_controller.tracking import Command, Rejection, TrackingController, TrackingPolicy
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
@@ -80,6 +81,7 @@ class PrescribedTimeControllerNode(StoppableNode):
         self.controller = TrackingController(
             PrescribedTimeLaw(law_params(self.values), self.estimate), self._policy(self.values))
         self._know_payload(self.values)
+        self._warn_past_rate_limit(self.values)
         self.add_on_set_parameters_callback(validating_callback(
             PARAMETERS, lambda: self.values, law_params, self._apply_parameters))
         self._state_map = arm_state_map()
@@ -152,6 +154,22 @@ class PrescribedTimeControllerNode(StoppableNode):
         return RunningSummary(self.estimate.torque_limit, params.terminal_time_s,
                               params.clip_time_s)
 
+    def _warn_past_rate_limit(self, values: dict) -> None:
+        """Warn when zeta is past the sampled-data limit for ``state_period_s``.
+
+        One tick of delay, as on the loop; past it the clipped gain makes the loop unstable.
+        """
+        params = law_params(values)
+        if params.schedule is not GainSchedule.CLIPPED:
+            return
+        limit = zeta_limit(params, values["state_period_s"], 1)
+        if params.zeta >= limit:
+            self.get_logger().warn(
+                f"zeta = {params.zeta:g} is past the sampled-data limit {limit:.4f} for "
+                f"state_period_s = {values['state_period_s']:g} s (one tick of delay): past "
+                f"zeta T the clipped gain makes the loop unstable at this rate (ptc "
+                f"check-rate --period {values['state_period_s']:g})")
+
     def _know_payload(self, values: dict) -> None:
         known = values["payload_known"] and values["payload_mass_kg"] > 0.0
         self.controller.know_payload(
@@ -161,6 +179,7 @@ class PrescribedTimeControllerNode(StoppableNode):
         self.values = values
         self.controller.set_law_params(law_params(values))
         self._know_payload(values)
+        self._warn_past_rate_limit(values)
         self.controller.policy = self._policy(values)
         self.tracking = self._new_tracking_summary()
         self.get_logger().info(f"parameters set: {self.controller.law.params}")
