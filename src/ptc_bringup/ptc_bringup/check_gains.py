@@ -16,25 +16,14 @@ import math
 import sys
 from pathlib import Path
 
+from ptc_bringup.scenario_args import add_gain_arguments, gain_params
 from ptc_controller.gain_conditions import check_gains, estimate_lambda_m
-from ptc_controller.law import PrescribedTimeParams
-from ptc_controller.parameters import LAW_PARAMETERS
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
-from ptc_msgs_util.parameters import defaults
-
-_LAW = defaults(LAW_PARAMETERS)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     law = parser.add_argument_group("law (the controller's defaults: the paper's Sec. 6)")
-    law.add_argument("--terminal-time", "-T", type=float, default=_LAW["terminal_time_s"],
-                     metavar="S", help="prescribed time T, s (default %(default)s)")
-    law.add_argument("--k-theta", type=float, default=_LAW["k_plus_theta"],
-                     help="k + theta (default %(default)s)")
-    law.add_argument("--eta", type=float, default=_LAW["eta"],
-                     help="eta (only eta > 0 is needed; default %(default)s)")
-    law.add_argument("--alpha", type=float, default=_LAW["alpha"],
-                     help="alpha (default %(default)s)")
+    add_gain_arguments(law)
     mismatch = parser.add_argument_group("the estimate's mismatch (the plant differs by)")
     mismatch.add_argument("--mass-scale", type=float, default=1.0,
                           help="plant link masses and inertias x this")
@@ -52,9 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     try:
-        params = PrescribedTimeParams(terminal_time_s=args.terminal_time,
-                                      k_plus_theta=args.k_theta, eta=args.eta,
-                                      alpha=args.alpha)
+        params = gain_params(args)
         estimate = ArmModel()
         plant = estimate.with_mismatch(ModelMismatch(args.mass_scale, args.rotor_inertia))
         if args.payload_kg:

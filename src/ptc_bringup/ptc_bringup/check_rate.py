@@ -17,13 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ptc_controller.law import PrescribedTimeParams
-from ptc_controller.parameters import LAW_PARAMETERS
+from ptc_bringup.scenario_args import add_gain_arguments, gain_params
 from ptc_controller.sampled_data import zeta_limit
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
-from ptc_msgs_util.parameters import defaults
-
-_LAW = defaults(LAW_PARAMETERS)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,12 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="periods between a state and its command taking effect (default "
                              "%(default)s, as on the real loop)")
     law = parser.add_argument_group("law")
-    law.add_argument("--terminal-time", "-T", type=float, default=_LAW["terminal_time_s"],
-                     metavar="S", help="T, s (default %(default)s)")
-    law.add_argument("--k-theta", type=float, default=_LAW["k_plus_theta"],
-                     help="k + theta (default %(default)s)")
-    law.add_argument("--eta", type=float, default=_LAW["eta"], help="eta")
-    law.add_argument("--alpha", type=float, default=_LAW["alpha"], help="alpha")
+    add_gain_arguments(law)
     mismatch = parser.add_argument_group("the plant's difference from the estimate")
     mismatch.add_argument("--mass-scale", type=float, default=1.0)
     mismatch.add_argument("--rotor-inertia", type=float, default=0.0, metavar="KG_M2")
@@ -64,9 +55,7 @@ def inertia_scales(mismatch: ModelMismatch, samples: int, seed: int = 0) -> np.n
 def run(args: argparse.Namespace) -> int:
     periods = args.period or [0.001, 0.00125, 0.01]
     try:
-        params = PrescribedTimeParams(terminal_time_s=args.terminal_time,
-                                      k_plus_theta=args.k_theta, eta=args.eta,
-                                      alpha=args.alpha)
+        params = gain_params(args)
         scales = inertia_scales(ModelMismatch(args.mass_scale, args.rotor_inertia),
                                 args.samples)
         limits = {period: zeta_limit(params, period, args.delay_ticks,

@@ -25,20 +25,35 @@ _LAW = defaults(LAW_PARAMETERS)
 _DISTURBANCE = Disturbance()
 
 
+def add_gain_arguments(group) -> None:
+    """``--terminal-time --k-theta --eta --alpha`` with the controller's defaults.
+
+    The gains every command that reasons about the law takes (simulate, demo, check-gains,
+    check-rate); ``group`` is a parser or an argument group.
+    """
+    group.add_argument("--terminal-time", "-T", type=float, default=_LAW["terminal_time_s"],
+                       metavar="S", help="prescribed time T, s (default %(default)s)")
+    group.add_argument("--k-theta", type=float, default=_LAW["k_plus_theta"],
+                       help="k + theta (default %(default)s)")
+    group.add_argument("--eta", type=float, default=_LAW["eta"],
+                       help="nonlinear damping gain eta (default %(default)s)")
+    group.add_argument("--alpha", type=float, default=_LAW["alpha"],
+                       help="alpha of z = dw/dt + alpha w (default %(default)s)")
+
+
+def gain_params(args: argparse.Namespace) -> PrescribedTimeParams:
+    """The law of :func:`add_gain_arguments`'s flags (other parameters: the defaults)."""
+    return PrescribedTimeParams(terminal_time_s=args.terminal_time, k_plus_theta=args.k_theta,
+                                eta=args.eta, alpha=args.alpha)
+
+
 def add_scenario_arguments(parser: argparse.ArgumentParser, offline: bool = True) -> None:
     """Flags for every parameter of a run; defaults reproduce the paper's scenario.
 
     ``offline``: also the offline loop's own flags (step, delay, URDF).
     """
     law = parser.add_argument_group("law (eqs. 9-22, 46)")
-    law.add_argument("--terminal-time", "-T", type=float, default=_LAW["terminal_time_s"],
-                     metavar="S", help="prescribed time T, s (default %(default)s)")
-    law.add_argument("--k-theta", type=float, default=_LAW["k_plus_theta"],
-                     help="k + theta (default %(default)s)")
-    law.add_argument("--eta", type=float, default=_LAW["eta"],
-                     help="nonlinear damping gain eta (default %(default)s)")
-    law.add_argument("--alpha", type=float, default=_LAW["alpha"],
-                     help="alpha of z = dw/dt + alpha w (default %(default)s)")
+    add_gain_arguments(law)
     law.add_argument("--zeta", type=float, default=_LAW["zeta"],
                      help="gain clipping point, mu1 <= 1/(1 - zeta) (default %(default)s)")
     law.add_argument("--gain-schedule", choices=[s.value for s in GainSchedule],
