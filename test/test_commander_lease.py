@@ -142,7 +142,7 @@ def _loop_with_a_second_commander(ros, command_type: str, lease: bool):
         its pid), the command publishers the robot's statuses named meanwhile, and the
         right-arm efforts the robot published (its applied torques) meanwhile.
     """
-    from ros_harness import ros_args
+    from ros_harness import START_TIMEOUT_S, ros_args
     from ros_streams import ArmStates, Statuses
 
     from ptc_bringup.visitors import final_report, start_visitor, stop_visitor
@@ -155,12 +155,14 @@ def _loop_with_a_second_commander(ros, command_type: str, lease: bool):
     ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(
         command_type=command_type, commander_lease=lease, wait_for_subscribers=2))
     ros.probe.wait_for(lambda: float(statuses.robot("plant_time_s")) > 3.0,
-                       what="the loop past zeta T")
+                       timeout_s=2 * START_TIMEOUT_S, what="the loop past zeta T")
     first = len(states.efforts)
     log = ros.tmp / "commander.log"
+    # It stays in the graph 2 s after its last command: the robot names publishers from the
+    # graph once a second, and a loaded machine can take seconds to report a node's name.
     commander = start_visitor("commander", ros.nodes.env, log, duration=FOREIGN_SECONDS,
                               rate=FOREIGN_RATE_HZ, effort=FOREIGN_EFFORT_NM,
-                              command_type=command_type)
+                              command_type=command_type, linger=2.0)
     named: set[str] = set()
 
     def finished() -> bool:

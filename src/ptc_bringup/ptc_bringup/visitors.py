@@ -397,6 +397,7 @@ def run_commander(args: argparse.Namespace) -> dict:
         sent, seconds = _rate_loop(args.rate, time.monotonic() + args.duration,
                                    lambda: publisher.publish(stamped()))
         matched = publisher.get_subscription_count()
+        participant.spin_until(time.monotonic() + args.linger)  # still in the graph, silent
     finally:
         participant.close()
     return {"published": sent, "rate_hz": round(sent / seconds, 1) if seconds else 0.0,
@@ -507,6 +508,9 @@ def parser() -> argparse.ArgumentParser:
                          help="commander: Nm on each joint (default %(default)s)")
     writers.add_argument("--command-type", choices=("joint_state", "baxter_core_msgs"),
                          default="joint_state", help="commander: message type")
+    writers.add_argument("--linger", type=float, default=0.0,
+                         help="commander: seconds to stay in the graph after publishing, "
+                              "silent (default 0)")
     writers.add_argument("--start-after", type=float, default=0.0,
                          help="wait this long before publishing, s")
     return command
