@@ -72,6 +72,11 @@ def _run_alone(env: dict[str, str], run_dir: Path) -> dict:
         demo.kill()
 
 
+#: An undisturbed demo below this share of fresh commands means the machine itself is too
+#: busy for a comparison (seen under host contention: 41 % alone, where ~99 % is usual).
+BUSY_FRESH_RATIO = 0.9
+
+
 def _loop_problems(summary: dict) -> list[str]:
     """What says the loop did not hold (empty: it held)."""
     loop = summary["loop"]
@@ -104,6 +109,8 @@ def test_the_loop_holds_in_company(tmp_path):
     env = isolated_env()
     alone = _run_alone(env, tmp_path / "alone")
     control = _loop_problems(alone)
+    if alone["loop"]["fresh_command_ratio"] < BUSY_FRESH_RATIO:
+        control.append(f"fresh commands {alone['loop']['fresh_command_ratio']:.2%} alone")
     if control:
         # The control failed on its own: the machine is too busy (other real-time loops on
         # these cores starve the recorder) for the comparison to say anything about company.

@@ -296,3 +296,25 @@ def test_ros_parameter_events_carry_the_change_too(recorded_with_a_set):
                    TOPIC_PARAMETER_EVENTS)]
     assert ParameterChange in {type(change) for change in changes}
     assert ("/pt_controller", "zeta", NEW_ZETA) in {(c.node, c.name, c.value) for c in changes}
+
+
+def test_a_recording_that_joined_late_still_finds_the_task_start(offline_bag, tmp_path):
+    """No run_info and no reference sample at t = 0: stamp - time_from_start says it."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag2 import Writer
+
+    late = tmp_path / "late"
+    with AnyReader([offline_bag]) as reader, Writer(late, version=9) as writer:
+        copies = {c.id: writer.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data,
+                                              rihs01=c.digest)
+                  for c in reader.connections if c.topic != "/ptc/run_info"}
+        for connection, log_time, raw in reader.messages():
+            if connection.id not in copies:
+                continue
+            if connection.topic == baxter.TOPIC_REFERENCE_SAMPLE and log_time < 500_000_000:
+                continue  # the recorder was not matched yet
+            writer.write(copies[connection.id], log_time, raw)
+    full = read_run(offline_bag)
+    joined = read_run(late, law_defaults=defaults(LAW_PARAMETERS))
+    assert "joined after the task started" in joined.extra["task_start_source"]
+    np.testing.assert_array_equal(joined.time_s, full.time_s)  # the same task clock

@@ -17,7 +17,8 @@ Rows are the joint-state samples, sorted by header stamp.  Onto them go:
 
 Task time is ``(stamp - task_start) / 1e9`` s.  The task start is, in this order: the
 ``task_start_s`` argument (s after the first joint state), ``task_start_stamp_ns`` of
-``/ptc/run_info``, the stamp of the first ``/ptc/reference`` sample at ``time_from_start`` 0.
+``/ptc/run_info``, the stamp of the first ``/ptc/reference`` sample at ``time_from_start`` 0,
+else the earliest sample's stamp minus its ``time_from_start`` (a recording that joined late).
 
 Lost messages per topic are published minus recorded where the publisher's final count is in
 the bag (``/diagnostics``), else the gaps in the topic's stamps: with the median step between
@@ -592,11 +593,18 @@ def _task_start(states: _States, info: dict, recorded: _ReferenceSamples | None,
                 f"--task-start {task_start_s:g} s after the first joint state")
     if isinstance(info.get("task_start_stamp_ns"), int):
         return info["task_start_stamp_ns"], f"{TOPIC_RUN_INFO} task_start_stamp_ns"
-    if recorded is not None:
+    if recorded is not None and recorded.samples.stamp_ns.size:
         at_zero = np.flatnonzero(recorded.time_from_start_s == 0.0)
         if at_zero.size:
             return (int(recorded.samples.stamp_ns[at_zero].min()),
                     f"the {TOPIC_REFERENCE_SAMPLE} sample at time_from_start 0")
+        # A recorder that joined after the task started: every sample says its task time.
+        first = int(np.argmin(recorded.time_from_start_s))
+        start = int(recorded.samples.stamp_ns[first]) - int(round(
+            recorded.time_from_start_s[first] * _NS_PER_S))
+        return (start, f"the first {TOPIC_REFERENCE_SAMPLE} sample (stamp - time_from_start "
+                       f"{recorded.time_from_start_s[first]:.3f} s; the recording joined after "
+                       "the task started)")
     return None
 
 
