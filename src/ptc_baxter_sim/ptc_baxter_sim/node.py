@@ -285,7 +285,7 @@ class BaxterSimNode(StoppableNode):
                     f"{'holding' if self.gripper.holding else 'released'} the object "
                     f"({self.gripper.payload_mass_kg:g} kg)")
 
-    def _publish_state_topics(self, stamp: int, decision) -> None:
+    def _publish_state_topics(self, stamp: int) -> None:
         """Gripper state and, with Baxter's types, /robot/state (both at 100 Hz)."""
         enabled = self.arm.mode is not ArmMode.DISABLED
         self._gripper_state_publisher.publish(
@@ -531,7 +531,7 @@ class BaxterSimNode(StoppableNode):
         if publish:
             self._publish_state(stamp, decision.applied_torque)
         if self.step_index % STATE_TOPICS_EVERY_STEPS == 0:
-            self._publish_state_topics(stamp, decision)
+            self._publish_state_topics(stamp)
         self.arm.plant.step(decision.motor_torque)
         self.step_index += 1
         now = time.monotonic_ns()

@@ -200,10 +200,6 @@ class RobotScene:
         """(len(static_edges), 7): the fixed transforms, translation then quaternion xyzw."""
         return self._static_rows.copy()
 
-    def moving_transforms(self, names: Sequence[str], positions: np.ndarray) -> np.ndarray:
-        """(len(moving_edges), 7): the joint-dependent transforms at a joint state."""
-        return self._rows(self.configuration(names, positions), moving=True)
-
 
 def compose(transforms: dict[str, tuple[str, np.ndarray]], target: str, root: str
             ) -> pin.SE3:

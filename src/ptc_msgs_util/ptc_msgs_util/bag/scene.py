@@ -24,7 +24,7 @@ from rosbags.serde import SerdeError
 
 from ptc_msgs_util.bag.layout import LATCHED_TOPICS, SCENE_TOPIC_TYPES, TF_MESSAGE_TYPE
 from ptc_msgs_util.bag.source import BagReadError
-from ptc_msgs_util.bag.writer import TYPESTORE, BagWriter
+from ptc_msgs_util.bag.writer import TYPESTORE, BagWriter, duration, header
 from ptc_msgs_util.baxter import (
     TOPIC_JOINT_STATES,
     TOPIC_REFERENCE_PATH,
@@ -43,8 +43,6 @@ from ptc_msgs_util.spline import PiecewiseQuintic, spline_from_trajectory
 DEFAULT_TF_PERIOD_NS = 10_000_000
 
 _types = TYPESTORE.types
-_Time = _types["builtin_interfaces/msg/Time"]
-_Header = _types["std_msgs/msg/Header"]
 _Vector3 = _types["geometry_msgs/msg/Vector3"]
 _Quaternion = _types["geometry_msgs/msg/Quaternion"]
 _Transform = _types["geometry_msgs/msg/Transform"]
@@ -58,7 +56,6 @@ _CompressedImage = _types["sensor_msgs/msg/CompressedImage"]
 _Point = _types["geometry_msgs/msg/Point"]
 _Pose = _types["geometry_msgs/msg/Pose"]
 _ColorRGBA = _types["std_msgs/msg/ColorRGBA"]
-_Duration = _types["builtin_interfaces/msg/Duration"]
 #: States a caller that decodes only what is due (the recorder) decodes per ``/tf`` period at
 #: most: a rejected state does not use up its period (the next may be good), but a flood of
 #: bad states must not be decoded one by one.
@@ -69,27 +66,27 @@ REFERENCE_PATH_RATE_HZ = 100.0
 
 def tf_message(stamp_ns: int, edges: Sequence[FrameEdge], rows: np.ndarray) -> object:
     """A tf2_msgs/TFMessage (type-store object) of ``edges`` with pose ``rows`` (n, 7)."""
-    stamp = _Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
     return _TFMessage(transforms=[
         _TransformStamped(
-            header=_Header(stamp=stamp, frame_id=edge.parent), child_frame_id=edge.child,
+            header=header(stamp_ns, edge.parent), child_frame_id=edge.child,
             transform=_Transform(translation=_Vector3(x=row[0], y=row[1], z=row[2]),
                                  rotation=_Quaternion(x=row[3], y=row[4], z=row[5], w=row[6])))
         for edge, row in zip(edges, rows.tolist(), strict=True)])
 
 
-def _marker(stamp, frame: str, marker_id: int, kind: int, points: np.ndarray, width_m: float,
+def _marker(frame: str, marker_id: int, kind: int, points: np.ndarray, width_m: float,
             rgba: tuple[float, float, float, float]) -> object:
+    """A marker stamped 0: with frame_locked False it is drawn in the frame as it is."""
     return _Marker(
-        header=_Header(stamp=stamp, frame_id=frame), ns="ptc_reference", id=marker_id,
+        header=header(0, frame), ns="ptc_reference", id=marker_id,
         type=kind, action=0,
         pose=_Pose(position=_Point(x=0.0, y=0.0, z=0.0),
                    orientation=_Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)),
         scale=_Vector3(x=width_m, y=width_m, z=width_m), color=_ColorRGBA(*rgba),
-        lifetime=_Duration(sec=0, nanosec=0), frame_locked=False,
+        lifetime=duration(0.0), frame_locked=False,
         points=[_Point(x=x, y=y, z=z) for x, y, z in points.tolist()], colors=[],
         texture_resource="", texture=_CompressedImage(
-            header=_Header(stamp=stamp, frame_id=""), format="", data=np.zeros(0, np.uint8)),
+            header=header(0), format="", data=np.zeros(0, np.uint8)),
         uv_coordinates=[], text="", mesh_resource="", mesh_file=_MeshFile(
             filename="", data=np.zeros(0, np.uint8)), mesh_use_embedded_materials=False)
 
@@ -102,11 +99,10 @@ def reference_path_message(frame: str, path: np.ndarray, knots: np.ndarray) -> o
         path: (N, 3) points along the path, m.
         knots: (K, 3) the gripper at the reference's knots (waypoints), m.
     """
-    stamp = _Time(sec=0, nanosec=0)  # with frame_locked False: drawn in the frame as it is
     line_strip, sphere_list = 4, 7
     return _MarkerArray(markers=[
-        _marker(stamp, frame, 0, line_strip, path, 0.005, (0.1, 0.8, 0.2, 1.0)),
-        _marker(stamp, frame, 1, sphere_list, knots, 0.03, (1.0, 0.6, 0.0, 0.8))])
+        _marker(frame, 0, line_strip, path, 0.005, (0.1, 0.8, 0.2, 1.0)),
+        _marker(frame, 1, sphere_list, knots, 0.03, (1.0, 0.6, 0.0, 0.8))])
 
 
 def tf_cdr(stamp_ns: int, edges: Sequence[FrameEdge], rows: np.ndarray) -> bytes:

@@ -199,19 +199,21 @@ _String = _types["std_msgs/msg/String"]
 _EMPTY = np.zeros(0)
 
 
-def _header(stamp_ns: int) -> object:
+def header(stamp_ns: int, frame_id: str = "") -> object:
+    """A std_msgs/Header (type store) stamped ``stamp_ns``."""
     return _Header(stamp=_Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000),
-                   frame_id="")
+                   frame_id=frame_id)
 
 
-def _duration(seconds: float) -> object:
+def duration(seconds: float) -> object:
+    """A builtin_interfaces/Duration (type store) of ``seconds``."""
     nanoseconds = int(round(seconds * 1e9))
     return _Duration(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
 
 
 def joint_state_message(stamp_ns: int, names: list[str], position: np.ndarray,
                         velocity: np.ndarray = _EMPTY, effort: np.ndarray = _EMPTY) -> object:
-    return _JointState(header=_header(stamp_ns), name=list(names),
+    return _JointState(header=header(stamp_ns), name=list(names),
                        position=np.asarray(position, float), velocity=np.asarray(velocity, float),
                        effort=np.asarray(effort, float))
 
@@ -221,10 +223,10 @@ def trajectory_message(stamp_ns: int, joint_names: tuple[str, ...], times_s: np.
                        accelerations: np.ndarray) -> object:
     points = [
         _JointTrajectoryPoint(positions=p, velocities=v, accelerations=a, effort=_EMPTY,
-                              time_from_start=_duration(t))
+                              time_from_start=duration(t))
         for t, p, v, a in zip(times_s, positions, velocities, accelerations, strict=True)
     ]
-    return _JointTrajectory(header=_header(stamp_ns), joint_names=list(joint_names),
+    return _JointTrajectory(header=header(stamp_ns), joint_names=list(joint_names),
                             points=points)
 
 
@@ -235,10 +237,10 @@ GRIPPER_STATE_EVERY = 10
 def gripper_events_message(events: tuple[GripperEvent, ...]) -> object:
     """``/ptc/gripper_events`` (type store): joint right_gripper, 0 grip / 100 release."""
     return _JointTrajectory(
-        header=_header(0), joint_names=[EVENT_JOINT],
+        header=header(0), joint_names=[EVENT_JOINT],
         points=[_JointTrajectoryPoint(positions=np.array([event.target_position]),
                                       velocities=_EMPTY, accelerations=_EMPTY, effort=_EMPTY,
-                                      time_from_start=_duration(event.time_s))
+                                      time_from_start=duration(event.time_s))
                 for event in events])
 
 
