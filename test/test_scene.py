@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from bag_scene import check_scene
+from rosbags.highlevel import AnyReader
 
 from ptc_bringup.cli import main
 from ptc_msgs_util import baxter
@@ -217,6 +218,40 @@ def test_a_flood_of_bad_states_is_decoded_a_few_times_a_period(scene, tmp_path):
         assert writer.worth_decoding(11_000_000)  # the next period: worth it again
         assert writer.add_state(200, 11_000_000, arm, good)
         assert not writer.worth_decoding(11_500_000)  # drawn: the rest of the period waits
+
+
+def test_a_recorder_that_falls_behind_still_draws_every_period(scene, tmp_path):
+    """A starved recorder: states offered for 95 ms with no draw in between.
+
+    One /tf per 10 ms period all the same, each from its period's first good state.
+    """
+    from ptc_msgs_util.cdr import JointStateReader, encode_joint_state
+
+    reader = JointStateReader()
+
+    def decode(data: bytes):
+        state = reader.read(data)
+        return state.stamp_ns, state.names, state.position
+
+    arm = list(baxter.RIGHT_ARM_JOINTS)
+    start_ns = 5_000_000_000
+    with BagWriter(tmp_path / "bag") as bag:
+        writer = SceneWriter(bag, scene, period_ns=10_000_000)
+        for k in range(95):  # 1 kHz; the first state of the 30-39 ms period is malformed
+            stamp = start_ns + k * 1_000_000
+            position = np.full(7, np.nan) if k == 30 else np.full(7, 0.001 * k)
+            writer.offer(k, stamp, encode_joint_state(stamp, arm, position))
+        writer.offer(95, None, b"\x00")  # too short to peek: never held
+        assert writer.draw_offered(decode) == 10
+        assert writer.rejected == 1
+    with AnyReader([tmp_path / "bag"]) as bag_reader:
+        drawn = [reader_stamp.sec * 10**9 + reader_stamp.nanosec
+                 for connection, _, raw in bag_reader.messages()
+                 if connection.topic == baxter.TOPIC_TF
+                 for reader_stamp in [bag_reader.deserialize(raw, connection.msgtype)
+                                      .transforms[0].header.stamp]]
+    expected = [start_ns + k * 1_000_000 for k in (0, 10, 20, 31, 40, 50, 60, 70, 80, 90)]
+    assert drawn == expected
 
 
 def test_batched_transforms_equal_the_frames_forward_kinematics(scene):

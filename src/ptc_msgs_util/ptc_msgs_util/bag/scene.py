@@ -15,7 +15,8 @@ store (ROS 2 Jazzy definitions), so the bag holds the real type and schema.
 from __future__ import annotations
 
 import struct
-from collections.abc import Sequence
+from collections import deque
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -60,6 +61,9 @@ _ColorRGBA = _types["std_msgs/msg/ColorRGBA"]
 #: most: a rejected state does not use up its period (the next may be good), but a flood of
 #: bad states must not be decoded one by one.
 MAX_DECODES_PER_PERIOD = 4
+#: Serialized states :meth:`SceneWriter.offer` holds until :meth:`SceneWriter.draw_offered`:
+#: a recorder that falls 1 s of 100 Hz periods behind still draws every one of them.
+MAX_OFFERED_STATES = 100 * MAX_DECODES_PER_PERIOD
 #: Samples of the reference per second of task time in its path marker.
 REFERENCE_PATH_RATE_HZ = 100.0
 
@@ -171,9 +175,11 @@ class SceneWriter:
         self._q = scene.configuration((), ())
         self._seen_joint = False
         self._last_bin: int | None = None
-        self._first_stamp_ns = 0
+        #: Where periods start: the stamp of the first state offered, decoded or given.
+        self._first_stamp_ns: int | None = None
         self._decode_bin: int | None = None
         self._decodes = 0
+        self._offered: deque[tuple[int, int, bytes]] = deque(maxlen=MAX_OFFERED_STATES)
         self._started = False
         for topic, msgtype in SCENE_TOPIC_TYPES.items():
             bag.add_topic(topic, msgtype, latched=topic != TOPIC_TF)
@@ -195,13 +201,15 @@ class SceneWriter:
             self.scene.frame_path(names, reference.positions)))
 
     def _bin(self, stamp_ns: int) -> int:
-        """Which period (counted from the first drawn state's stamp) a stamp falls in."""
+        """Which period (counted from the first state's stamp) a stamp falls in."""
+        if self._first_stamp_ns is None:
+            self._first_stamp_ns = stamp_ns
         return (stamp_ns - self._first_stamp_ns) // self.period_ns
 
     def due(self, stamp_ns: int) -> bool:
         """Whether a state with this stamp gets a ``/tf``: the first state of each period.
 
-        Periods start at the first drawn state, so 1 kHz states give one ``/tf`` every
+        Periods start at the first state, so 1 kHz states give one ``/tf`` every
         ``period_ns`` exactly, and states slower than the period with jitter one each.
         """
         if not self.period_ns or self._last_bin is None:
@@ -217,8 +225,7 @@ class SceneWriter:
             return False
         if not self.period_ns:
             return True
-        period = self._bin(stamp_ns) if self._last_bin is not None else \
-            stamp_ns // self.period_ns
+        period = self._bin(stamp_ns)
         if period != self._decode_bin:
             self._decode_bin, self._decodes = period, 0
         self._decodes += 1
@@ -238,13 +245,44 @@ class SceneWriter:
         self._seen_joint = self._seen_joint or self.scene.knows_any(names)
         if not self._seen_joint or not self.due(stamp_ns):
             return False
-        if self._last_bin is None:
-            self._first_stamp_ns = stamp_ns
         if self.period_ns:
             self._last_bin = self._bin(stamp_ns)
         self.bag.write_serialized(TOPIC_TF, log_time_ns,
                                   self._tf.encode(stamp_ns, self.scene.transforms_at(self._q)))
         return True
+
+    def offer(self, log_time_ns: int, stamp_ns: int | None, data: bytes) -> None:
+        """Hold a serialized state (its header stamp peeked) to draw later, if worth it.
+
+        For a caller that must not decode every state (the recorder): the first
+        :data:`MAX_DECODES_PER_PERIOD` of each period are held, the rest dropped unread, so
+        however late :meth:`draw_offered` runs, every period still gets its ``/tf``.
+        """
+        if stamp_ns is not None and self.worth_decoding(stamp_ns):
+            self._offered.append((log_time_ns, stamp_ns, data))
+
+    def draw_offered(self, decode: Callable[[bytes], tuple[int, Sequence[str], np.ndarray]
+                                            | None]) -> int:
+        """Decode the held states that are still due, in order, and draw them.
+
+        Args:
+            decode: serialized state to ``(stamp_ns, names, positions)``; None if it cannot be
+                decoded (counted in ``rejected``).
+
+        Returns:
+            The ``/tf`` messages written.
+        """
+        drawn = 0
+        while self._offered:
+            log_time_ns, stamp_ns, data = self._offered.popleft()
+            if not self.due(stamp_ns):
+                continue  # its period was drawn from an earlier state
+            state = decode(data)
+            if state is None:
+                self.rejected += 1
+                continue
+            drawn += self.add_state(log_time_ns, *state)
+        return drawn
 
 
 def add_scene(source: Path, destination: Path, scene: RobotScene,

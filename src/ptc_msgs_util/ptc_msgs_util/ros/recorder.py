@@ -14,7 +14,6 @@ last flushed chunk (see :mod:`ptc_msgs_util.bag.writer`).  It publishes its coun
 
 from __future__ import annotations
 
-import collections
 import gc
 import importlib
 import sys
@@ -35,7 +34,7 @@ from ptc_msgs_util.bag.layout import (
     RECORDED_TOPIC_TYPES,
     SUITE_TOPIC_TYPES,
 )
-from ptc_msgs_util.bag.scene import MAX_DECODES_PER_PERIOD, SceneWriter
+from ptc_msgs_util.bag.scene import SceneWriter
 from ptc_msgs_util.bag.writer import BagWriter
 from ptc_msgs_util.cdr import CdrError, JointStateReader, header_stamp_ns
 from ptc_msgs_util.joint_map import arm_command_map
@@ -104,9 +103,6 @@ class RecorderNode(StoppableNode):
         self.bag = BagWriter(output, values["chunk_kib"] * 1024, values["compression"])
         self._recorded: dict[str, Subscription] = {}
         self.scene: SceneWriter | None = None
-        #: The last joint states received, for the scene (raw, as recorded).
-        self._recent_states: collections.deque = collections.deque(
-            maxlen=MAX_DECODES_PER_PERIOD)
         if values["scene"] and baxter.TOPIC_JOINT_STATES in values["topics"]:
             period_ns = int(1e9 / values["tf_rate_hz"]) if values["tf_rate_hz"] else 0
             self.scene = SceneWriter(self.bag, RobotScene(values["urdf_path"] or None),
@@ -145,35 +141,26 @@ class RecorderNode(StoppableNode):
         return record
 
     def _record_state(self, data: bytes, info: dict) -> None:
-        """Record a joint state as received, and keep it for the scene (:meth:`_draw_scene`)."""
+        """Record a joint state as received, and offer it to the scene (a stamp peek).
+
+        Nothing is decoded per message (a flood of malformed states cost the recorder most
+        of a core when each was): the scene holds the first few states of each ``/tf``
+        period, and :meth:`_decode_state` reads them after the wait, however late.
+        """
         log_time = info.get("received_timestamp") or time.time_ns()
         self.bag.write_serialized(baxter.TOPIC_JOINT_STATES, log_time, data)
-        self._recent_states.append((log_time, data))
+        self.scene.offer(log_time, header_stamp_ns(data), data)
 
-    def _draw_scene(self) -> None:
-        """The ``/tf`` of the newest states received, if one is due (after each wait).
+    def _decode_state(self, data: bytes):
+        """A held state as (stamp ns, names, positions); None if undecodable.
 
-        Nothing is decoded per message: after a wait, the newest state's stamp (a peek)
-        says whether a ``/tf`` is due; then the newest states are decoded, newest first,
-        until one is drawn, a few per period at most (``SceneWriter.worth_decoding``).  A
-        flood of malformed states cost the recorder most of a core when each was decoded.
+        An undecodable state is recorded all the same (analysis counts it).
         """
-        recent = self._recent_states
-        stamp = header_stamp_ns(recent[-1][1])
-        if stamp is not None and self.scene.due(stamp):
-            while recent:
-                log_time, data = recent.pop()
-                stamp = header_stamp_ns(data)
-                if stamp is None or not self.scene.worth_decoding(stamp):
-                    break
-                try:
-                    state = self._state_reader.read(data)
-                except CdrError:
-                    self.scene.rejected += 1  # recorded all the same: analysis counts it
-                    continue
-                if self.scene.add_state(log_time, state.stamp_ns, state.names, state.position):
-                    break
-        recent.clear()
+        try:
+            state = self._state_reader.read(data)
+        except CdrError:
+            return None
+        return state.stamp_ns, state.names, state.position
 
     def _record_reference(self, data: bytes, info: dict) -> None:
         """Record the reference as received, then draw its gripper path (the scene)."""
@@ -204,8 +191,8 @@ class RecorderNode(StoppableNode):
         next_status = time.monotonic_ns()
         while not self.stop_requested and self.context.ok():
             self._hot.wait(50_000_000)
-            if self._recent_states:
-                self._draw_scene()
+            if self.scene is not None:
+                self.scene.draw_offered(self._decode_state)
             now = time.monotonic_ns()
             self._hot.service_others(now)
             if now >= next_status:
@@ -215,6 +202,8 @@ class RecorderNode(StoppableNode):
         while self.context.ok() and time.monotonic_ns() < drain_until:
             if not self._hot.wait(20_000_000):
                 break
+        if self.scene is not None:
+            self.scene.draw_offered(self._decode_state)
         self.bag.close()
         self.get_logger().info(
             f"closed {self.bag.path}: {sum(self.bag.counts.values())} messages")
