@@ -21,6 +21,7 @@ test: $(READY)
 bench: $(READY)
 	$(BIN)/ptc bench offline
 	$(BIN)/ptc bench loop
+	$(BIN)/ptc bench sweep
 
 setup: $(READY)
 

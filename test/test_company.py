@@ -105,17 +105,25 @@ def _figures(summary: dict) -> str:
             f"round trip max {loop['round_trip_ms']['max']:.1f} ms")
 
 
-def test_the_loop_holds_in_company(tmp_path):
-    env = isolated_env()
-    alone = _run_alone(env, tmp_path / "alone")
+def _skip_if_the_control_fails(env: dict[str, str], run_dir: Path) -> dict:
+    """An undisturbed demo; skip the test when it fails on its own (the machine too busy).
+
+    Then other loads on these cores starve the loop and the recorder, and a comparison
+    says nothing about company.
+    """
+    alone = _run_alone(env, run_dir)
     control = _loop_problems(alone)
     if alone["loop"]["fresh_command_ratio"] < BUSY_FRESH_RATIO:
         control.append(f"fresh commands {alone['loop']['fresh_command_ratio']:.2%} alone")
     if control:
-        # The control failed on its own: the machine is too busy (other real-time loops on
-        # these cores starve the recorder) for the comparison to say anything about company.
         pytest.skip(f"the undisturbed demo did not hold ({'; '.join(control)}; "
                     f"{_figures(alone)}): machine too busy")
+    return alone
+
+
+def test_the_loop_holds_in_company(tmp_path):
+    env = isolated_env()
+    alone = _skip_if_the_control_fails(env, tmp_path / "alone")
 
     logs = tmp_path / "visitors"
     visitors: dict[str, subprocess.Popen] = {}
@@ -151,8 +159,14 @@ def test_the_loop_holds_in_company(tmp_path):
         for name, code in codes.items() if code != 0}
 
     problems = _loop_problems(company)
-    assert not problems, f"{'; '.join(problems)} ({_figures(company)}; undisturbed: " \
-        f"{_figures(alone)})"
+    if problems:
+        # Bracket the company run: the host's load changes within minutes (seen on this
+        # 2-vCPU VM: the same commit 99 % and 57 % fresh in company ten minutes apart, and
+        # the code of a month before alike).  A control run straight after that fails too
+        # says the machine, not company, broke the loop.
+        after = _skip_if_the_control_fails(env, tmp_path / "alone-after")
+        pytest.fail(f"{'; '.join(problems)} ({_figures(company)}; undisturbed before: "
+                    f"{_figures(alone)}; after: {_figures(after)})")
 
     # The visitors did what they are for.
     # (A reader matched while 1 kHz samples flow may get nothing for a while, README "Known

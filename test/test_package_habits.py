@@ -37,7 +37,7 @@ ROSDEP_KEYS = {"rclpy": "rclpy", "ament_index_python": "ament_index_python",
                "matplotlib": "python3-matplotlib", "pinocchio": "pinocchio",
                "launch": "launch", "launch_ros": "launch_ros"}
 #: Imported, but with no rosdep key: pip only (the README's "On a full ROS 2 install" says so).
-PIP_ONLY = {"rosbags", "mcap"}
+PIP_ONLY = {"rosbags", "mcap", "ray", "pyarrow"}
 #: Declared, but used without an import statement (data files, dynamic imports).
 RUNTIME_ONLY = {GROUND: {"example-robot-data",  # the URDF, found from its distribution
                          "sensor_msgs"}}  # the recorder's message classes, by type name

@@ -18,6 +18,9 @@
   <exec_depend>ptc_trajectory</exec_depend>
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- ptc sweep: the spec (YAML) and its figures; ray and pyarrow are pip only (README) -->
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
   <!-- launch/pick_and_place.launch.py -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

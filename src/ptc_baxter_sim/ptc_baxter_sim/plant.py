@@ -97,6 +97,21 @@ class ArmPlant:
         self.limit_hits = 0
         self._on_stop = self._resting_on_stop(self.q)
 
+    def restore(self, q: np.ndarray, dq: np.ndarray, steps: int, on_stop: bool) -> None:
+        """Put the plant in a state it had: ``steps`` steps after t0, resting on a stop or not.
+
+        For a batched loop that steps a run here only while it rests on a stop
+        (:mod:`ptc_bringup.sweep.batch`); unlike :meth:`reset` it keeps the counters.
+        """
+        self.q, self.dq = np.array(q, dtype=float), np.array(dq, dtype=float)
+        self.steps = int(steps)
+        self._on_stop = bool(on_stop)
+
+    @property
+    def on_stop(self) -> bool:
+        """A joint ended the last step on a stop (or rests on one): checked next step."""
+        return self._on_stop
+
     def set_payload(self, mass_kg: float) -> None:
         """Carry ``mass_kg`` at the gripper frame from the next step on (0: nothing).
 

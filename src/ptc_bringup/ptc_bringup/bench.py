@@ -1,4 +1,4 @@
-"""``ptc bench offline|loop``: numbers, not tests.
+"""``ptc bench offline|loop|sweep``: numbers, not tests.
 
 - ``offline``: real-time factor of the paper scenario and what a tick costs, pinned to one
   core; also as ratios against baselines measured in the same run (one Pinocchio ABA call,
@@ -9,6 +9,8 @@
   best-effort reader, a participant joining every second), under a flood of malformed
   messages, and the four nodes started as ``ros2 run`` starts them (their own real-time
   defaults).  ``--cases`` picks some.
+- ``sweep``: batched sweeps beside the single run, and Ray's scaling
+  (:mod:`ptc_bringup.sweep.bench`).
 """
 
 from __future__ import annotations
@@ -50,12 +52,18 @@ def _per_call_us(function, calls: int) -> float:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("target", choices=["offline", "loop"], help="what to benchmark")
+    parser.add_argument("target", choices=["offline", "loop", "sweep"], help="what to benchmark")
     parser.add_argument("--repeat", type=int, default=3, help="runs of each case")
     parser.add_argument("--cpu", type=int, default=None,
                         help="offline: core to pin to (default: the first allowed one)")
     parser.add_argument("--duration", type=float, default=10.0,
-                        help="loop: seconds of each run (default %(default)s)")
+                        help="loop, sweep: seconds of each run (default %(default)s)")
+    parser.add_argument("--batch-size", type=int, default=128,
+                        help="sweep: runs per batch (default %(default)s)")
+    parser.add_argument("--batches", type=int, default=4,
+                        help="sweep: batches of the Ray scaling runs (default %(default)s)")
+    parser.add_argument("--json", default=None, metavar="FILE",
+                        help="sweep: write the figures as JSON")
     parser.add_argument("--cases", default=None, metavar="KEY[,KEY...]",
                         help="loop: only these cases (the naive baseline always runs): "
                              + ", ".join(f"{key} ({title})"
@@ -63,6 +71,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.target == "sweep":
+        from ptc_bringup.sweep.bench import bench_sweep
+
+        return bench_sweep(args.duration, args.batch_size, args.batches, args.json)
     return bench_loop(args) if args.target == "loop" else bench_offline(args)
 
 

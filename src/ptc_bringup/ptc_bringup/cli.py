@@ -7,6 +7,7 @@ ptc analyze    summaries, figures and series of recorded runs (bags)
 ptc bag        check, repair, add the 3-D scene to a bag
 ptc check-gains  Theorem 1's gain conditions (23)-(24) for the law's gains
 ptc check-rate   the sampled-data limit of zeta at a control rate
+ptc sweep      many offline runs from a YAML spec, batched, on Ray: table and figures
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import argparse
 import sys
 
 from ptc_bringup import analyze, bag_check, bench, check_gains, check_rate, demo, simulate
+from ptc_bringup.sweep import command as sweep
 
 COMMANDS = {
     "simulate": (simulate, "run the offline closed loop (the paper's scenario by default)"),
@@ -27,6 +29,7 @@ COMMANDS = {
                     "(23)-(24)? (lambda_M of (25) sampled)"),
     "check-rate": (check_rate, "the largest zeta whose clipped gain stays stable at a control "
                    "rate and delay"),
+    "sweep": (sweep, "many offline runs from a YAML spec, batched and vectorised, on Ray"),
 }
 
 

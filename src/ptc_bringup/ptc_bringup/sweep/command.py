@@ -1,0 +1,86 @@
+"""``ptc sweep SPEC.yaml``: many offline runs, batched and vectorised, on Ray.
+
+Expands the spec (:mod:`ptc_bringup.sweep.spec`) into runs, groups them into batches that
+share a loop, simulates each batch vectorised across its runs (:mod:`ptc_bringup.sweep.batch`:
+the same maths as ``ptc simulate``), and writes one row per run (inputs and summary figures)
+to ``OUT/runs.parquet`` and ``OUT/runs.csv``, with the figures in ``OUT/figures``.  By default
+the batches are Ray tasks on an embedded local Ray instance over every core; ``--address``
+sends them to a running Ray cluster; ``--workers 1`` runs them in this process (debugging).
+Run it again on the same OUT to resume: finished runs are not redone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from pathlib import Path
+
+from ptc_bringup.sweep.engine import SWEEP_SETTLING_BAND_DEG, Progress, collect, run_sweep
+from ptc_bringup.sweep.spec import SpecError, load_spec
+
+#: Runs per vectorised loop: from ~64 runs on numpy's per-call cost is ~10 % of the C++
+#: calls' (measured: 21 us per run-tick at 16 runs, 13-14 at 64 and 128); 128 runs of the
+#: 14 s pick-and-place keep ~0.5 GB of series.
+DEFAULT_BATCH_SIZE = 128
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("spec", help="the sweep's YAML spec (see ptc_bringup.sweep.spec)")
+    parser.add_argument("--output", "-o", default=None, metavar="DIR",
+                        help="results directory (default: sweeps/<spec name>)")
+    parser.add_argument("--workers", type=int, default=None, metavar="N",
+                        help="CPUs of the embedded Ray instance (default: every core); 1 runs "
+                             "the batches in this process, without Ray")
+    parser.add_argument("--address", default=None, metavar="ADDR",
+                        help="an existing Ray cluster (e.g. 'auto' or 'ray://host:10001')")
+    parser.add_argument("--batch-size", type=int, default=DEFAULT_BATCH_SIZE, metavar="N",
+                        help="runs per vectorised batch (default %(default)s)")
+    parser.add_argument("--settling-band-deg", type=float, default=SWEEP_SETTLING_BAND_DEG,
+                        help="band of the settling times, deg (default %(default)s: above "
+                             "the 2.2 deg the paper's scenario leaves in motion on right_w2)")
+    parser.add_argument("--no-figures", action="store_true", help="table only")
+
+
+def run(args: argparse.Namespace) -> int:
+    spec = Path(args.spec)
+    if args.workers is not None and args.workers < 1:
+        print("ptc sweep: error: --workers must be >= 1", file=sys.stderr)
+        return 2
+    if args.batch_size < 1:
+        print("ptc sweep: error: --batch-size must be >= 1", file=sys.stderr)
+        return 2
+    try:
+        runs = load_spec(spec)
+    except SpecError as error:
+        print(f"ptc sweep: error: {error}", file=sys.stderr)
+        return 2
+    output = Path(args.output) if args.output else Path("sweeps") / spec.stem
+    output.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(spec, output / "spec.yaml")
+    progress: Progress | None = None
+
+    def started(todo: int, done: int) -> None:
+        nonlocal progress
+        cpus = args.workers or "all"
+        engine = "in-process" if args.workers == 1 and not args.address else \
+            f"Ray ({args.address or f'local, {cpus} CPUs'})"
+        print(f"sweep: {len(runs)} runs, {done} already done, {todo} to run, batches of "
+              f"<= {args.batch_size}, {engine}")
+        progress = Progress(len(runs), done)
+
+    stats = run_sweep(runs, output, args.batch_size, args.workers, args.address,
+                      args.settling_band_deg, progress=lambda n, s: progress.update(n, s),
+                      on_start=started)
+    table = collect(output, runs)
+    if stats["wall_s"] > 0 and stats["runs"]:
+        print(f"{stats['runs']} runs ({stats['simulated_s']:.0f} simulated s) in "
+              f"{stats['wall_s']:.1f} s: {stats['runs'] / stats['wall_s']:.2f} runs/s, "
+              f"{stats['simulated_s'] / stats['wall_s']:.0f}x real time")
+    print(f"table: {output / 'runs.parquet'}, {output / 'runs.csv'} ({table.num_rows} runs)")
+    if not args.no_figures:
+        from ptc_bringup.sweep.figures import write_sweep_figures
+
+        files = write_sweep_figures(table, output / "figures")
+        print(f"figures: {', '.join(str(f) for f in files)}")
+    return 0
