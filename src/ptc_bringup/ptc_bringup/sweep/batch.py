@@ -165,6 +165,7 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
     grippers = [SimulatedGripper(0.0) for _ in scenarios]
     events = [s.gripper_events for s in scenarios]
     next_event = [0] * size
+    next_event_time = np.array([e[0].time_s if e else math.inf for e in events])
     sequence = [0] * size
     zero = np.zeros((nv, size), order="F")
 
@@ -177,7 +178,6 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
     carrying = np.zeros((num_ticks, size), dtype=bool)
     holding_now = np.zeros(size, dtype=bool)
     in_flight: collections.deque = collections.deque([None] * first.delay_ticks)
-    zero_torque = np.zeros((size, nv))
 
     started = time.perf_counter()
     for k in range(num_ticks):
@@ -205,17 +205,21 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
         suppress = answered & ((last_suppression < 0)
                                | (stamp - last_suppression >= policy.suppression_period_ns))
         last_suppression[suppress] = stamp
-        command[k, answered] = torque[answered]
-        mu1_series[k, answered] = mu1[answered, 0]
-        psi_series[k, answered] = psi[answered, 0]
-        z_series[k, answered] = np.sqrt(np.einsum("ij,ij->i", z, z))[answered]
-        w_series[k, answered] = np.sqrt(np.einsum("ij,ij->i", w, w))[answered]
+        every = answered.all()
+        rows = slice(None) if every else answered  # (a mask costs copies; all answer, mostly)
+        command[k, rows] = torque if every else torque[answered]
+        mu1_series[k, rows] = mu1[rows, 0]
+        psi_series[k, rows] = psi[rows, 0]
+        z_series[k, rows] = np.sqrt(np.einsum("ij,ij->i", z, z))[rows]
+        w_series[k, rows] = np.sqrt(np.einsum("ij,ij->i", w, w))[rows]
         due = []  # the task's gripper events, consumed as the controller does, sent if answered
-        for i in np.flatnonzero(asked):
+        for i in np.flatnonzero(asked & (next_event_time <= t)):
             run_events, sent = events[i], []
             while next_event[i] < len(run_events) and run_events[next_event[i]].time_s <= t:
                 sent.append(run_events[next_event[i]])
                 next_event[i] += 1
+            next_event_time[i] = run_events[next_event[i]].time_s \
+                if next_event[i] < len(run_events) else math.inf
             if sent and answered[i]:
                 due.append((i, sent))
         in_flight.append((torque, answered, suppress, due))
@@ -240,12 +244,12 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
             mode[i] = _HOLD
             hold_position[i] = q[i]
             hold_inertia[i] = np.diag(plant_model.mass_matrix(q[i]))
-        holding = mode == _HOLD
-        compensating = holding | ((mode == _TORQUE) & ~(t < suppressed_until))
-        motor = np.where((mode == _TORQUE)[:, None], command_hold, zero_torque)
+        holding = mode == _HOLD  # else TORQUE: a batch's arm is never disabled
+        compensating = holding | ~(t < suppressed_until)
+        motor = command_hold  # every run in torque mode, suppressed: the usual tick
         if compensating.any():
             gravity = pin.rneaInParallel(threads, plant_pool, q.T, zero, zero).T
-            motor = motor + np.where(compensating[:, None], gravity, 0.0)
+            motor = command_hold + np.where(compensating[:, None], gravity, 0.0)
             if holding.any():
                 servo = hold_inertia * (omega * omega * (hold_position - q) - 2.0 * omega * v)
                 motor = np.where(holding[:, None],
