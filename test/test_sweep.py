@@ -250,6 +250,19 @@ def test_the_spec_expands_to_its_grid_and_draws_reproducibly(model, tmp_path):
     assert sorted(r.index for g in groups for r in g) == list(range(len(runs)))
 
 
+@pytest.mark.parametrize(("runs", "batch_size", "cpus", "sizes"), [
+    (40, 128, 2, [20, 20]),  # a sweep smaller than a batch still uses both cores
+    (20, 128, 2, [20]),  # ... unless its halves would be below MIN_SPLIT_BATCH
+    (300, 128, 2, [100, 100, 100]),  # full batches, cut evenly
+    (40, 128, 1, [40]),  # in-process: one batch
+])
+def test_batches_spread_a_small_sweep_over_the_cpus(model, tmp_path, runs, batch_size, cpus,
+                                                    sizes):
+    document = {"samples": runs, "random": {"offset_deg": {"uniform": [5, 10]}}}
+    expanded = expand_spec(document, tmp_path, model)
+    assert [len(b) for b in batch_groups(expanded, batch_size, cpus)] == sizes
+
+
 @pytest.mark.parametrize(("document", "message"), [
     ({"grid": {"zeta": [0.3, 1.5]}}, r"run 1 \(grid.zeta\[1\]\): zeta must be in \(0, 1\)"),
     ({"grid": {"zetta": [0.3]}}, r"grid.zetta: unknown field"),

@@ -190,9 +190,8 @@ class Progress:
         self.stream.flush()
 
 
-def _ray_batches(batches: list[list[RunInputs]], workers: int | None, address: str | None,
-                 band_deg: float) -> Iterable[tuple[list[RunInputs], tuple]]:
-    """Each batch as a Ray task; yields (batch, result) as tasks finish."""
+def _start_ray(workers: int | None, address: str | None) -> int:
+    """Ray started here (or joined at ``address``) unless it runs already; its CPUs."""
     import ray
 
     if not ray.is_initialized():
@@ -201,6 +200,14 @@ def _ray_batches(batches: list[list[RunInputs]], workers: int | None, address: s
         else:
             ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False,
                      log_to_driver=False, configure_logging=False)
+    return max(1, int(ray.cluster_resources().get("CPU", 1)))
+
+
+def _ray_batches(batches: list[list[RunInputs]], band_deg: float
+                 ) -> Iterable[tuple[list[RunInputs], tuple]]:
+    """Each batch as a Ray task (one CPU); yields (batch, result) as tasks finish."""
+    import ray
+
     remote = ray.remote(num_cpus=1)(simulate_batch)
     pending = {remote.remote(batch, band_deg): batch for batch in batches}
     try:
@@ -223,7 +230,8 @@ def run_sweep(runs: list[RunInputs], output: Path, batch_size: int = 64,
     Args:
         runs: the sweep's runs (:func:`~ptc_bringup.sweep.spec.load_spec`).
         output: the sweep's directory.
-        batch_size: runs per batch (per vectorised loop).
+        batch_size: runs per batch (per vectorised loop); smaller batches where that keeps
+            every CPU busy (:func:`~ptc_bringup.sweep.spec.batch_groups`).
         workers: 1 runs the batches in this process; otherwise Ray with this many CPUs
             (None: every core of the machine; ignored with ``address``).
         address: an existing Ray cluster's address.
@@ -238,15 +246,17 @@ def run_sweep(runs: list[RunInputs], output: Path, batch_size: int = 64,
     output.mkdir(parents=True, exist_ok=True)
     done = finished_keys(output)
     todo = [run for run in runs if run.key not in done]
-    batches = batch_groups(todo, batch_size)
+    in_process = workers == 1 and address is None
+    cpus = 1 if in_process or not todo else _start_ray(workers, address)
+    batches = batch_groups(todo, batch_size, cpus)
     if on_start:
         on_start(len(todo), len(runs) - len(todo))
     started = time.perf_counter()
     simulated = loop = 0.0
-    if workers == 1 and address is None:
+    if in_process:
         results = ((batch, simulate_batch(batch, band_deg)) for batch in batches)
     else:
-        results = _ray_batches(batches, workers, address, band_deg)
+        results = _ray_batches(batches, band_deg)
     for batch, (rows, batch_simulated, batch_loop) in results:
         _write_part(output, batch_name(batch), rows)
         simulated += batch_simulated

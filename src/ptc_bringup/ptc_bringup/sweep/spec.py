@@ -320,11 +320,19 @@ def expand_spec(document: Any, base: Path, model: ArmModel | None = None, start_
     return runs
 
 
-def batch_groups(runs: list[RunInputs], batch_size: int) -> list[list[RunInputs]]:
+#: Runs below which a batch is not split further to keep every CPU busy (below it numpy's
+#: per-call cost outweighs the batched C++ calls).
+MIN_SPLIT_BATCH = 16
+
+
+def batch_groups(runs: list[RunInputs], batch_size: int, cpus: int = 1
+                 ) -> list[list[RunInputs]]:
     """Runs grouped into batches that can share a loop, at most ``batch_size`` each.
 
     A batch shares the reference, mismatch, step, delay and length
-    (:func:`~ptc_bringup.sweep.batch.batch_key`).
+    (:func:`~ptc_bringup.sweep.batch.batch_key`).  A group is cut into equal batches, at
+    least ``cpus`` of them while each keeps :data:`MIN_SPLIT_BATCH` runs, so that a sweep
+    smaller than ``cpus`` full batches still spreads over the cores.
     """
     if batch_size < 1:
         raise ValueError(f"batch size must be >= 1, got {batch_size}")
@@ -333,5 +341,10 @@ def batch_groups(runs: list[RunInputs], batch_size: int) -> list[list[RunInputs]
     groups: dict[tuple, list[RunInputs]] = {}
     for run in runs:
         groups.setdefault(tuple(json.dumps(run.values[f]) for f in shared), []).append(run)
-    return [group[i:i + batch_size] for group in groups.values()
-            for i in range(0, len(group), batch_size)]
+    batches = []
+    for group in groups.values():
+        count = max(math.ceil(len(group) / batch_size),
+                    min(cpus, len(group) // MIN_SPLIT_BATCH))
+        size = math.ceil(len(group) / count)
+        batches += [group[i:i + size] for i in range(0, len(group), size)]
+    return batches
