@@ -60,6 +60,16 @@ def validate_timeout(value: float) -> float:
     return float(value)
 
 
+def hold_servo_torque(inertia: np.ndarray, omega: float, hold_position: np.ndarray,
+                      q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """The hold servo's PD part, m_i (w^2 (q_hold - q) - 2 w dq), Nm, elementwise.
+
+    ``inertia`` is each joint's M_ii at the hold position; one arm (7-vectors) or a batch of
+    arms ((B, 7), :mod:`ptc_bringup.sweep.batch`).
+    """
+    return inertia * (omega * omega * (hold_position - q) - 2.0 * omega * dq)
+
+
 @dataclass
 class TickResult:
     """What the arm did over one step.
@@ -156,9 +166,9 @@ class SimulatedRightArm:
         at the hold position.  Unlike computed torque it stays stable when the motors
         saturate (PD + G is passive).
         """
-        omega = self.config.hold_frequency_rad_s
         q, dq = self.plant.q, self.plant.dq
-        servo = self._hold_inertia * (omega * omega * (self._hold_position - q) - 2.0 * omega * dq)
+        servo = hold_servo_torque(self._hold_inertia, self.config.hold_frequency_rad_s,
+                                  self._hold_position, q, dq)
         return self.model.gravity(q) + self.model.friction(dq) + servo
 
     def decide(self, t_s: float) -> TickResult:

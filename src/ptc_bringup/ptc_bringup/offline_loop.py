@@ -108,6 +108,63 @@ class OfflineResult:
         return float(simulated / self.wall_time_s)
 
 
+def plant_model(scenario: Scenario, estimate: ArmModel) -> ArmModel:
+    """The plant's model: the estimate's URDF with the scenario's mismatch."""
+    return estimate if scenario.mismatch.is_exact else estimate.with_mismatch(scenario.mismatch)
+
+
+@dataclass(frozen=True)
+class TickGrid:
+    """The ticks of a run: t_k = k dt from the task start, as stamps and as task time.
+
+    Attributes:
+        dt_ns: the step, ns.
+        stamps_ns: each state's stamp, ns (task start 0), int64.
+        times_s: the task time the controller gives each state, s.
+        reference: the reference sampled at those times.
+    """
+
+    dt_ns: int
+    stamps_ns: np.ndarray
+    times_s: np.ndarray
+    reference: GridSampledReference
+
+    @classmethod
+    def of(cls, scenario: Scenario, reference: PiecewiseQuintic) -> TickGrid:
+        """The run's ticks: its duration (the reference's end if None) at ``dt_s``."""
+        duration = scenario.duration_s if scenario.duration_s is not None else \
+            reference.end_time_s
+        dt_ns = int(round(scenario.dt_s * NS_PER_S))
+        num_ticks = int(round(duration / scenario.dt_s)) + 1
+        stamps = np.arange(num_ticks, dtype=np.int64) * dt_ns
+        times = stamps * 1e-9
+        return cls(dt_ns, stamps, times, GridSampledReference(reference, times))
+
+
+def offline_run_data(scenario: Scenario, estimate: ArmModel, ticks: TickGrid,
+                     position: np.ndarray, velocity: np.ndarray, command: np.ndarray,
+                     applied: np.ndarray, diagnostics: dict[str, np.ndarray],
+                     carrying: np.ndarray) -> RunData:
+    """An offline run's series as :class:`RunData` (``carrying`` kept if the task grips)."""
+    grid = ticks.reference
+    return RunData(
+        label="offline",
+        joint_names=estimate.joint_names,
+        time_s=ticks.times_s,
+        position=position,
+        velocity=velocity,
+        reference_position=grid.position,
+        reference_velocity=grid.velocity,
+        reference_acceleration=grid.acceleration,
+        command_torque=command,
+        applied_torque=applied,
+        diagnostics=diagnostics,
+        torque_limit_nm=estimate.torque_limit.copy(),
+        params=scenario.describe(),
+        carrying=carrying if scenario.gripper_events else None,
+    )
+
+
 def run_offline(
     scenario: Scenario,
     reference: PiecewiseQuintic | None = None,
@@ -128,20 +185,16 @@ def run_offline(
     """
     reference = reference or pick_and_place_reference()
     estimate = estimate or ArmModel()
-    plant_model = estimate if scenario.mismatch.is_exact else estimate.with_mismatch(
-        scenario.mismatch)
+    model = plant_model(scenario, estimate)
     if controller is None:
         controller = TrackingController(PrescribedTimeLaw(scenario.law, estimate))
-    duration = scenario.duration_s if scenario.duration_s is not None else reference.end_time_s
-    dt_ns = int(round(scenario.dt_s * NS_PER_S))
-    num_ticks = int(round(duration / scenario.dt_s)) + 1
-    stamps = np.arange(num_ticks, dtype=np.int64) * dt_ns
-    times = stamps * 1e-9  # the task time the controller gives each state (task start 0)
-    grid = GridSampledReference(reference, times)
+    ticks = TickGrid.of(scenario, reference)
+    dt_ns, stamps, times, grid = ticks.dt_ns, ticks.stamps_ns, ticks.times_s, ticks.reference
+    num_ticks = stamps.size
     controller.set_reference(grid)
     if q0 is None:
         q0 = grid.position[0] + np.radians(scenario.initial_offset_deg)
-    plant = ArmPlant(plant_model, dt_ns / NS_PER_S, scenario.disturbance, q0,
+    plant = ArmPlant(model, dt_ns / NS_PER_S, scenario.disturbance, q0,
                      np.zeros(estimate.nv))
     arm = SimulatedRightArm(plant)
     gripper = SimulatedGripper(scenario.payload_mass_kg)
@@ -181,7 +234,7 @@ def run_offline(
             for event in delivered.gripper:  # sent before the torque, as the node does
                 sequence += 1
                 if gripper.apply(GripperCommand(event.action, None, "offline", sequence),
-                                 plant_model.end_effector_position(plant.q)):
+                                 model.end_effector_position(plant.q)):
                     plant.set_payload(gripper.carried_mass_kg)
             if delivered.suppress_gravity:
                 arm.suppress_gravity_compensation(t)
@@ -190,22 +243,8 @@ def run_offline(
         applied[k] = arm.step(t).applied_torque
     wall_time = time.perf_counter() - started
 
-    run = RunData(
-        label="offline",
-        joint_names=estimate.joint_names,
-        time_s=times,
-        position=position,
-        velocity=velocity,
-        reference_position=grid.position,
-        reference_velocity=grid.velocity,
-        reference_acceleration=grid.acceleration,
-        command_torque=command,
-        applied_torque=applied,
-        diagnostics={"mu1": mu1, "z_norm": np.sqrt(z_norm), "w_norm": np.sqrt(w_norm),
-                     "psi": psi},
-        torque_limit_nm=estimate.torque_limit.copy(),
-        params=scenario.describe(),
-        carrying=carrying if scenario.gripper_events else None,
-    )
+    run = offline_run_data(scenario, estimate, ticks, position, velocity, command, applied,
+                           {"mu1": mu1, "z_norm": np.sqrt(z_norm), "w_norm": np.sqrt(w_norm),
+                            "psi": psi}, carrying)
     return OfflineResult(run=run, wall_time_s=wall_time, plant_limit_hits=plant.limit_hits,
                          controller=controller, robot=arm)

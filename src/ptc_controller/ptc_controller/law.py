@@ -118,6 +118,26 @@ def scaling_gain_mu1(t_s: float, params: PrescribedTimeParams) -> float:
     return period / (period - t_s)
 
 
+def scaled_terms(mu1, alpha, terminal_time_s, k_plus_theta, eta, error, velocity_error, speed,
+                 ddq_r):
+    """The law's w (11), z (14), psi (22) and commanded acceleration of (21*), elementwise.
+
+    The same arithmetic for one state (floats and 7-vectors, :meth:`PrescribedTimeLaw.compute`)
+    and for a batch of runs ((B, 1) parameter columns and (B, 7) states,
+    :mod:`ptc_bringup.sweep.batch`).  ``speed`` is |dq|.
+
+    Returns:
+        w = mu1^2 eps, z = mu1^2 [(alpha + 2 mu1 / T) eps + deps], psi = |dq|^2 + |dq| + 1,
+        and ddq_r - (k + theta + eta psi^2) z.
+    """
+    mu = mu1 * mu1  # (13)
+    w = mu * error  # (11)
+    z = mu * ((alpha + 2.0 * mu1 / terminal_time_s) * error + velocity_error)  # (14)
+    psi = speed * speed + speed + 1.0  # (22)
+    gain = k_plus_theta + eta * psi * psi
+    return w, z, psi, ddq_r - gain * z
+
+
 class LawOutput(NamedTuple):
     """Torque and diagnostics of one evaluation.
 
@@ -163,14 +183,9 @@ class PrescribedTimeLaw:
         """One evaluation of (21*) at task time ``t_s`` (seconds since the task started)."""
         params = self.params
         mu1 = scaling_gain_mu1(t_s, params)
-        mu = mu1 * mu1  # (13)
-        error = q - q_r  # (8)
-        w = mu * error  # (11)
-        z = mu * ((params.alpha + 2.0 * mu1 / params.terminal_time_s) * error + (dq - dq_r))  # (14)
-        speed = math.sqrt(float(dq @ dq))
-        psi = speed * speed + speed + 1.0  # (22)
-        gain = params.k_plus_theta + params.eta * psi * psi
-        commanded_acceleration = ddq_r - gain * z
+        w, z, psi, commanded_acceleration = scaled_terms(
+            mu1, params.alpha, params.terminal_time_s, params.k_plus_theta, params.eta,
+            q - q_r, dq - dq_r, math.sqrt(float(dq @ dq)), ddq_r)  # (8), (11)-(14), (22)
         # RNEA with zero velocity: M_hat(q) a + G_hat(q) in one pass; F_hat added after.
         torque = pin.rnea(self._model, self._data, q, self._zero_velocity, commanded_acceleration)
         torque = torque + self.estimate.friction(dq)

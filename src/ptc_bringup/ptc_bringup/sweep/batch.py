@@ -36,14 +36,20 @@ import pinocchio as pin
 
 from ptc_baxter_sim.gripper import SimulatedGripper
 from ptc_baxter_sim.plant import ArmPlant
-from ptc_baxter_sim.robot import RobotConfig
-from ptc_bringup.offline_loop import NS_PER_S, Scenario
-from ptc_controller.law import GainSchedule
+from ptc_baxter_sim.robot import RobotConfig, hold_servo_torque
+from ptc_bringup.offline_loop import (
+    NS_PER_S,
+    Scenario,
+    TickGrid,
+    offline_run_data,
+    plant_model,
+)
+from ptc_controller.law import GainSchedule, scaled_terms
 from ptc_controller.tracking import TrackingPolicy
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.gripper import GripperCommand
 from ptc_msgs_util.run_data import RunData
-from ptc_msgs_util.spline import GridSampledReference, PiecewiseQuintic
+from ptc_msgs_util.spline import PiecewiseQuintic
 
 _TORQUE, _HOLD = 1, 0
 
@@ -113,14 +119,11 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
         if scenario.payload_mass_kg:
             raise ValueError("a batch carries no payload (payload_mass_kg must be 0)")
     size, nv = len(scenarios), estimate.nv
-    plant_model = estimate if first.mismatch.is_exact else estimate.with_mismatch(first.mismatch)
-    duration = first.duration_s if first.duration_s is not None else reference.end_time_s
-    dt_ns = int(round(first.dt_s * NS_PER_S))
-    dt = dt_ns / NS_PER_S  # the plant's step, as ArmPlant keeps it
-    num_ticks = int(round(duration / first.dt_s)) + 1
-    stamps = np.arange(num_ticks, dtype=np.int64) * dt_ns
-    times = stamps * 1e-9
-    grid = GridSampledReference(reference, times)
+    model = plant_model(first, estimate)
+    ticks = TickGrid.of(first, reference)
+    stamps, times, grid = ticks.stamps_ns, ticks.times_s, ticks.reference
+    num_ticks = stamps.size
+    dt = ticks.dt_ns / NS_PER_S  # the plant's step, as ArmPlant keeps it
     if q0 is None:
         q0 = grid.position[0] + np.radians([[s.initial_offset_deg] for s in scenarios])
     q0 = np.array(np.broadcast_to(q0, (size, nv)), dtype=float)
@@ -142,11 +145,12 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
     bias = _column([s.disturbance.bias_nm for s in scenarios])
 
     estimate_pool = pin.ModelPool(estimate.pin_model, threads)
-    plant_pool = pin.ModelPool(plant_model.pin_model, threads)
+    plant_pool = pin.ModelPool(model.pin_model, threads)
     robot = RobotConfig()
     policy = TrackingPolicy()
     omega = robot.hold_frequency_rad_s
-    lower, upper = plant_model.position_lower, plant_model.position_upper
+    lower, upper = model.position_lower, model.position_upper
+    friction = model.friction
 
     # --- state --------------------------------------------------------------------------------
     q, v = q0.copy(), np.zeros((size, nv))
@@ -154,7 +158,7 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
     last_suppression = np.full(size, -1, dtype=np.int64)  # -1: none yet
     mode = np.full(size, _HOLD)
     hold_position = q.copy()
-    hold_inertia = np.array([np.diag(plant_model.mass_matrix(row)) for row in q])
+    hold_inertia = np.array([np.diag(model.mass_matrix(row)) for row in q])
     command_hold = np.zeros((size, nv))
     command_time = np.full(size, -math.inf)
     suppressed_until = np.full(size, -math.inf)
@@ -191,14 +195,9 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
         remaining = np.where(clipped, period - np.minimum(t, clip_at),
                              np.where(unclipped & commanding[:, None], period - t, period))
         mu1 = np.where(fixed, 1.0, period / remaining)
-        mu = mu1 * mu1  # (13)
-        error = q - grid.position[k]  # (8)
-        w = mu * error  # (11)
-        z = mu * ((alpha + 2.0 * mu1 / period) * error + (v - grid.velocity[k]))  # (14)
-        speed = np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
-        psi = speed * speed + speed + 1.0  # (22)
-        gain = k_theta + eta * psi * psi
-        acceleration = grid.acceleration[k] - gain * z
+        w, z, psi, acceleration = scaled_terms(
+            mu1, alpha, period, k_theta, eta, q - grid.position[k], v - grid.velocity[k],
+            np.sqrt(np.einsum("ij,ij->i", v, v))[:, None], grid.acceleration[k])  # (8)-(22)
         torque = pin.rneaInParallel(threads, estimate_pool, q.T, zero, acceleration.T).T
         torque = estimate.saturate(torque + estimate.friction(v))  # (21*), saturated
         answered = commanding & np.isfinite(torque.sum(axis=1))
@@ -231,7 +230,7 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
                 for event in run_events:
                     sequence[i] += 1
                     grippers[i].apply(GripperCommand(event.action, None, "offline", sequence[i]),
-                                      plant_model.end_effector_position(q[i]))
+                                      model.end_effector_position(q[i]))
                 holding_now[i] = grippers[i].holding
             suppressed_until[sent_suppress] = t + robot.gravity_suppression_window_s
             command_hold[sent] = sent_torque[sent]
@@ -243,7 +242,7 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
             timeouts[i] += 1
             mode[i] = _HOLD
             hold_position[i] = q[i]
-            hold_inertia[i] = np.diag(plant_model.mass_matrix(q[i]))
+            hold_inertia[i] = np.diag(model.mass_matrix(q[i]))
         holding = mode == _HOLD  # else TORQUE: a batch's arm is never disabled
         compensating = holding | ~(t < suppressed_until)
         motor = command_hold  # every run in torque mode, suppressed: the usual tick
@@ -251,10 +250,9 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
             gravity = pin.rneaInParallel(threads, plant_pool, q.T, zero, zero).T
             motor = command_hold + np.where(compensating[:, None], gravity, 0.0)
             if holding.any():
-                servo = hold_inertia * (omega * omega * (hold_position - q) - 2.0 * omega * v)
-                motor = np.where(holding[:, None],
-                                 gravity + plant_model.friction(v) + servo, motor)
-        torque_applied = plant_model.saturate(motor)
+                servo = hold_servo_torque(hold_inertia, omega, hold_position, q, v)
+                motor = np.where(holding[:, None], gravity + friction(v) + servo, motor)
+        torque_applied = model.saturate(motor)
         applied[k] = torque_applied
         # --- the plant: ArmPlant.step ---------------------------------------------------------
         t_plant = k * dt
@@ -262,7 +260,6 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
         drive_start = torque_applied - (amplitude * np.sin(frequency * t_plant) + bias)
         drive_mid = torque_applied - (amplitude * np.sin(frequency * (t_plant + half)) + bias)
         drive_end = torque_applied - (amplitude * np.sin(frequency * (t_plant + dt)) + bias)
-        friction = plant_model.friction
         a1 = pin.abaInParallel(threads, plant_pool, q.T, v.T, (drive_start - friction(v)).T).T
         v2 = v + half * a1
         a2 = pin.abaInParallel(threads, plant_pool, (q + half * v).T, v2.T,
@@ -286,7 +283,7 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
         for i in np.flatnonzero(on_stop):  # resting on a stop: the run's own plant steps it
             plant = stop_plants.get(i)
             if plant is None:
-                plant = stop_plants[i] = ArmPlant(plant_model, dt, scenarios[i].disturbance,
+                plant = stop_plants[i] = ArmPlant(model, dt, scenarios[i].disturbance,
                                                   q[i], v[i])
             plant.restore(q[i], v[i], k, True)
             hits_before = plant.limit_hits
@@ -299,23 +296,12 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
 
     runs = []
     for i, scenario in enumerate(scenarios):
-        run = RunData(
-            label="offline",
-            joint_names=estimate.joint_names,
-            time_s=times,
-            position=position[:, i].copy(),
-            velocity=velocity[:, i].copy(),
-            reference_position=grid.position,
-            reference_velocity=grid.velocity,
-            reference_acceleration=grid.acceleration,
-            command_torque=command[:, i].copy(),
-            applied_torque=applied[:, i].copy(),
-            diagnostics={"mu1": mu1_series[:, i].copy(), "z_norm": z_series[:, i].copy(),
-                         "w_norm": w_series[:, i].copy(), "psi": psi_series[:, i].copy()},
-            torque_limit_nm=estimate.torque_limit.copy(),
-            params=scenario.describe(),
-            carrying=carrying[:, i].copy() if scenario.gripper_events else None,
-        )
+        run = offline_run_data(
+            scenario, estimate, ticks, position[:, i].copy(), velocity[:, i].copy(),
+            command[:, i].copy(), applied[:, i].copy(),
+            {"mu1": mu1_series[:, i].copy(), "z_norm": z_series[:, i].copy(),
+             "w_norm": w_series[:, i].copy(), "psi": psi_series[:, i].copy()},
+            carrying[:, i].copy())
         runs.append(BatchRun(run, int(limit_hits[i]), int(timeouts[i]),
                              bool(scenario.law.schedule is GainSchedule.UNCLIPPED
                                   and not commanding[i])))
