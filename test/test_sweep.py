@@ -277,6 +277,8 @@ def test_batches_spread_a_small_sweep_over_the_cpus(model, tmp_path, runs, batch
     ({"fixed": {"waypoints": "nowhere.yaml"}}, r"fixed.waypoints: no waypoint file"),
     ({"grid": {"delay_ticks": [1.5]}}, r"grid.delay_ticks\[0\]: an integer"),
     ({"samples": 0}, r"samples: an integer >= 1"),
+    ({"grid": {"offset_direction": ["all", "random"]}}, r"grid.offset_direction: 'random' is "
+                                                        r"drawn per sample"),
     ({"fixed": {"zeta": 0.3}, "grid": {"zeta": [0.4]}}, r"grid.zeta: already given in fixed"),
 ])
 def test_a_bad_spec_is_an_error_that_names_the_field(model, tmp_path, document, message):

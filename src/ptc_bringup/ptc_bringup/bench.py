@@ -41,7 +41,8 @@ from ptc_trajectory.pick_and_place import pick_and_place_reference
 PLANT_STEPS = 500
 
 
-def _per_call_us(function, calls: int) -> float:
+def per_call_us(function, calls: int) -> float:
+    """Wall time of one call of ``function``, us: the best of three rounds of ``calls``."""
     best = float("inf")
     for _ in range(3):
         started = time.perf_counter()
@@ -432,18 +433,18 @@ def bench_offline(args: argparse.Namespace) -> int:
             plant.step(tau)
 
     baselines = {
-        "numpy op on 7 values (baseline)": _per_call_us(lambda: q + dq, calls),
-        "Pinocchio ABA call (baseline)": _per_call_us(
+        "numpy op on 7 values (baseline)": per_call_us(lambda: q + dq, calls),
+        "Pinocchio ABA call (baseline)": per_call_us(
             lambda: pin.aba(model.pin_model, data, q, dq, tau), calls),
-        "Pinocchio RNEA call": _per_call_us(
+        "Pinocchio RNEA call": per_call_us(
             lambda: pin.rnea(model.pin_model, data, q, zero, dq), calls),
     }
     hits = plant.limit_hits
     components = {
-        "law: eqs. (9)-(22), (46) incl. one RNEA": _per_call_us(
+        "law: eqs. (9)-(22), (46) incl. one RNEA": per_call_us(
             lambda: law.compute(1.0, q, dq, q, dq, dq), calls),
-        "plant: one RK4 step incl. four ABA": _per_call_us(plant_steps, 40) / PLANT_STEPS,
-        "reference sample (ROS node path)": _per_call_us(lambda: reference.sample(1.234), calls),
+        "plant: one RK4 step incl. four ABA": per_call_us(plant_steps, 40) / PLANT_STEPS,
+        "reference sample (ROS node path)": per_call_us(lambda: reference.sample(1.234), calls),
     }
     assert plant.limit_hits == hits, "the plant step was timed on a joint stop"
     results = [run_offline(Scenario(), reference, model) for _ in range(max(1, args.repeat))]

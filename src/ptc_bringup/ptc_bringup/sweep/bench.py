@@ -14,12 +14,12 @@ from __future__ import annotations
 import json
 import os
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+from ptc_bringup.bench import per_call_us
 from ptc_bringup.offline_loop import Scenario, run_offline
 from ptc_bringup.sweep import engine
 from ptc_bringup.sweep.batch import run_batch
@@ -28,19 +28,13 @@ from ptc_msgs_util.arm_model import ArmModel
 from ptc_trajectory.pick_and_place import pick_and_place_task
 
 
-def _aba_call_us(model: ArmModel, calls: int = 20000) -> float:
+def _aba_call_us(model: ArmModel) -> float:
     data = model.new_data()
     q, v, tau = np.zeros(model.nv), np.full(model.nv, 0.1), np.ones(model.nv)
-    best = float("inf")
-    for _ in range(3):
-        started = time.perf_counter()
-        for _ in range(calls):
-            pin.aba(model.pin_model, data, q, v, tau)
-        best = min(best, (time.perf_counter() - started) / calls * 1e6)
-    return best
+    return per_call_us(lambda: pin.aba(model.pin_model, data, q, v, tau), 20000)
 
 
-def _batched_calls_us(model: ArmModel, batch_size: int, calls: int = 300) -> float:
+def _batched_calls_us(model: ArmModel, batch_size: int) -> float:
     """The C++ calls of one batched tick, us per run-tick: what bounds the batched loop.
 
     Four ``abaInParallel`` (RK4) and one ``rneaInParallel`` (the law).
@@ -50,15 +44,13 @@ def _batched_calls_us(model: ArmModel, batch_size: int, calls: int = 300) -> flo
     q = np.asfortranarray(rng.uniform(-0.5, 0.5, (model.nv, batch_size)))
     v = np.asfortranarray(rng.uniform(-0.5, 0.5, (model.nv, batch_size)))
     tau = np.asfortranarray(rng.uniform(-1.0, 1.0, (model.nv, batch_size)))
-    best = float("inf")
-    for _ in range(3):
-        started = time.perf_counter()
-        for _ in range(calls):
-            for _ in range(4):
-                pin.abaInParallel(1, pool, q, v, tau)
-            pin.rneaInParallel(1, pool, q, v, tau)
-        best = min(best, (time.perf_counter() - started) / calls / batch_size * 1e6)
-    return best
+
+    def tick() -> None:
+        for _ in range(4):
+            pin.abaInParallel(1, pool, q, v, tau)
+        pin.rneaInParallel(1, pool, q, v, tau)
+
+    return per_call_us(tick, 300) / batch_size
 
 
 def _ray_throughput(runs, cpus: int, batch_size: int, output: Path) -> dict:

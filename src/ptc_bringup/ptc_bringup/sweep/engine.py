@@ -13,7 +13,6 @@ sweep resumes without redoing a finished run (a run is known by the hash of its 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import hashlib
 import math
 import os
@@ -26,28 +25,14 @@ from typing import Any
 import numpy as np
 
 from ptc_bringup.sweep.batch import BatchRun, run_batch
-from ptc_bringup.sweep.spec import RunInputs, batch_groups
-from ptc_msgs_util.arm_model import ArmModel
+from ptc_bringup.sweep.spec import RunInputs, arm_model, batch_groups, load_task_cached
 from ptc_msgs_util.metrics import law_times, settling_times, summarize
-from ptc_trajectory.pick_and_place import pick_and_place_task
-from ptc_trajectory.waypoints import Task, load_task
 
 PARTS_DIR = "parts"
 
 
-@functools.cache
-def _model() -> ArmModel:
-    return ArmModel()
-
-
-@functools.lru_cache(maxsize=16)
-def load_task_cached(waypoints: str | None) -> Task:
-    """The task of a waypoint file (None: the built-in pick-and-place), once per process."""
-    return load_task(waypoints, _model()) if waypoints else pick_and_place_task()
-
-
-def _floats(values) -> np.ndarray:
-    """A summary's per-joint list as floats (None, a figure with no samples: NaN)."""
+def floats(values) -> np.ndarray:
+    """Values as floats, None (a figure with no samples) as NaN."""
     return np.array([math.nan if v is None else float(v) for v in values])
 
 
@@ -90,8 +75,8 @@ def run_row(inputs: RunInputs, result: BatchRun, band_deg: float) -> dict[str, A
     row["e_norm_T_deg"] = _norm_at(run, terminal)
     row["e_zeta_T_ratio"] = row["e_norm_zeta_T_deg"] / initial if initial else math.nan
     row["e_T_ratio"] = row["e_norm_T_deg"] / initial if initial else math.nan
-    after_zeta = _floats(summary.max_abs_error_after_zeta_t_deg)
-    after_t = _floats(summary.max_abs_error_after_t_deg)
+    after_zeta = floats(summary.max_abs_error_after_zeta_t_deg)
+    after_t = floats(summary.max_abs_error_after_t_deg)
     row["max_abs_error_after_zeta_T_deg"] = _largest(after_zeta)
     row["max_abs_error_after_T_deg"] = _largest(after_t)  # NaN: the run ends before T
     settling = summary.settling_time_s
@@ -99,10 +84,10 @@ def run_row(inputs: RunInputs, result: BatchRun, band_deg: float) -> dict[str, A
     norm_settling = settling_times(run.time_s, np.degrees(np.linalg.norm(run.error, axis=1))
                                    [:, None], band_deg)[0]
     row["settling_time_norm_s"] = math.nan if norm_settling is None else norm_settling
-    peak = _floats(summary.peak_abs_torque_nm)
+    peak = floats(summary.peak_abs_torque_nm)
     row["peak_torque_ratio"] = _largest(peak / np.asarray(summary.torque_limit_nm))
-    row["saturated_fraction"] = _largest(_floats(summary.saturated_fraction))
-    row["max_torque_step_nm"] = _largest(_floats(summary.max_torque_step_nm))
+    row["saturated_fraction"] = _largest(floats(summary.saturated_fraction))
+    row["max_torque_step_nm"] = _largest(floats(summary.max_torque_step_nm))
     for joint, e_zeta, e_t, p in zip(summary.joints, after_zeta, after_t, peak, strict=True):
         row[f"max_abs_error_after_zeta_T_deg.{joint}"] = float(e_zeta)
         row[f"max_abs_error_after_T_deg.{joint}"] = float(e_t)
@@ -131,7 +116,7 @@ def simulate_batch(runs: list[RunInputs], band_deg: float = SWEEP_SETTLING_BAND_
     scenarios = [dataclasses.replace(r.scenario(), gripper_events=task.gripper_events)
                  for r in runs]
     start = task.reference.sample(0.0).position
-    result = run_batch(scenarios, task.reference, _model(),
+    result = run_batch(scenarios, task.reference, arm_model(),
                        q0=np.array([start + r.offset_rad for r in runs]))
     rows = [run_row(inputs, run, band_deg) for inputs, run in zip(runs, result.runs, strict=True)]
     return rows, result.simulated_s, result.wall_time_s

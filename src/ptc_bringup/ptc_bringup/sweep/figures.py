@@ -19,6 +19,8 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from ptc_bringup.sweep.engine import floats  # noqa: E402
+
 #: Inputs that identify "the same run" apart from the schedule (for the baseline figure).
 _SCHEDULE = "gain_schedule"
 
@@ -28,10 +30,6 @@ def _columns(table) -> dict[str, np.ndarray]:
             for name in table.column_names}
 
 
-def _floats(values: np.ndarray) -> np.ndarray:
-    return np.array([np.nan if v is None else float(v) for v in values])
-
-
 def write_sweep_figures(table, out_dir: str | Path) -> list[Path]:
     """Write the four figures of the table (``runs.parquet``'s); returns their paths."""
     out = Path(out_dir)
@@ -39,13 +37,13 @@ def write_sweep_figures(table, out_dir: str | Path) -> list[Path]:
     columns = _columns(table)
     schedules = columns[_SCHEDULE]
     kinds = [s for s in ("clipped", "unclipped", "fixed") if (schedules == s).any()]
-    initial = _floats(columns["e_norm_0_deg"])
+    initial = floats(columns["e_norm_0_deg"])
     files = []
 
     figure, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for axis, column, title in ((axes[0], "e_zeta_T_ratio", "|e(zeta T)| / |e(0)|"),
                                 (axes[1], "e_T_ratio", "|e(T)| / |e(0)|")):
-        ratios = _floats(columns[column])
+        ratios = floats(columns[column])
         finite = ratios[np.isfinite(ratios) & (ratios > 0)]
         if finite.size:
             bins = np.logspace(np.log10(finite.min()) - 0.1, np.log10(finite.max()) + 0.1, 30)
@@ -63,15 +61,15 @@ def write_sweep_figures(table, out_dir: str | Path) -> list[Path]:
     files.append(_save(figure, out / "error_ratios.png"))
 
     figure, axis = plt.subplots(figsize=(7, 4.5))
-    settling = _floats(columns["settling_time_norm_s"])
+    settling = floats(columns["settling_time_norm_s"])
     for kind in kinds:
         chosen = schedules == kind
         axis.scatter(initial[chosen], settling[chosen], s=12, label=kind)
         never = chosen & ~np.isfinite(settling)
         if never.any():
             axis.scatter(initial[never], np.full(never.sum(), np.nanmax(
-                _floats(columns["duration_s"]))), marker="x", label=f"{kind}: never settled")
-    for terminal in np.unique(_floats(columns["terminal_time_s"])):
+                floats(columns["duration_s"]))), marker="x", label=f"{kind}: never settled")
+    for terminal in np.unique(floats(columns["terminal_time_s"])):
         axis.axhline(terminal, color="grey", linestyle=":", linewidth=1)
     axis.set_xlabel("|e(0)|, deg")
     axis.set_ylabel("settling time of |e(t)|, s")
@@ -82,7 +80,7 @@ def write_sweep_figures(table, out_dir: str | Path) -> list[Path]:
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
     for axis, column, label in ((axes[0], "peak_torque_ratio", "peak |tau| / limit"),
                                 (axes[1], "saturated_fraction", "saturated share of ticks")):
-        values = _floats(columns[column])
+        values = floats(columns[column])
         for kind in kinds:
             chosen = schedules == kind
             axis.scatter(initial[chosen], values[chosen], s=12, label=kind)

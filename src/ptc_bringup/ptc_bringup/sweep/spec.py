@@ -27,6 +27,7 @@ Every error names the field (``grid.zeta[2]: zeta must be in (0, 1), got 1.5``).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -42,6 +43,8 @@ from ptc_baxter_sim.plant import Disturbance
 from ptc_bringup.offline_loop import Scenario
 from ptc_controller.law import GainSchedule, PrescribedTimeParams
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
+from ptc_trajectory.pick_and_place import pick_and_place_task
+from ptc_trajectory.waypoints import Task, load_task
 
 #: Field -> its default (``ptc simulate``'s) and kind.
 FIELDS: dict[str, tuple[Any, str]] = {
@@ -154,12 +157,17 @@ def _value(where: str, field: str, value: Any, base: Path) -> Any:
     return (numbers / largest).tolist()
 
 
+def _random_direction(rng: np.random.Generator) -> list[float]:
+    """An offset direction drawn uniformly from the cube [-1, 1]^7, scaled to max |d_i| = 1."""
+    direction = rng.uniform(-1.0, 1.0, 7)
+    return (direction / np.abs(direction).max()).tolist()
+
+
 def _draw(where: str, field: str, distribution: Any, rng: np.random.Generator,
           base: Path) -> Any:
     """One draw of a ``random`` field."""
     if distribution == "random" and FIELDS[field][1] == "direction":
-        direction = rng.uniform(-1.0, 1.0, 7)
-        return (direction / np.abs(direction).max()).tolist()
+        return _random_direction(rng)
     if not (isinstance(distribution, dict) and len(distribution) == 1):
         raise SpecError(f"{where}: a distribution is one of {list(DISTRIBUTIONS)}, e.g. "
                         f"{{uniform: [0, 1]}}, got {distribution!r}")
@@ -192,10 +200,9 @@ def _draw(where: str, field: str, distribution: Any, rng: np.random.Generator,
 def _check_run(where: str, inputs: RunInputs, model: ArmModel, start: np.ndarray) -> str | None:
     """Why the run cannot be simulated (a field's message), or None."""
     try:
-        scenario = inputs.scenario()
+        inputs.scenario()  # the law's, the disturbance's, the mismatch's own checks
     except ValueError as error:
         return f"{where}: {error}"
-    del scenario
     q0 = start + inputs.offset_rad
     outside = np.flatnonzero((q0 < model.position_lower) | (q0 > model.position_upper))
     if outside.size:
@@ -227,9 +234,19 @@ def load_spec(path: str | Path, model: ArmModel | None = None,
     return expand_spec(document or {}, path.parent, model, start_of, str(path))
 
 
-def _start_of(waypoints: str | None) -> np.ndarray:
-    from ptc_bringup.sweep.engine import load_task_cached
+@functools.cache
+def arm_model() -> ArmModel:
+    """The default URDF's arm, once per process (a Ray worker runs many batches)."""
+    return ArmModel()
 
+
+@functools.lru_cache(maxsize=16)
+def load_task_cached(waypoints: str | None) -> Task:
+    """The task of a waypoint file (None: the built-in pick-and-place), once per process."""
+    return load_task(waypoints, arm_model()) if waypoints else pick_and_place_task()
+
+
+def _start_of(waypoints: str | None) -> np.ndarray:
     return load_task_cached(waypoints).reference.sample(0.0).position
 
 
@@ -241,7 +258,7 @@ def expand_spec(document: Any, base: Path, model: ArmModel | None = None, start_
     unknown = [key for key in document if key not in TOP_LEVEL]
     if unknown:
         raise SpecError(f"{name}: unknown field(s) {unknown}; known: {list(TOP_LEVEL)}")
-    model = model or ArmModel()
+    model = model or arm_model()
     start_of = start_of or _start_of
     seed = document.get("seed", 0)
     samples = document.get("samples", 1)
@@ -268,6 +285,9 @@ def expand_spec(document: Any, base: Path, model: ArmModel | None = None, start_
     for field, values in sections["grid"].items():
         if not isinstance(values, list) or not values:
             raise SpecError(f"grid.{field}: a non-empty list of values is needed")
+        if "random" in values and FIELDS[field][1] == "direction":
+            raise SpecError(f"grid.{field}: 'random' is drawn per sample: give it in fixed or "
+                            "random, not in a grid")
         axes.append([(field, _value(f"grid.{field}[{i}]", field, value, base), i)
                      for i, value in enumerate(values)])
     defaults = {field: default for field, (default, _) in FIELDS.items()}
@@ -281,8 +301,7 @@ def expand_spec(document: Any, base: Path, model: ArmModel | None = None, start_
         values = {field: _draw(f"random.{field}", field, distribution, rng, base)
                   for field, distribution in sections["random"].items()}
         if fixed.get("offset_direction") == "random":
-            direction = rng.uniform(-1.0, 1.0, 7)
-            values["offset_direction"] = (direction / np.abs(direction).max()).tolist()
+            values["offset_direction"] = _random_direction(rng)
         return values
 
     def problems(drawn: dict[str, Any], first_index: int) -> list[str]:
