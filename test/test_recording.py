@@ -181,3 +181,17 @@ def test_recorder_refuses_an_existing_bag(ros):
     ros.nodes.expected_failures.add("recorder")
     assert "never overwrites" in ros.nodes.log("recorder")
 
+
+
+def test_recorder_status_round_trips_counts_publishers_and_polled_messages():
+    from ptc_msgs_util.status import RecorderStatus
+
+    status = RecorderStatus({baxter.TOPIC_JOINT_STATES: 14000}, {baxter.TOPIC_JOINT_STATES: 2},
+                            polled_messages=7)
+    values = status.key_values()
+    assert values["polled_messages"] == "7"
+    assert RecorderStatus.parse(values) == status
+    # A status without the count (an older recorder) parses, with the count unknown.
+    del values["polled_messages"]
+    parsed = RecorderStatus.parse(values)
+    assert parsed.polled_messages is None and parsed.messages == status.messages

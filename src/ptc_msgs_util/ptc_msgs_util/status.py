@@ -198,19 +198,26 @@ class ControllerStatus:
 class RecorderStatus:
     """``recorder``: per topic, the messages recorded and the publishers matched.
 
-    Keys: the topic (messages), and the topic followed by ``PUBLISHERS_SUFFIX``.
+    Keys: the topic (messages), the topic followed by ``PUBLISHERS_SUFFIX``, and
+    ``polled_messages``: what the recorder's safety poll took rather than a wait (a few a
+    second arrive between a wait and the poll; a reader whose wake-ups went missing shows as
+    its whole stream).
     """
 
     messages: dict[str, int] = field(default_factory=dict)
     publishers: dict[str, int] = field(default_factory=dict)
+    polled_messages: int | None = None
 
     PUBLISHERS_SUFFIX = " publishers"
+    POLLED_MESSAGES = "polled_messages"
 
     def key_values(self) -> dict[str, str]:
         """The status's values, key -> string."""
         return {**{topic: str(count) for topic, count in self.messages.items()},
                 **{topic + self.PUBLISHERS_SUFFIX: str(count)
-                   for topic, count in self.publishers.items()}}
+                   for topic, count in self.publishers.items()},
+                **({} if self.polled_messages is None
+                   else {self.POLLED_MESSAGES: str(self.polled_messages)})}
 
     @classmethod
     def parse(cls, values: Mapping[str, str]) -> RecorderStatus:
@@ -224,7 +231,7 @@ class RecorderStatus:
                 publishers[key[:-len(cls.PUBLISHERS_SUFFIX)]] = count
             else:
                 messages[key] = count
-        return cls(messages, publishers)
+        return cls(messages, publishers, _int(values.get(cls.POLLED_MESSAGES, "")))
 
 
 def readers_matched_states(statuses: Mapping[str, Mapping[str, str]]) -> dict[str, bool]:

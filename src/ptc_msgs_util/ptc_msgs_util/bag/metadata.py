@@ -82,10 +82,16 @@ def _span(files: Sequence[StorageFile]) -> tuple[int, int]:
     return (min(times), max(times) - min(times)) if times else (0, 0)
 
 
+#: libyaml's safe dumper where PyYAML has it (the same text, a quarter of the time: the
+#: recorder rewrites metadata.yaml every second, ~40 ms a time with the pure-Python one).
+_SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
 def write_metadata(bag: Path, metadata: dict) -> None:
     """Write ``bag``/metadata.yaml atomically (a reader never sees half a file)."""
     temporary = bag / f"{METADATA_FILE}.tmp"
-    temporary.write_text(yaml.safe_dump(metadata, sort_keys=False), encoding="utf-8")
+    temporary.write_text(yaml.dump(metadata, Dumper=_SAFE_DUMPER, sort_keys=False),
+                         encoding="utf-8")
     os.replace(temporary, bag / METADATA_FILE)
 
 

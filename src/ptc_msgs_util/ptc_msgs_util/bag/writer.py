@@ -72,6 +72,34 @@ DEFAULT_CHUNK_BYTES = 64 * 1024
 METADATA_REFRESH_NS = 1_000_000_000
 
 
+class _CountingStream:
+    """A binary file that knows its size without asking the OS.
+
+    ``BufferedWriter.tell`` is an ``lseek`` per call, and the writer asks after every
+    message whether a chunk went out; here the answer is a counter.
+    """
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+        self.size = 0
+
+    def write(self, data) -> int:
+        self.size += len(data)
+        return self._stream.write(data)
+
+    def tell(self) -> int:
+        return self.size
+
+    def flush(self) -> None:
+        self._stream.flush()
+
+    def fileno(self) -> int:
+        return self._stream.fileno()
+
+    def close(self) -> None:
+        self._stream.close()
+
+
 def offered_qos(latched: bool, depth: int | None = None) -> dict:
     """The QoS a suite publisher offers, in rosbag2 v9 metadata form.
 
@@ -106,7 +134,7 @@ class BagWriter:
         self.path = Path(path)
         self.path.mkdir(parents=True, exist_ok=False)
         self.mcap_path = self.path / f"{self.path.name}.mcap"
-        self._stream = open(self.mcap_path, "xb")
+        self._stream = _CountingStream(open(self.mcap_path, "xb"))
         self._writer = McapWriter(self._stream, chunk_size=chunk_bytes,
                                   compression=CompressionType[compression.upper()])
         self._writer.start(profile="ros2", library="ptc_msgs_util")
@@ -154,7 +182,7 @@ class BagWriter:
             self._first_ns = log_time_ns
         if self._last_ns is None or log_time_ns > self._last_ns:
             self._last_ns = log_time_ns
-        size = self._stream.tell()
+        size = self._stream.size
         if size != self._flushed_size:  # a chunk was just written: push it to the disk
             self._stream.flush()
             self._flushed_size = size

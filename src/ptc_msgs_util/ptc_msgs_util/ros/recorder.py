@@ -69,8 +69,17 @@ PARAMETERS = (
     ParameterSpec("urdf_path", "", "URDF of the scene (empty: example-robot-data's Baxter, "
                   "the models' default)", read_only=True),
 )
-DRAIN_ON_STOP_S = 0.3
+#: On a stop, the recorder takes what its readers still hold for up to this long (until
+#: 20 ms bring nothing): a recorder that fell behind catches up instead of losing its backlog.
+DRAIN_ON_STOP_S = 2.0
 STATUS_PERIOD_NS = 1_000_000_000
+#: The recorder takes what arrived at most this often: one wake-up then serves ~5 messages of
+#: each 1 kHz topic instead of one (a wake-up, its wait set and its dispatch cost more than a
+#: message's write; see :meth:`RecorderNode.run`).  The 5000-deep readers hold 5 s.
+TAKE_PERIOD_NS = 5_000_000
+#: How often every subscription is also polled, whatever the waits reported (a reader whose
+#: wake-up went missing would otherwise overflow its history unseen; wait_loop.poll).
+POLL_PERIOD_NS = 50_000_000
 
 
 def message_class(type_name: str):
@@ -179,34 +188,50 @@ class RecorderNode(StoppableNode):
         values = RecorderStatus(
             messages=dict(self.bag.counts),
             publishers={topic: subscription.get_publisher_count()
-                        for topic, subscription in self._recorded.items()})
+                        for topic, subscription in self._recorded.items()},
+            polled_messages=self._hot.missed_wakeups)
         return DiagnosticStatus(
             level=DiagnosticStatus.OK, name=RECORDER_STATUS, hardware_id=str(self.bag.path),
             message=f"{sum(self.bag.counts.values())} messages",
             values=[KeyValue(key=k, value=v) for k, v in values.key_values().items()])
 
     def run(self) -> None:
-        """Record until asked to stop, then drain briefly and close the bag."""
+        """Record until asked to stop, then drain briefly and close the bag.
+
+        Each cycle waits for messages, takes all that arrived, then sleeps out the rest of
+        :data:`TAKE_PERIOD_NS`, so the recorder wakes at most 200 times a second however many
+        topics stream (measured: ~35 % of a core with one wake-up per message at ~4000
+        messages/s, ~28 % now).  Every :data:`POLL_PERIOD_NS` it also polls every reader
+        (counted in the status as ``polled_messages``).
+        """
         gc.freeze()
-        next_status = time.monotonic_ns()
+        next_status = next_poll = time.monotonic_ns()
         while not self.stop_requested and self.context.ok():
+            woke = time.monotonic_ns()
             self._hot.wait(50_000_000)
+            now = time.monotonic_ns()
+            if now >= next_poll:
+                next_poll = now + POLL_PERIOD_NS
+                self._hot.poll()
             if self.scene is not None:
                 self.scene.draw_offered(self._decode_state)
-            now = time.monotonic_ns()
             self._hot.service_others(now)
             if now >= next_status:
                 next_status = now + STATUS_PERIOD_NS
                 self._status_publisher.publish(DiagnosticArray(status=[self.status()]))
+            rest_ns = woke + TAKE_PERIOD_NS - time.monotonic_ns()
+            if rest_ns > 0 and not self.stop_requested:
+                time.sleep(rest_ns / 1e9)
         drain_until = time.monotonic_ns() + int(DRAIN_ON_STOP_S * 1e9)
         while self.context.ok() and time.monotonic_ns() < drain_until:
-            if not self._hot.wait(20_000_000):
+            if not self._hot.wait(20_000_000) and not self._hot.poll():
                 break
         if self.scene is not None:
             self.scene.draw_offered(self._decode_state)
         self.bag.close()
         self.get_logger().info(
-            f"closed {self.bag.path}: {sum(self.bag.counts.values())} messages")
+            f"closed {self.bag.path}: {sum(self.bag.counts.values())} messages "
+            f"({self._hot.missed_wakeups} taken by the safety poll rather than a wait)")
 
     def close(self) -> None:
         self.bag.close()
