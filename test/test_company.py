@@ -75,8 +75,11 @@ def _run_alone(env: dict[str, str], run_dir: Path) -> dict:
 
 
 #: An undisturbed demo below this share of fresh commands means the machine itself is too
-#: busy for a comparison (seen under host contention: 41 % alone, where ~99 % is usual).
-BUSY_FRESH_RATIO = 0.9
+#: busy for a verdict on company (a quiet host gives 97-99 % alone; seen under host
+#: contention: 41 % alone).  Company needs ~0.4 of a core more than the demo alone, of the
+#: 2: in a stretch where the controls ran 95.4 % and 92.5 %, both visits failed (fresh 62 %);
+#: with controls at 98-99 %, a failed visit was followed by one that held.
+BUSY_FRESH_RATIO = 0.95
 
 
 def _loop_problems(summary: dict) -> list[str]:

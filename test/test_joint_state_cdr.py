@@ -24,11 +24,13 @@ from sensor_msgs.msg import JointState
 from ptc_msgs_util import baxter
 from ptc_msgs_util.cdr import (
     JOINT_STATE_FIELDDEFS,
+    JOINT_TRAJECTORY_FIELDDEFS,
     NANOSECONDS,
     JointStateCdrError,
     JointStateReader,
     JointStateWriter,
     Nodetype,
+    ReferenceSampleWriter,
     encode_joint_state,
 )
 
@@ -140,6 +142,11 @@ def test_the_joint_state_definition_is_rosbags_jazzy():
     assert {kind.name: int(kind) for kind in Nodetype} == \
         {kind.name: int(kind) for kind in RosbagsNodetype}
     for msgtype, definition in JOINT_STATE_FIELDDEFS.items():
+        assert definition == TYPESTORE.fielddefs[msgtype], msgtype
+
+
+def test_the_joint_trajectory_definition_is_rosbags_jazzy():
+    for msgtype, definition in JOINT_TRAJECTORY_FIELDDEFS.items():
         assert definition == TYPESTORE.fielddefs[msgtype], msgtype
 
 
@@ -465,3 +472,47 @@ def test_interleaved_layouts_each_decode_as_their_own():
             assert message.stamp_ns == stamp and list(message.names) == names
             assert message.position.tolist() == positions
     assert len(reader._placements) == 3  # each layout walked once, then kept
+
+
+# --- the controller's /ptc/reference samples ------------------------------------------------
+def _reference_sample(stamp_ns: int, names: list[str], task_time_s: float,
+                      arrays: list[np.ndarray]):
+    """The sample as rclpy's own message (what the controller published before the writer)."""
+    from builtin_interfaces.msg import Duration
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    message = JointTrajectory()
+    message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, NANOSECONDS)
+    message.joint_names = names
+    sec, nanosec = divmod(int(round(task_time_s * 1e9)), NANOSECONDS)
+    message.points = [JointTrajectoryPoint(
+        positions=arrays[0].tolist(), velocities=arrays[1].tolist(),
+        accelerations=arrays[2].tolist(), time_from_start=Duration(sec=sec, nanosec=nanosec))]
+    return message
+
+
+def test_reference_sample_writer_is_what_rclpy_serialises_and_rosbags_reads():
+    from trajectory_msgs.msg import JointTrajectory
+
+    rng = np.random.default_rng(11)
+    names = list(baxter.RIGHT_ARM_JOINTS)
+    writer = ReferenceSampleWriter(names)
+    for task_time_s in (0.0, 0.001, 2.4, 5.9995, 123.456789):
+        arrays = [rng.normal(0.0, 3.0, len(names)) for _ in range(3)]
+        stamp_ns = int(rng.integers(0, 2**31 * NANOSECONDS))
+        data = writer.write(stamp_ns, task_time_s, *arrays)
+        reference = _reference_sample(stamp_ns, names, task_time_s, arrays)
+        # rclpy reads it as the message it would have sent ...
+        assert deserialize_message(data, JointTrajectory) == reference
+        # ... and the bytes are rclpy's but for its (garbage) padding.
+        rclpy_bytes = serialize_message(reference)
+        differing = [i for i in range(len(data)) if data[i] != rclpy_bytes[i]]
+        assert all(data[i] == 0 for i in differing)
+        assert len(differing) <= 3 * (2 + len(names)) + 7 * 4
+        decoded = TYPESTORE.deserialize_cdr(data, "trajectory_msgs/msg/JointTrajectory")
+        (point,) = decoded.points
+        np.testing.assert_array_equal(point.positions, arrays[0])
+        np.testing.assert_array_equal(point.accelerations, arrays[2])
+        assert decoded.header.stamp.sec * NANOSECONDS + decoded.header.stamp.nanosec == stamp_ns
+    with pytest.raises(ValueError, match="expected 7 values, got 6"):
+        writer.write(0, 0.0, np.zeros(6), np.zeros(7), np.zeros(7))

@@ -43,7 +43,12 @@ from ptc_controller.sampled_data import zeta_limit
 from ptc_controller.tracking import Command, Rejection, TrackingController, TrackingPolicy
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
-from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWriter
+from ptc_msgs_util.cdr import (
+    JointStateCdrError,
+    JointStateReader,
+    JointStateWriter,
+    ReferenceSampleWriter,
+)
 from ptc_msgs_util.gripper import (
     TOPIC_GRIPPER_COMMAND,
     TOPIC_GRIPPER_EVENTS,
@@ -53,7 +58,6 @@ from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_state_map
 from ptc_msgs_util.metrics import RunningSummary
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.gripper_messages import GripperMessages
-from ptc_msgs_util.ros.messages import reference_sample_message
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare, validating_callback
 from ptc_msgs_util.ros.rejections import RejectionLog
@@ -116,6 +120,7 @@ class PrescribedTimeControllerNode(StoppableNode):
             JointState, baxter.TOPIC_CONTROLLER_DIAGNOSTICS, qos.STREAM_PUBLISHER)
         self._status_publisher = self.create_publisher(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS,
                                                        qos.CONTROL)
+        self._reference_writer = ReferenceSampleWriter(self._arm_names)
         self._diagnostics_writer = JointStateWriter(
             baxter.CONTROLLER_DIAGNOSTIC_CHANNELS, len(baxter.CONTROLLER_DIAGNOSTIC_CHANNELS))
         self._state_reader = JointStateReader()
@@ -132,7 +137,11 @@ class PrescribedTimeControllerNode(StoppableNode):
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.executor_for_others = SingleThreadedExecutor()
         self.executor_for_others.add_node(self)
-        self._hot = HotSubscriptions(self, [self._state_subscription], self.executor_for_others)
+        # The executor (parameters, ~/stop, ~/rearm, the reference, the 1 Hz status) runs every
+        # 50 ms as the robot's does: each spin_once rebuilds a wait set over every entity of
+        # the node, ~0.5-0.8 ms of the loop's core here, 6 % of it at the former 10 ms.
+        self._hot = HotSubscriptions(self, [self._state_subscription], self.executor_for_others,
+                                     service_period_s=0.05)
         #: The newest valid state taken and not yet answered: (perf counter, stamp, q, dq).
         self._newest_state: tuple[int, int, np.ndarray, np.ndarray] | None = None
         self.scheduling = apply_realtime_parameters(
@@ -280,9 +289,8 @@ class PrescribedTimeControllerNode(StoppableNode):
 
     def _publish_diagnostics(self, q: np.ndarray, answer: Command, compute_ns: int) -> None:
         sample, out, t = answer.reference, answer.law, answer.task_time_s
-        self._reference_publisher.publish(reference_sample_message(
-            answer.stamp_ns, self._arm_names, t, sample.position, sample.velocity,
-            sample.acceleration))
+        self._reference_publisher.publish(self._reference_writer.write(
+            answer.stamp_ns, t, sample.position, sample.velocity, sample.acceleration))
         self.counts["answered"] += 1
         self._compute_ns_sum += compute_ns
         self._compute_ns_max = max(self._compute_ns_max, compute_ns)

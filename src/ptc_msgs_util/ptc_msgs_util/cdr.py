@@ -73,6 +73,27 @@ JOINT_STATE_FIELDDEFS: dict[str, tuple[list, list]] = {
         ("effort", _FLOAT64S)]),
 }
 
+_JOINT_TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
+_STAMP_FIELDS = [("sec", (Nodetype.BASE, ("int32", 0))),
+                 ("nanosec", (Nodetype.BASE, ("uint32", 0)))]
+#: ``trajectory_msgs/msg/JointTrajectory`` and what it contains (ROS 2 Jazzy).
+JOINT_TRAJECTORY_FIELDDEFS: dict[str, tuple[list, list]] = {
+    "builtin_interfaces/msg/Time": JOINT_STATE_FIELDDEFS["builtin_interfaces/msg/Time"],
+    "builtin_interfaces/msg/Duration": ([], _STAMP_FIELDS),
+    "std_msgs/msg/Header": JOINT_STATE_FIELDDEFS["std_msgs/msg/Header"],
+    "trajectory_msgs/msg/JointTrajectoryPoint": ([], [
+        ("positions", _FLOAT64S),
+        ("velocities", _FLOAT64S),
+        ("accelerations", _FLOAT64S),
+        ("effort", _FLOAT64S),
+        ("time_from_start", (Nodetype.NAME, "builtin_interfaces/msg/Duration"))]),
+    _JOINT_TRAJECTORY: ([], [
+        ("header", (Nodetype.NAME, "std_msgs/msg/Header")),
+        ("joint_names", (Nodetype.SEQUENCE, ((Nodetype.BASE, ("string", 0)), 0))),
+        ("points", (Nodetype.SEQUENCE,
+                    ((Nodetype.NAME, "trajectory_msgs/msg/JointTrajectoryPoint"), 0)))]),
+}
+
 ENCAPSULATION_CDR_LE = b"\x00\x01\x00\x00"
 _CDR_HEADER = len(ENCAPSULATION_CDR_LE)
 NANOSECONDS = 1_000_000_000
@@ -424,4 +445,45 @@ class JointStateWriter:
                     raise ValueError(f"expected {n} values, got "
                                      f"{'none' if values is None else len(values)}")
                 np.frombuffer(buffer, "<f8", n, offset)[:] = values
+        return bytes(buffer)
+
+
+class ReferenceSampleWriter:
+    """Serialises ``/ptc/reference`` samples: a JointTrajectory of one point, from a template.
+
+    The point holds the reference's q, dq and ddq (rad, rad/s, rad/s^2) at the task time,
+    stamped with the state it was evaluated for; the same message ``rclpy`` would serialise
+    (padding zeroed), at ~1/8 of the cost of building and serialising the Python message.
+
+    Args:
+        names: the ``joint_names`` field.
+    """
+
+    def __init__(self, names: Sequence[str]) -> None:
+        n = len(names)
+        point = {"positions": np.zeros(n), "velocities": np.zeros(n),
+                 "accelerations": np.zeros(n), "time_from_start": {"sec": 0, "nanosec": 0}}
+        template, layout = serialize(JOINT_TRAJECTORY_FIELDDEFS, _JOINT_TRAJECTORY, {
+            "header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
+            "joint_names": list(names), "points": [point]})
+        self._template = bytearray(template)
+        self._size = n
+        self._stamp_offset = layout.leaves["header.stamp.sec"].offset
+        self._duration_offset = layout.leaves["points[0].time_from_start.sec"].offset
+        self._data_offsets = tuple(layout.leaves[f"points[0].{name}"].offset
+                                   for name in ("positions", "velocities", "accelerations"))
+
+    def write(self, stamp_ns: int, task_time_s: float, position: np.ndarray,
+              velocity: np.ndarray, acceleration: np.ndarray) -> bytes:
+        """The message's bytes (each array as long as ``names``)."""
+        buffer = self._template  # reused: the bytes() copy below is what gets published
+        n = self._size
+        _STAMP.pack_into(buffer, self._stamp_offset, *divmod(int(stamp_ns), NANOSECONDS))
+        _STAMP.pack_into(buffer, self._duration_offset,
+                         *divmod(int(round(task_time_s * 1e9)), NANOSECONDS))
+        for values, offset in zip((position, velocity, acceleration), self._data_offsets,
+                                  strict=True):
+            if len(values) != n:
+                raise ValueError(f"expected {n} values, got {len(values)}")
+            np.frombuffer(buffer, "<f8", n, offset)[:] = values
         return bytes(buffer)

@@ -5,7 +5,6 @@ The node layer's only contact with message types.  Stamps are integer nanosecond
 
 from __future__ import annotations
 
-import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -40,19 +39,6 @@ def trajectory_from_spline(reference: PiecewiseQuintic) -> JointTrajectory:
         message.points.append(JointTrajectoryPoint(
             positions=q.tolist(), velocities=dq.tolist(), accelerations=ddq.tolist(),
             time_from_start=_duration(float(t))))
-    return message
-
-
-def reference_sample_message(stamp: int, joint_names: list[str], task_time_s: float,
-                             position: np.ndarray, velocity: np.ndarray,
-                             acceleration: np.ndarray) -> JointTrajectory:
-    """The /ptc/reference message: one point, stamped with the state it was evaluated for."""
-    message = JointTrajectory()
-    set_stamp(message.header.stamp, stamp)
-    message.joint_names = joint_names
-    message.points = [JointTrajectoryPoint(
-        positions=position.tolist(), velocities=velocity.tolist(),
-        accelerations=acceleration.tolist(), time_from_start=_duration(task_time_s))]
     return message
 
 
