@@ -74,12 +74,11 @@ JOINT_STATE_FIELDDEFS: dict[str, tuple[list, list]] = {
 }
 
 _JOINT_TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
-_STAMP_FIELDS = [("sec", (Nodetype.BASE, ("int32", 0))),
-                 ("nanosec", (Nodetype.BASE, ("uint32", 0)))]
+_TIME_FIELDDEF = JOINT_STATE_FIELDDEFS["builtin_interfaces/msg/Time"]
 #: ``trajectory_msgs/msg/JointTrajectory`` and what it contains (ROS 2 Jazzy).
 JOINT_TRAJECTORY_FIELDDEFS: dict[str, tuple[list, list]] = {
-    "builtin_interfaces/msg/Time": JOINT_STATE_FIELDDEFS["builtin_interfaces/msg/Time"],
-    "builtin_interfaces/msg/Duration": ([], _STAMP_FIELDS),
+    "builtin_interfaces/msg/Time": _TIME_FIELDDEF,
+    "builtin_interfaces/msg/Duration": _TIME_FIELDDEF,  # the same fields: int32 sec, uint32 nanosec
     "std_msgs/msg/Header": JOINT_STATE_FIELDDEFS["std_msgs/msg/Header"],
     "trajectory_msgs/msg/JointTrajectoryPoint": ([], [
         ("positions", _FLOAT64S),

@@ -231,7 +231,7 @@ class RecorderStatus:
                 publishers[key[:-len(cls.PUBLISHERS_SUFFIX)]] = count
             else:
                 messages[key] = count
-        return cls(messages, publishers, _int(values.get(cls.POLLED_MESSAGES, "")))
+        return cls(messages, publishers, _int(values.get(cls.POLLED_MESSAGES)))
 
 
 def readers_matched_states(statuses: Mapping[str, Mapping[str, str]]) -> dict[str, bool]:
