@@ -14,7 +14,7 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
 from ptc_bringup.cli import COMMANDS, main
-from ptc_msgs_util.baxter import BAXTER_JOINT_STATE_ORDER, RIGHT_ARM_JOINTS
+from ptc_msgs_util.baxter import BAXTER_JOINT_STATE_ORDER, CONTROLLER_SAMPLE_BATCH, RIGHT_ARM_JOINTS
 
 PTC = Path(sys.executable).parent / "ptc"
 
@@ -77,7 +77,7 @@ def test_bag_reads_back_through_rosbags_and_mcap(simulated):
         assert message.name == list(BAXTER_JOINT_STATE_ORDER)
     assert counts["/robot/joint_states"] == 3001
     assert counts["/robot/limb/right/joint_command"] == 3001
-    assert counts["/ptc/reference"] == 3001
+    assert counts["/ptc/reference"] == 301  # batches of 10 states
     assert counts["/ptc/run_info"] == 1
     assert np.all(np.diff(stamps) == 1_000_000)  # every 1 kHz sample, none lost
     with open(next(bag.glob("*.mcap")), "rb") as stream:
@@ -86,7 +86,7 @@ def test_bag_reads_back_through_rosbags_and_mcap(simulated):
                 topics=["/ptc/reference"]):
             assert schema.encoding == "ros2msg"
             assert list(decoded.joint_names) == list(RIGHT_ARM_JOINTS)
-            assert len(decoded.points) == 1
+            assert len(decoded.points) == CONTROLLER_SAMPLE_BATCH
             break
 
 

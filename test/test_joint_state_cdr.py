@@ -30,7 +30,8 @@ from ptc_msgs_util.cdr import (
     JointStateReader,
     JointStateWriter,
     Nodetype,
-    ReferenceSampleWriter,
+    SampleBatchWriter,
+    batch_point_stamps,
     encode_joint_state,
 )
 
@@ -474,45 +475,62 @@ def test_interleaved_layouts_each_decode_as_their_own():
     assert len(reader._placements) == 3  # each layout walked once, then kept
 
 
-# --- the controller's /ptc/reference samples ------------------------------------------------
-def _reference_sample(stamp_ns: int, names: list[str], task_time_s: float,
-                      arrays: list[np.ndarray]):
-    """The sample as rclpy's own message (what the controller published before the writer)."""
+# --- the controller's batched /ptc/reference samples and diagnostics ---------------------------
+def _trajectory(stamp_ns: int, names: list[str], task_ns: list[int],
+                points: list[list[np.ndarray]], fields: tuple[str, ...]):
+    """The batch as rclpy's own message."""
     from builtin_interfaces.msg import Duration
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
     message = JointTrajectory()
     message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, NANOSECONDS)
     message.joint_names = names
-    sec, nanosec = divmod(int(round(task_time_s * 1e9)), NANOSECONDS)
-    message.points = [JointTrajectoryPoint(
-        positions=arrays[0].tolist(), velocities=arrays[1].tolist(),
-        accelerations=arrays[2].tolist(), time_from_start=Duration(sec=sec, nanosec=nanosec))]
+    for task, arrays in zip(task_ns, points, strict=True):
+        sec, nanosec = divmod(task, NANOSECONDS)
+        message.points.append(JointTrajectoryPoint(
+            **{field: values.tolist() for field, values in zip(fields, arrays, strict=True)},
+            time_from_start=Duration(sec=sec, nanosec=nanosec)))
     return message
 
 
-def test_reference_sample_writer_is_what_rclpy_serialises_and_rosbags_reads():
+@pytest.mark.parametrize("fields", [("positions", "velocities", "accelerations"),
+                                    ("positions",)])
+@pytest.mark.parametrize("size", [1, 3, 10])
+def test_sample_batches_are_what_rclpy_serialises_and_carry_each_stamp(fields, size):
     from trajectory_msgs.msg import JointTrajectory
 
-    rng = np.random.default_rng(11)
-    names = list(baxter.RIGHT_ARM_JOINTS)
-    writer = ReferenceSampleWriter(names)
-    for task_time_s in (0.0, 0.001, 2.4, 5.9995, 123.456789):
-        arrays = [rng.normal(0.0, 3.0, len(names)) for _ in range(3)]
-        stamp_ns = int(rng.integers(0, 2**31 * NANOSECONDS))
-        data = writer.write(stamp_ns, task_time_s, *arrays)
-        reference = _reference_sample(stamp_ns, names, task_time_s, arrays)
-        # rclpy reads it as the message it would have sent ...
-        assert deserialize_message(data, JointTrajectory) == reference
-        # ... and the bytes are rclpy's but for its (garbage) padding.
-        rclpy_bytes = serialize_message(reference)
-        differing = [i for i in range(len(data)) if data[i] != rclpy_bytes[i]]
-        assert all(data[i] == 0 for i in differing)
-        assert len(differing) <= 3 * (2 + len(names)) + 7 * 4
+    rng = np.random.default_rng(size)
+    names = list(baxter.RIGHT_ARM_JOINTS) if len(fields) == 3 else \
+        list(baxter.CONTROLLER_DIAGNOSTIC_CHANNELS)
+    writer = SampleBatchWriter(names, fields, size)
+    task_start = int(rng.integers(0, 2**31 * NANOSECONDS))
+    task_ns = np.cumsum(rng.integers(1, 5, 2 * size + 1)) * 1_000_000  # states skipped too
+    samples = [[rng.normal(0.0, 3.0, len(names)) for _ in fields] for _ in task_ns]
+    messages = []
+    for task, arrays in zip(task_ns.tolist(), samples, strict=True):
+        data = writer.add(task_start + task, task, *arrays)
+        if data is not None:
+            messages.append(data)
+    full, left = divmod(task_ns.size, size)
+    assert len(messages) == full and writer.pending == left  # full batches, the rest kept
+    if left:
+        messages.append(writer.flush())
+    assert writer.flush() is None
+    stamps = []
+    for index, data in enumerate(messages):
+        chunk = slice(index * size, min((index + 1) * size, task_ns.size))
+        expected = _trajectory(task_start + int(task_ns[chunk][0]), names,
+                               task_ns[chunk].tolist(), samples[chunk], fields)
+        assert deserialize_message(data, JointTrajectory) == expected
+        rclpy_bytes = serialize_message(expected)
+        # ... and the bytes are rclpy's but for its (garbage) padding
+        assert all(data[i] == 0 for i in range(len(data)) if data[i] != rclpy_bytes[i])
         decoded = TYPESTORE.deserialize_cdr(data, "trajectory_msgs/msg/JointTrajectory")
-        (point,) = decoded.points
-        np.testing.assert_array_equal(point.positions, arrays[0])
-        np.testing.assert_array_equal(point.accelerations, arrays[2])
-        assert decoded.header.stamp.sec * NANOSECONDS + decoded.header.stamp.nanosec == stamp_ns
-    with pytest.raises(ValueError, match="expected 7 values, got 6"):
-        writer.write(0, 0.0, np.zeros(6), np.zeros(7), np.zeros(7))
+        header = decoded.header.stamp.sec * NANOSECONDS + decoded.header.stamp.nanosec
+        tfs = np.array([p.time_from_start.sec * NANOSECONDS + p.time_from_start.nanosec
+                        for p in decoded.points])
+        stamps += batch_point_stamps(np.full(tfs.size, header), tfs,
+                                     np.full(tfs.size, tfs[0])).tolist()
+    assert stamps == (task_start + task_ns).tolist()  # every sample's own stamp, exactly
+    with pytest.raises(ValueError, match="at least one"):
+        SampleBatchWriter(names, fields, 0)

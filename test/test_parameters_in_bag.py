@@ -30,7 +30,7 @@ from ros_harness import (
     sourced_env,
     wait_for_line,
 )
-from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
 
 from ptc_bringup.cli import main
 from ptc_bringup.launcher import find_executable
@@ -209,11 +209,12 @@ def _set_zeta_mid_run(probe: Probe, value: float, at_task_time_s: float) -> floa
     """
     task_time = [math.nan]
 
-    def on_diagnostics(message: JointState) -> None:
-        task_time[0] = message.position[list(message.name).index("task_time_s")]
+    def on_diagnostics(message: JointTrajectory) -> None:  # a batch: its newest point's t
+        task_time[0] = message.points[-1].positions[
+            list(message.joint_names).index("task_time_s")]
 
     client = probe.client(SetParameters, "/pt_controller/set_parameters")
-    probe.node.create_subscription(JointState, baxter.TOPIC_CONTROLLER_DIAGNOSTICS,
+    probe.node.create_subscription(JointTrajectory, baxter.TOPIC_CONTROLLER_DIAGNOSTICS,
                                    on_diagnostics, 10)
     probe.wait_for(lambda: task_time[0] >= at_task_time_s, 3 * START_TIMEOUT_S,
                    f"task time {at_task_time_s} s")

@@ -58,23 +58,32 @@ def test_parameters_default_to_the_demo_settings():
     assert values == {"realtime_priority": realtime.DEFAULT_PRIORITY, "cpu_affinity": "auto"}
 
 
-#: Run in a child: threads started before and after apply() all get the settings.
+#: Run in a child: apply() from the main thread, with a thread started before and one after.
 _CHILD = r"""
 import json, os, sys, threading, time
 from ptc_msgs_util import realtime
 stop = threading.Event()
 before = threading.Thread(target=stop.wait); before.start()
-cpu = min(os.sched_getaffinity(0))
+allowed = sorted(os.sched_getaffinity(0))
+cpu = min(allowed)
 outcome = realtime.apply(realtime.RealtimeRequest(int(sys.argv[1]), (cpu,)))
 after = threading.Thread(target=stop.wait); after.start()
+main = threading.get_native_id()
 threads = {}
 for tid in os.listdir("/proc/self/task"):
     tid = int(tid)
     threads[tid] = [os.sched_getscheduler(tid) == os.SCHED_FIFO,
                     sorted(os.sched_getaffinity(tid))]
+fifo = realtime.realtime_threads()
+at_priority = realtime.threads_at(int(sys.argv[1]))
+lowered = realtime.apply(realtime.RealtimeRequest(max(int(sys.argv[1]) - 1, 0), (cpu,)),
+                         [t for t in fifo if t != main])
 stop.set()
 print(json.dumps({"outcome": [outcome.policy, list(outcome.cpus), outcome.problems],
-                  "cpu": cpu, "threads": list(threads.values())}))
+                  "cpu": cpu, "allowed": allowed, "main": threads.pop(main),
+                  "before": threads[before.native_id], "after": threads[after.native_id],
+                  "fifo": len(fifo), "at_priority": len(at_priority),
+                  "at_priority_after": len(realtime.threads_at(int(sys.argv[1])))}))
 """
 
 
@@ -84,24 +93,41 @@ def _apply_in_child(priority: int) -> dict:
     return json.loads(result.stdout)
 
 
-def test_apply_sets_every_thread_of_the_process():
+def test_apply_sets_the_calling_thread_only():
+    """The loop's thread gets the settings; the threads that were there keep theirs.
+
+    (A thread the loop's thread starts afterwards inherits them: a node finds it with
+    realtime_threads() and puts it back with demote().)
+    """
     result = _apply_in_child(10)
-    cpu = result["cpu"]
-    assert len(result["threads"]) == 3  # main, one started before, one after
-    assert all(cpus == [cpu] for _, cpus in result["threads"])
+    cpu, allowed = result["cpu"], result["allowed"]
     policy, cpus, problems = result["outcome"]
-    assert cpus == [cpu]
+    assert result["main"][1] == [cpu] and cpus == [cpu]
+    assert result["before"] == [False, allowed]  # the middleware's threads: untouched
     if problems:  # not permitted here: said so, and nothing half-applied
         assert "SCHED_FIFO priority 10 refused" in problems[0]
-        assert policy == "SCHED_OTHER"
-        assert not any(fifo for fifo, _ in result["threads"])
-    else:
-        assert policy == "SCHED_FIFO 10"
-        assert all(fifo for fifo, _ in result["threads"])
+        assert policy == "SCHED_OTHER" and result["fifo"] == 0
+        return
+    assert policy == "SCHED_FIFO 10" and result["main"][0]
+    assert result["after"] == [True, [cpu]]  # inherited from the loop's thread
+    assert result["fifo"] == 2 and result["at_priority"] == 2
+    assert result["at_priority_after"] == 1
 
 
 def test_priority_zero_changes_no_policy():
     result = _apply_in_child(0)
     assert result["outcome"][0] == "SCHED_OTHER"
-    assert not any(fifo for fifo, _ in result["threads"])
+    assert not result["main"][0] and result["fifo"] == 0
     assert os.sched_getscheduler(0) != os.SCHED_FIFO  # the test process itself untouched
+
+
+def test_the_data_receiver_is_told_from_discovery_by_its_port():
+    """Fast DDS's ports: 7400 + 250 domain + 10 (discovery) / 11 (user data) + 2 id."""
+    from ptc_msgs_util.ros.scheduling import is_user_data_port
+
+    assert is_user_data_port(7411, 0) and is_user_data_port(7413, 0)
+    assert not is_user_data_port(7410, 0) and not is_user_data_port(7412, 0)
+    assert not is_user_data_port(7400, 0) and not is_user_data_port(7401, 0)  # multicast
+    assert is_user_data_port(7400 + 250 * 42 + 11 + 2 * 7, 42)
+    assert not is_user_data_port(7400 + 250 * 42 + 10 + 2 * 7, 42)
+    assert not is_user_data_port(7400 + 250 * 41 + 11, 42)

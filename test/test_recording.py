@@ -183,15 +183,18 @@ def test_recorder_refuses_an_existing_bag(ros):
 
 
 
-def test_recorder_status_round_trips_counts_publishers_and_polled_messages():
+def test_recorder_status_round_trips_counts_publishers_and_sources():
+    from ptc_msgs_util.recording_sources import RecordingSources
     from ptc_msgs_util.status import RecorderStatus
 
+    sources = RecordingSources()
+    sources.account(baxter.TOPIC_JOINT_STATES, "ab01").add(1)
     status = RecorderStatus({baxter.TOPIC_JOINT_STATES: 14000}, {baxter.TOPIC_JOINT_STATES: 2},
-                            polled_messages=7)
+                            sources=sources.to_json())
     values = status.key_values()
-    assert values["polled_messages"] == "7"
+    assert RecordingSources.from_json(values["sources"]) == sources
     assert RecorderStatus.parse(values) == status
-    # A status without the count (an older recorder) parses, with the count unknown.
-    del values["polled_messages"]
+    # A status without them (an older recorder) parses, with the sources unknown.
+    del values["sources"]
     parsed = RecorderStatus.parse(values)
-    assert parsed.polled_messages is None and parsed.messages == status.messages
+    assert parsed.sources is None and parsed.messages == status.messages

@@ -5,10 +5,11 @@ The installed executables (``install/<pkg>/lib/<pkg>/<exe>``, found through
 the README's parameters only and no ``chrt``/``taskset``: the loop nodes set their own
 SCHED_FIFO priority and core (``realtime_priority``, ``cpu_affinity``, defaults).  The
 recorder, the reference and the controller first, the robot last, with ``duration_s`` and
-``wait_for_subscribers:=2`` (controller and recorder) as a user recording a run sets them.
-Then the same assertions as the in-company test (``test_company.py``), without visitors: no
-command timeout, nothing lost, a recording complete from the robot's first state; and both
-loop nodes at SCHED_FIFO 50, and the tracking converged.
+``wait_for_subscribers:=2`` (controller and recorder) as a user recording a run sets them,
+and again without it (the robot's default: the readers the graph shows).  Then the same
+assertions as the in-company test (``test_company.py``), without visitors: no command
+timeout, nothing lost, a recording complete from the robot's first state; and both loop
+nodes at SCHED_FIFO 50, and the tracking converged.
 """
 
 from __future__ import annotations
@@ -56,8 +57,14 @@ READY_LINES = {"recorder": "recording ", "pick_and_place": "published ",
 EXPECTED_POLICY = "SCHED_FIFO 50"
 
 
-@pytest.fixture(scope="module")
-def ros2_run(tmp_path_factory):
+#: The robot's wait for its readers: the README's line, and the default (no parameter: the
+#: readers the graph shows, issue 16; before, the default 0 lost the recorder the first
+#: 31 to 2 917 states).
+WAITS = {"readme": {"wait_for_subscribers": 2}, "default": {}}
+
+
+@pytest.fixture(scope="module", params=list(WAITS))
+def ros2_run(tmp_path_factory, request):
     """One run of the four nodes, ``ros2 run`` style: (summary, node logs)."""
     if not (INSTALL / "setup.bash").is_file():
         pytest.skip("no colcon workspace (install/): `make build` first")
@@ -83,7 +90,7 @@ def ros2_run(tmp_path_factory):
         for name, text in READY_LINES.items():
             wait_for_line(runner, name, text, 2 * START_TIMEOUT_S)
         runner.start("baxter_sim", executables["baxter_sim"], *ros_args(
-            disturbance_amplitude_nm=0.1, duration_s=DURATION_S, wait_for_subscribers=2))
+            disturbance_amplitude_nm=0.1, duration_s=DURATION_S, **WAITS[request.param]))
         robot = runner.processes["baxter_sim"]
         codes["baxter_sim"] = robot.wait(timeout=2 * START_TIMEOUT_S + 3 * DURATION_S)
         for name in ("pt_controller", "pick_and_place", "recorder"):  # as ptc demo stops them

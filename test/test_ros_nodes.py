@@ -46,7 +46,7 @@ def test_nodes_talk_on_the_documented_topics_with_the_documented_types(ros):
         baxter.TOPIC_JOINT_STATES: ("baxter_sim", "sensor_msgs/msg/JointState"),
         baxter.TOPIC_JOINT_COMMAND: ("pt_controller", "sensor_msgs/msg/JointState"),
         baxter.TOPIC_REFERENCE_SAMPLE: ("pt_controller", "trajectory_msgs/msg/JointTrajectory"),
-        baxter.TOPIC_CONTROLLER_DIAGNOSTICS: ("pt_controller", "sensor_msgs/msg/JointState"),
+        baxter.TOPIC_CONTROLLER_DIAGNOSTICS: ("pt_controller", "trajectory_msgs/msg/JointTrajectory"),
         baxter.TOPIC_SUPPRESS_GRAVITY: ("pt_controller", "std_msgs/msg/Empty"),
         baxter.TOPIC_REFERENCE_TRAJECTORY: ("pick_and_place",
                                             "trajectory_msgs/msg/JointTrajectory"),

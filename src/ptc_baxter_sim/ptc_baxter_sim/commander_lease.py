@@ -3,9 +3,12 @@
 The first publisher of a valid command holds the arm; its commands are applied, everybody
 else's are rejected and counted by commander.  The lease ends when the holder has been
 silent for ``timeout_s`` (the robot's command timeout, after which the arm has left torque
-mode anyway); the next valid command then takes it, whoever sends it.  A commander is an
-opaque identity (the publisher's GID on ROS).  The real Baxter has no such lock: it applies
-whatever arrives last.  Pure: time is an argument.
+mode anyway); the next valid command then takes it, whoever sends it.  With ``required``
+set (a node name), only a commander of that name may take the lease: a stranger that was
+publishing before the named one (left over from an earlier run, started first) is refused
+from its first command.  A commander is an opaque identity (the publisher's GID on ROS) with
+a name that may be unknown yet (None: a GID the graph has not named).  The real Baxter has no
+such lock: it applies whatever arrives last.  Pure: time is an argument.
 """
 
 from __future__ import annotations
@@ -21,16 +24,21 @@ class CommanderLease:
     Attributes:
         timeout_s: silence of the holder after which the lease is free, s.
         enabled: False applies every command (the real robot's behaviour).
+        required: the only name that may hold the lease (None: the first valid commander).
         holder: the commander holding the lease (None: free).
         handovers: how many times the lease went to a commander.
-        rejected: per commander, its commands rejected while another held the lease.
+        rejected: per commander, its commands rejected (another held the lease, or its name
+            is not the required one).
+        holders: the commanders that held the lease, in order (no repeats).
     """
 
     timeout_s: float
     enabled: bool = True
+    required: str | None = None
     holder: Hashable | None = None
     handovers: int = 0
     rejected: dict[Hashable, int] = field(default_factory=dict)
+    holders: list[Hashable] = field(default_factory=list)
     _last_s: float = float("-inf")
 
     def __post_init__(self) -> None:
@@ -42,13 +50,22 @@ class CommanderLease:
             raise ValueError(f"lease timeout must be > 0 s, got {timeout_s}")
         self.timeout_s = float(timeout_s)
 
-    def offer(self, commander: Hashable, now_s: float) -> bool:
-        """Whether ``commander``'s valid command at ``now_s`` (s) is applied."""
+    def offer(self, commander: Hashable, now_s: float, name: str | None = None) -> bool:
+        """Whether ``commander``'s valid command at ``now_s`` (s) is applied.
+
+        Args:
+            commander: who sent it.
+            now_s: when, s.
+            name: the commander's name (None: not known yet), checked against ``required``.
+        """
         if not self.enabled:
             return True
-        if self.holder is None or now_s - self._last_s >= self.timeout_s:
+        eligible = self.required is None or name == self.required
+        if eligible and (self.holder is None or now_s - self._last_s >= self.timeout_s):
             if commander != self.holder:
                 self.handovers += 1
+                if commander not in self.holders:
+                    self.holders.append(commander)
             self.holder = commander
         if commander == self.holder:
             self._last_s = now_s

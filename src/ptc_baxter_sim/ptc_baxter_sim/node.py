@@ -35,11 +35,16 @@ from std_msgs.msg import Bool, Empty, Float64, UInt16
 from ptc_baxter_sim.commander_lease import CommanderLease
 from ptc_baxter_sim.gripper import SimulatedGripper
 from ptc_baxter_sim.loop_stats import LoopStatistics
-from ptc_baxter_sim.parameters import PARAMETERS, arm_model, disturbance
+from ptc_baxter_sim.parameters import AUTO_SUBSCRIBERS, PARAMETERS, arm_model, disturbance
 from ptc_baxter_sim.plant import ArmPlant
 from ptc_baxter_sim.robot import ArmMode, RobotConfig, SimulatedRightArm
 from ptc_msgs_util import baxter
-from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWriter
+from ptc_msgs_util.cdr import (
+    JointStateCdrError,
+    JointStateReader,
+    JointStateWriter,
+    clock_message,
+)
 from ptc_msgs_util.gripper import (
     TOPIC_GRIPPER_COMMAND,
     TOPIC_GRIPPER_STATE,
@@ -48,16 +53,25 @@ from ptc_msgs_util.gripper import (
 )
 from ptc_msgs_util.joint_map import JointMapError, arm_command_map
 from ptc_msgs_util.ros import qos
+from ptc_msgs_util.ros.cpu_share import CpuShare
 from ptc_msgs_util.ros.gripper_messages import GripperMessages
 from ptc_msgs_util.ros.messages import set_stamp
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare
-from ptc_msgs_util.ros.publisher_take import PublisherTake, TakenMessage, publisher_names
+from ptc_msgs_util.ros.publisher_take import (
+    PublisherTake,
+    TakenMessage,
+    node_name,
+    publisher_names,
+)
 from ptc_msgs_util.ros.rejections import RejectionLog
-from ptc_msgs_util.ros.scheduling import apply_realtime_parameters
-from ptc_msgs_util.ros.wait_loop import HotSubscriptions
+from ptc_msgs_util.ros.scheduling import LoopScheduling
+from ptc_msgs_util.ros.startup import StartupWait
+from ptc_msgs_util.ros.wait_loop import HotSubscriptions, sleep_until
 from ptc_msgs_util.status import (
+    CONTROLLER_STATUS,
     FOREIGN_COMMAND,
+    RECORDER_STATUS,
     ROBOT_STATUS,
     RobotLoopStatus,
     readers_matched_states,
@@ -77,11 +91,22 @@ SERVICE_SLACK_NS = 700_000
 #: joint stops while disabled takes ~0.4 ms) left the robot deaf to enable and reset.
 SERVICE_MAX_GAP_NS = 100_000_000
 DISCOVERY_SETTLE_S = 0.5
+#: ``wait_for_subscribers`` -1: how long discovery gets to show the readers already on the
+#: graph before they are counted, and the longest wait for them to match.
+GRAPH_SETTLE_S = 1.5
+GRAPH_STILL_S = 1.0
+AUTO_WAIT_TIMEOUT_S = 15.0
+#: The suite's readers of the joint states that confirm their side of the match, by the node
+#: name the graph shows (a remapped name is matched on the robot's side only).
+SUITE_READERS = {"/recorder": RECORDER_STATUS, "/pt_controller": CONTROLLER_STATUS}
 #: After its readers matched: how long to listen to /diagnostics for the suite's readers
 #: (controller, recorder) to confirm their side of the match (their statuses come at 1 Hz),
 #: and the longest wait for that confirmation.
 READER_STATUS_LISTEN_S = 1.2
 READER_CONFIRM_TIMEOUT_S = 10.0
+#: A command from a publisher the graph has not named yet makes the robot ask the graph
+#: again, at most this often (the named commander's first commands would be refused else).
+NAME_LOOKUP_PERIOD_NS = 20_000_000
 #: Ticks whose state publish times are kept for the round-trip measurement.
 SENT_RING = 4096
 #: At exit: time the readers (the recorder) get to acknowledge the last messages.
@@ -116,11 +141,13 @@ class BaxterSimNode(StoppableNode):
         self.gripper = SimulatedGripper(values["payload_mass_kg"],
                                         calibrated=values["gripper_calibrated"])
         self._gripper_pending: list[GripperCommand] = []
-        self.lease = CommanderLease(values["command_timeout_s"], values["commander_lease"])
+        self.lease = CommanderLease(values["command_timeout_s"], values["commander_lease"],
+                                    required=node_name(values["commander"]))
         #: GID -> node name of every command publisher the graph has shown (kept after it
         #: leaves, to name its rejected commands); the ones in the graph now.
         self._commander_names: dict[bytes, str] = {}
         self._command_publishers: list[str] = []
+        self._next_name_lookup_ns = 0
         self.lockstep = values["clock_mode"] == "lockstep"
         self.lockstep_timeout_ns = int(values["lockstep_timeout_s"] * 1e9)
         self.publish_every = self._ticks_per_state(values["joint_state_rate_hz"])
@@ -130,7 +157,8 @@ class BaxterSimNode(StoppableNode):
         self._applied_answer: int | None = None  # stamp answered by the applied command
         self._new_command_since_tick = False
         self._last_state_stamp: int | None = None
-        # Wall publish time of recent states, by tick (a ring: no allocation per tick).
+        # Publish time of recent states (system clock, as the middleware stamps what it
+        # receives), by tick (a ring: no allocation per tick).
         self._sent_stamp = np.full(SENT_RING, -1, dtype=np.int64)
         self._sent_wall_ns = np.zeros(SENT_RING, dtype=np.int64)
         self._epoch_ns = 0
@@ -140,6 +168,8 @@ class BaxterSimNode(StoppableNode):
         self._state_writer = JointStateWriter(baxter.BAXTER_JOINT_STATE_ORDER, num_joints,
                                               num_joints, num_joints)
         self._last_state_bytes = b""
+        self._gravity_writer = JointStateWriter(baxter.RIGHT_ARM_JOINTS,
+                                                effort_size=baxter.NUM_ARM_JOINTS)
         self._command_reader = JointStateReader()
         self._arm_index = np.array([baxter.BAXTER_JOINT_STATE_ORDER.index(n)
                                     for n in baxter.RIGHT_ARM_JOINTS])
@@ -196,13 +226,14 @@ class BaxterSimNode(StoppableNode):
                                      self.executor_for_others, service_period_s=0.05,
                                      takers={self._command_subscription: self._command_take.take})
         self.step_index = 0
-        self.scheduling = apply_realtime_parameters(self, values, "robot",
-                                                    real_time=not self.lockstep)
+        self.scheduling = LoopScheduling(self, values, "robot", real_time=not self.lockstep)
+        self._realtime_threads = 0
+        self._cpu = CpuShare()
         self.get_logger().info(
             f"simulated Baxter right arm: {values['clock_mode']} clock, 1 kHz steps, joint "
             f"states at {1000.0 / self.publish_every:g} Hz, commands as "
             f"{values['command_type']}, timeout {values['command_timeout_s']} s, commander "
-            f"lease {'on' if values['commander_lease'] else 'off'}, payload "
+            f"lease {self._lease_policy()}, payload "
             f"{values['payload_mass_kg']:g} kg")
 
     # --- inputs ------------------------------------------------------------------------------
@@ -219,21 +250,49 @@ class BaxterSimNode(StoppableNode):
         slot = ((stamp - self._epoch_ns) // STEP_PERIOD_NS) % SENT_RING
         return int(self._sent_wall_ns[slot]) if self._sent_stamp[slot] == stamp else None
 
-    def _accept_command(self, torque: np.ndarray, answered_stamp: int | None) -> None:
+    def _accept_command(self, torque: np.ndarray, answered_stamp: int | None,
+                        received_ns: int) -> None:
+        """A valid command of the commander; ``received_ns``: its arrival (system clock)."""
         self._pending = (torque, answered_stamp)
         self._new_command_since_tick = True
         # An unstamped command (JointCommand) is taken to answer the newest state.
         sent = self._sent_time_ns(answered_stamp if answered_stamp is not None
                                   else self._last_state_stamp)
-        self.stats.command_received(time.monotonic_ns() - sent if sent is not None else None)
+        self.stats.command_received(received_ns - sent if sent is not None else None)
 
     def _commander_name(self, gid: bytes) -> str:
         return self._commander_names.get(gid) or f"publisher {gid.hex()}"
 
+    def _lease_policy(self) -> str:
+        if not self.lease.enabled:
+            return "off"
+        return f"for {self.lease.required} only" if self.lease.required else \
+            "for the first valid commander"
+
+    def _known_name(self, gid: bytes) -> str | None:
+        """The node name of a command publisher; the graph is asked again for a new GID."""
+        name = self._commander_names.get(gid)
+        if name is None and self.lease.required is not None:
+            now = time.monotonic_ns()
+            if now >= self._next_name_lookup_ns:
+                self._next_name_lookup_ns = now + NAME_LOOKUP_PERIOD_NS
+                self._commander_names.update(publisher_names(self, baxter.TOPIC_JOINT_COMMAND))
+                name = self._commander_names.get(gid)
+        return name
+
     def _leased(self, taken: TakenMessage) -> bool:
         """Whether the valid command ``taken`` comes from the commander holding the arm."""
-        if self.lease.offer(taken.publisher_gid, self.plant_time_s):
+        gid = taken.publisher_gid
+        if gid == self.lease.holder or not self.lease.enabled:
+            name = None  # no lookup on the hot path: the holder was named when it took it
+        else:
+            name = self._known_name(gid)
+        if self.lease.offer(gid, self.plant_time_s, name):
             return True
+        if self.lease.required is not None and name != self.lease.required:
+            self._reject(FOREIGN_COMMAND, f"from {self._commander_name(gid)}: only "
+                         f"{self.lease.required} may command the arm")
+            return False
         self._reject(FOREIGN_COMMAND, f"from {self._commander_name(taken.publisher_gid)}: "
                      f"{self._commander_name(self.lease.holder)} holds the arm")
         return False
@@ -246,7 +305,7 @@ class BaxterSimNode(StoppableNode):
             self._reject("command", str(error))
             return
         if self._leased(taken):
-            self._accept_command(torque, message.stamp_ns)
+            self._accept_command(torque, message.stamp_ns, taken.received_timestamp_ns)
 
     def _on_joint_command(self, taken: TakenMessage) -> None:
         try:
@@ -263,7 +322,7 @@ class BaxterSimNode(StoppableNode):
             self._reject("command", str(error))
             return
         if self._leased(taken):
-            self._accept_command(torque, None)
+            self._accept_command(torque, None, taken.received_timestamp_ns)
 
     def _on_gripper_command(self, message) -> None:
         try:
@@ -366,26 +425,23 @@ class BaxterSimNode(StoppableNode):
         self.stats.state_published(now)
         slot = self.step_index % SENT_RING
         self._sent_stamp[slot] = stamp
-        self._sent_wall_ns[slot] = now
+        self._sent_wall_ns[slot] = time.time_ns()
         self._last_state_stamp = stamp
 
     def _publish_clock(self, stamp: int) -> None:
         if self._clock_publisher is not None:
-            clock = Clock()
-            set_stamp(clock.clock, stamp)
-            self._clock_publisher.publish(clock)
+            self._clock_publisher.publish(clock_message(stamp))
 
     def _publish_gravity(self, stamp: int, gravity: np.ndarray) -> None:
         """The robot's own gravity compensation: JointState effort, or SEAJointState."""
         if self._sea_type is None:
-            message = JointState()
-            message.effort = gravity.tolist()
-        else:
-            plant = self.arm.plant
-            message = self._sea_type(
-                actual_position=plant.q.tolist(), actual_velocity=plant.dq.tolist(),
-                gravity_model_effort=self.arm.model.gravity(plant.q).tolist(),
-                gravity_only=gravity.tolist())
+            self._gravity_publisher.publish(self._gravity_writer.write(stamp, effort=gravity))
+            return
+        plant = self.arm.plant
+        message = self._sea_type(
+            actual_position=plant.q.tolist(), actual_velocity=plant.dq.tolist(),
+            gravity_model_effort=self.arm.model.gravity(plant.q).tolist(),
+            gravity_only=gravity.tolist())
         set_stamp(message.header.stamp, stamp)
         message.name = list(baxter.RIGHT_ARM_JOINTS)
         self._gravity_publisher.publish(message)
@@ -400,9 +456,14 @@ class BaxterSimNode(StoppableNode):
             gravity_compensation="suppressed"
             if self.arm.gravity_compensation_suppressed(self.plant_time_s) else "active",
             plant_time_s=self.plant_time_s, limit_hits=self.arm.plant.limit_hits,
-            missed_wakeups=self._hot.missed_wakeups, scheduling=self.scheduling,
+            missed_wakeups=self._hot.missed_wakeups, empty_wakeups=self._hot.empty_wakeups,
+            scheduling=self.scheduling.description, realtime_threads=self._realtime_threads,
+            cpu_share=self._cpu.cores,
             commander=("off" if not self.lease.enabled else
                        "none" if holder is None else self._commander_name(holder)),
+            commander_policy=self.lease.required or ("first" if self.lease.enabled else "off"),
+            lease_holders=",".join(self._commander_name(gid) for gid in self.lease.holders),
+            lease_holder_gids=",".join(gid.hex() for gid in self.lease.holders),
             command_publishers=",".join(self._command_publishers),
             foreign_commanders=",".join(
                 f"{self._commander_name(gid)}: {count}"
@@ -430,6 +491,8 @@ class BaxterSimNode(StoppableNode):
         publishers = publisher_names(self, baxter.TOPIC_JOINT_COMMAND)
         self._commander_names.update(publishers)
         self._command_publishers = sorted(publishers.values())
+        self._realtime_threads = self.scheduling.realtime_threads()
+        self._cpu.update()
         message = DiagnosticArray(status=[self.statistics_status()])
         set_stamp(message.header.stamp, stamp)
         self._diagnostics_publisher.publish(message)
@@ -454,18 +517,26 @@ class BaxterSimNode(StoppableNode):
             self._hot.service_others(now)
 
     def _wait_for_subscribers(self) -> None:
-        """Wait for ``wait_for_subscribers`` readers of the joint states, on both sides.
+        """Wait, within a bound, for the readers of the joint states to match on both sides.
 
-        The publisher's count is the writer's side of each match.  A reader may not have
-        matched the writer yet and would drop the first states (seen in company: the
-        controller blind for 2.2 s, the recorder missing 435 states), so the suite's own
-        readers are also asked: their /diagnostics statuses say whether they have matched a
-        joint-state publisher.  Then discovery gets DISCOVERY_SETTLE_S more.
+        ``wait_for_subscribers`` readers; -1: the readers the graph shows once it has been
+        still for GRAPH_STILL_S (discovery here takes 0.5 to 3 s to show the nodes already
+        running), and whoever joins meanwhile.  The publisher's count is the writer's side
+        of each match.  A reader may not have matched the writer yet and would drop the
+        first states (seen in company: the controller blind for 2.2 s, the recorder missing
+        435 states), so the suite's own readers are also asked: their /diagnostics statuses
+        say whether they have matched a joint-state publisher, and one the graph shows
+        (``/recorder``, ``/pt_controller``) must have said so.  With a ``commander`` named,
+        the graph must first name its command publisher (else its first commands could not
+        be told from a stranger's: seen in company, 22 of them refused).  Then discovery
+        gets DISCOVERY_SETTLE_S more.  Every phase ends by its deadline, with a warning naming
+        what did not come; none of them spins (:class:`StartupWait`).
         """
         wanted = self.values["wait_for_subscribers"]
         if not wanted:
             return
-        self.get_logger().info(f"waiting for {wanted} subscribers of joint states")
+        wait = StartupWait(self, self.executor_for_others, lambda: self.stop_requested)
+        topic = baxter.TOPIC_JOINT_STATES
         statuses: dict[str, dict[str, str]] = {}
 
         def on_status(message: DiagnosticArray) -> None:
@@ -474,33 +545,85 @@ class BaxterSimNode(StoppableNode):
 
         listener = self.create_subscription(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS,
                                             on_status, qos.CONTROL)
+        auto = wanted == AUTO_SUBSCRIBERS
+        timeout_s = min(self.values["startup_timeout_s"], AUTO_WAIT_TIMEOUT_S) if auto \
+            else self.values["startup_timeout_s"]
+        started = time.monotonic()
+        if auto:
+            self.get_logger().info(f"waiting for the readers of {topic} on the graph (at most "
+                                   f"{timeout_s:g} s)")
+            graph = {"seen": (), "since": started}
+
+            def still() -> bool:
+                now, seen = time.monotonic(), tuple(sorted(self._subscriber_names(topic)))
+                if seen != graph["seen"]:
+                    graph["seen"], graph["since"] = seen, now
+                return now - started >= GRAPH_SETTLE_S and now - graph["since"] >= GRAPH_STILL_S
+
+            wait.until(still, timeout_s, lambda: f"the graph to show the readers of {topic}")
+        else:
+            self.get_logger().info(f"waiting for {wanted} readers of {topic} (at most "
+                                   f"{timeout_s:g} s)")
+        target = {"readers": max(wanted, 0)}
+
+        def matched() -> bool:
+            if auto:
+                target["readers"] = max(target["readers"], self.count_subscribers(topic))
+            return self._state_publisher.get_subscription_count() >= target["readers"]
+
+        def readers() -> str:
+            return (f"{target['readers']} reader(s) of {topic} to match "
+                    f"({self._state_publisher.get_subscription_count()} matched; on the graph: "
+                    f"{sorted(self._subscriber_names(topic)) or 'none'})")
+
+        def unconfirmed() -> list[str]:
+            on_graph = set(self._subscriber_names(topic))
+            expected = {status for node, status in SUITE_READERS.items() if node in on_graph}
+            matched_states = readers_matched_states(statuses)
+            return sorted({*(n for n, ok in matched_states.items() if not ok),
+                           *(expected - set(matched_states))})
+
         try:
-            while not self.stop_requested and \
-                    self._state_publisher.get_subscription_count() < wanted:
-                self.executor_for_others.spin_once(timeout_sec=0.05)
-            listen_until = time.monotonic() + READER_STATUS_LISTEN_S
-            give_up = time.monotonic() + READER_CONFIRM_TIMEOUT_S
-            while not self.stop_requested and time.monotonic() < give_up:
-                self.executor_for_others.spin_once(timeout_sec=0.05)
-                matched = readers_matched_states(statuses)
-                if time.monotonic() >= listen_until and all(matched.values()):
-                    break
-            else:
-                if not self.stop_requested:
-                    self.get_logger().warn(
-                        f"readers that have not matched the joint states after "
-                        f"{READER_CONFIRM_TIMEOUT_S:g} s: "
-                        f"{[n for n, ok in readers_matched_states(statuses).items() if not ok]}"
-                        "; starting anyway (they miss the first states)")
+            remaining = max(0.0, timeout_s - (time.monotonic() - started))
+            if self.lease.required is not None:
+                wait.until(self._commander_known, remaining, lambda: (
+                    f"the commander {self.lease.required} on {baxter.TOPIC_JOINT_COMMAND} "
+                    f"(publishers: {self._command_publisher_names() or 'none'})"))
+                remaining = max(0.0, timeout_s - (time.monotonic() - started))
+            if wait.until(matched, remaining, readers):
+                listen_until = time.monotonic() + READER_STATUS_LISTEN_S
+                wait.until(lambda: time.monotonic() >= listen_until and not unconfirmed(),
+                           READER_CONFIRM_TIMEOUT_S, lambda: (
+                               "the suite's readers to confirm their side of the match: "
+                               f"{unconfirmed()} (they would miss the first states)"))
         finally:
             self.destroy_subscription(listener)
-        settle = time.monotonic() + DISCOVERY_SETTLE_S
-        while not self.stop_requested and time.monotonic() < settle:
-            self.executor_for_others.spin_once(timeout_sec=0.05)
+        wait.pause(DISCOVERY_SETTLE_S)
+
+    def _command_publisher_names(self) -> list[str]:
+        publishers = publisher_names(self, baxter.TOPIC_JOINT_COMMAND)
+        self._commander_names.update(publishers)
+        return sorted(publishers.values())
+
+    def _commander_known(self) -> bool:
+        """Whether the graph names a command publisher as the required commander.
+
+        Until it does, the commander's commands could not be told from a stranger's.
+        """
+        return self.lease.required in self._command_publisher_names()
+
+    def _subscriber_names(self, topic: str) -> list[str]:
+        return [f"{e.node_namespace.rstrip('/')}/{e.node_name}"
+                for e in self.get_subscriptions_info_by_topic(topic)]
 
     def run(self) -> None:
-        """The 1 kHz loop, on the wall clock or in lock-step, until ``duration_s``."""
+        """The 1 kHz loop, on the wall clock or in lock-step, until ``duration_s``.
+
+        Start-up (the readers' match) runs at normal priority; the loop's thread then takes
+        its real-time settings (:class:`LoopScheduling`), the middleware's threads never do.
+        """
         self._wait_for_subscribers()
+        self.scheduling.enter_loop()
         self._epoch_ns = LOCKSTEP_EPOCH_NS if self.lockstep else time.time_ns()
         self._end_step = int(round(self.values["duration_s"] * 1e9 / STEP_PERIOD_NS)) or None
         self._next_gravity_ns = time.monotonic_ns()
@@ -520,8 +643,9 @@ class BaxterSimNode(StoppableNode):
         Returns:
             The stamp of the step's state, and whether it was published.
         """
-        if not self._hot.wait(0):  # a command that arrived at the last moment
-            self._hot.poll()  # (or one whose wake-up went missing)
+        # What arrived since the last tick (suppression and gripper commands first, then the
+        # commands): a take each, no wait.
+        self._hot.take_all()
         if self._gripper_pending:
             self._apply_gripper_commands()
         self._apply_newest_command()
@@ -553,10 +677,15 @@ class BaxterSimNode(StoppableNode):
                 self._await_answer(stamp)
 
     def _run_wall_clock(self) -> None:
-        """Step every STEP_PERIOD_NS of the monotonic clock.
+        """Step every STEP_PERIOD_NS of the monotonic clock; sleep in between.
 
-        The slow, non-urgent work (statistics, the executor's services and parameters) runs
-        only where a tick has room for it.
+        The tick takes what arrived since the last one (the command answering the last
+        state among it) and applies the newest, as a zero-order hold does: nothing waits
+        for the command mid-tick, so the loop's thread wakes once a tick (each wake-up costs
+        this VM ~2x the work's CPU in cold caches; a wait ~40 us more).  The round trip is
+        the command's receive time, stamped by the middleware.  The slow, non-urgent work
+        (statistics, the executor's services and parameters) runs only where a tick has
+        room for it.
         """
         next_tick = time.monotonic_ns()
         next_statistics = next_tick + STATISTICS_PERIOD_NS
@@ -573,7 +702,7 @@ class BaxterSimNode(StoppableNode):
                     self._publish_statistics(stamp)
                 elif self._hot.service_others(now):
                     last_service = now
-            self._hot.wait_until(next_tick)
+            sleep_until(next_tick)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -12,6 +12,9 @@ from ptc_msgs_util import baxter, realtime
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
 from ptc_msgs_util.parameters import ParameterSpec
 
+#: ``wait_for_subscribers`` default: the readers already on the graph.
+AUTO_SUBSCRIBERS = -1
+
 PARAMETERS = realtime.PARAMETERS + (
     ParameterSpec("joint_state_rate_hz", 1000.0, "rate of /robot/joint_states at start, Hz "
                   "(at run time: the robot's joint_state_publish_rate topic)", 100.0, 1000.0,
@@ -46,19 +49,26 @@ PARAMETERS = realtime.PARAMETERS + (
     ParameterSpec("urdf_path", "", "Baxter URDF (empty: example-robot-data's)", read_only=True),
     ParameterSpec("duration_s", 0.0, "stop after this much simulated time, s (0: run until "
                   "stopped)", 0.0, 1e7, read_only=True),
-    ParameterSpec("commander_lease", True, "one commander at a time: the first publisher of "
-                  "valid commands holds the arm until it has been silent for the command "
-                  "timeout; the others' commands are rejected and counted (false: apply "
-                  "every valid command, as the real robot does)", read_only=True),
+    ParameterSpec("commander_lease", True, "one commander at a time: a publisher of valid "
+                  "commands holds the arm until it has been silent for the command timeout; "
+                  "the others' commands are rejected and counted (false: apply every valid "
+                  "command, as the real robot does)", read_only=True),
+    ParameterSpec("commander", "", "the node that may hold the arm, e.g. /pt_controller (its "
+                  "commands only are applied, a stranger's are refused from the first one); "
+                  "empty: the first publisher of a valid command", read_only=True),
     ParameterSpec("payload_mass_kg", 0.0, "mass of the object the right gripper picks up: "
                   "carried at the right_gripper frame from a grip that closes on it to the "
                   "release, kg (0: nothing to pick; Baxter's rated payload is 2.2)", 0.0, 10.0,
                   read_only=True),
     ParameterSpec("gripper_calibrated", True, "the electric gripper starts calibrated (else it "
                   "ignores motion commands until a calibrate command)", read_only=True),
-    ParameterSpec("wait_for_subscribers", 0, "start the loop once /robot/joint_states has this "
-                  "many subscribers (e.g. controller and recorder: nothing goes unrecorded)",
-                  0, 100, read_only=True),
+    ParameterSpec("wait_for_subscribers", AUTO_SUBSCRIBERS, "before the loop starts, wait "
+                  "for this many readers of /robot/joint_states to match (both sides); -1: "
+                  "the readers the graph shows at start-up (within startup_timeout_s); 0: "
+                  "start at once", -1, 100, read_only=True),
+    ParameterSpec("startup_timeout_s", 60.0, "longest wait for wait_for_subscribers readers, "
+                  "s (past it the loop starts anyway, with a warning naming who is missing)",
+                  0.0, 3600.0, read_only=True),
 )
 
 

@@ -11,8 +11,10 @@ says where each value came from.
 ``--json`` writes, for one bag, the same object as ``ptc simulate --json`` (less the loop's
 real-time factor and plant limit hits, which only a simulation knows) plus ``bag``, ``label``,
 ``loop`` (as ``ptc demo --json``), ``statuses`` (the last /diagnostics status of each node),
-``lost_messages`` (per topic), ``unanswered_states`` and ``notes``; for several bags, a list
-of those objects in the order given.
+``lost_messages`` (per topic: of the suite's own publisher, never negative),
+``foreign_messages`` (per topic, what other publishers' messages it holds),
+``unanswered_states`` and ``notes``; for several bags, a list of those objects in the order
+given.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from ptc_msgs_util.metrics import (
     summarize,
 )
 from ptc_msgs_util.parameters import defaults, load_parameter_file
+from ptc_msgs_util.recording_sources import format_losses
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.status import LoopSummary
 from ptc_trajectory.waypoints import WaypointFileError, load_waypoints
@@ -123,6 +126,7 @@ class RecordingSummary:
         return {**self.tracking.to_dict(), "bag": extra["bag"], "label": self.run.label,
                 "loop": self.loop.to_dict(), "statuses": extra["loop"],
                 "lost_messages": extra["lost_messages"],
+                "foreign_messages": extra.get("foreign_messages", {}),
                 "unanswered_states": extra["unanswered_states"],
                 "skipped": extra.get("skipped", {}), "notes": extra["notes"]}
 
@@ -188,8 +192,8 @@ def _print_run(summary: RecordingSummary, read_time_s: float) -> None:
         print(f"  law: {', '.join(values)} from {source}")
     for note in run.extra["notes"]:
         print(f"  note: {note}")
-    lost = ", ".join(f"{topic} {count}" for topic, count in run.extra["lost_messages"].items())
-    print(f"  lost messages: {lost}")
+    print(f"  {format_losses(run.extra['lost_messages'], run.extra['foreign_messages'])} "
+          f"({run.extra['losses_source']})")
     print(f"  {summary.loop.format()}")
     print(format_table(tracking))
 

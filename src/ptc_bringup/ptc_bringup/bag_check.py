@@ -14,7 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ptc_msgs_util.bag import BagReadError, rejected_messages
+from ptc_msgs_util.bag import BagReadError, publisher_accounts, rejected_messages
 from ptc_msgs_util.bag.check import (
     COMPLETE,
     INCOMPLETE,
@@ -27,6 +27,7 @@ from ptc_msgs_util.bag.check import (
     repair_bag,
 )
 from ptc_msgs_util.bag.scene import add_scene
+from ptc_msgs_util.recording_sources import format_accounts
 from ptc_msgs_util.robot_scene import RobotScene
 
 EXIT_CODES = {COMPLETE: 0, INCOMPLETE: 1, TRUNCATED: 1, UNREADABLE: 2}
@@ -108,6 +109,14 @@ def _print_report(text: str, path: Path | None) -> None:
                                  "every message of the analysed topics is usable"))
             for note in notes:
                 print(f"  {note}")
+            accounts = publisher_accounts(path)
+            if accounts is None:
+                print("publishers: no per-publisher accounts in the bag (not the suite's "
+                      "recorder)")
+            else:
+                print("publishers (the recorder's accounts; before: the publisher's messages "
+                      "sent before the first recorded, gaps: lost after it):")
+                print("\n".join(f"  {line}" for line in format_accounts(accounts)))
     print(verdict)
 
 

@@ -32,6 +32,7 @@ import pinocchio as pin
 from ptc_baxter_sim.plant import ArmPlant, Disturbance
 from ptc_bringup import launcher, visitors
 from ptc_bringup.offline_loop import Scenario, run_offline
+from ptc_bringup.process_cpu import cores_used, process_name
 from ptc_controller.law import PrescribedTimeLaw, PrescribedTimeParams
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.status import LoopSummary
@@ -79,18 +80,39 @@ def run(args: argparse.Namespace) -> int:
     return bench_loop(args) if args.target == "loop" else bench_offline(args)
 
 
+#: CPU is sampled from this long after the loop runs, for the run's length less this much.
+CPU_WARMUP_S = 2.0
+CPU_MARGIN_S = 4.0
+
+
+def _cpu_window(seconds: float) -> float:
+    return max(1.0, seconds - CPU_MARGIN_S)
+
+
 def _naive_loop(seconds: float) -> dict:
     env = launcher.ros_environment(random.randint(1, 101), localhost_only=True)
     command = [sys.executable, "-m", "ptc_bringup.naive_echo"]
     echo = subprocess.Popen([*command, "echo", str(seconds + 15)], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        result = subprocess.run([*command, "robot", str(seconds)], env=env, capture_output=True,
-                                text=True, timeout=seconds + 60, check=True)
+        robot = subprocess.Popen([*command, "robot", str(seconds)], env=env,
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(CPU_WARMUP_S + 1.0)  # its own start-up and the subscriber's match
+        cores = cores_used([robot.pid, echo.pid], _cpu_window(seconds))
+        output, errors = robot.communicate(timeout=seconds + 60)
+        if robot.returncode:
+            raise subprocess.CalledProcessError(robot.returncode, robot.args, output, errors)
     finally:
         echo.kill()
         echo.wait()
-    return {"loop": json.loads(result.stdout)}
+    return {"loop": json.loads(output),
+            "cpu": {"echo publisher": cores.get(robot.pid), "echo answerer": cores.get(echo.pid)}}
+
+
+def _cores_of(pids: list[int], seconds: float) -> dict[str, float]:
+    """Cores used per process (by executable name) over the steady part of a run."""
+    names = {pid: process_name(pid) for pid in pids}
+    return {names[pid]: share for pid, share in cores_used(pids, _cpu_window(seconds)).items()}
 
 
 #: Wall-clock allowance of one suite run beyond its duration (start-up, analysis).
@@ -98,8 +120,8 @@ RUN_ALLOWANCE_S = 180.0
 
 
 def _lost(lost_messages: dict | None) -> int | None:
-    """Messages lost over every topic (published - recorded; None: not recorded)."""
-    return None if not lost_messages else int(sum(abs(v) for v in lost_messages.values()))
+    """The suite's publishers' messages lost over every topic (None: not recorded)."""
+    return None if not lost_messages else int(sum(lost_messages.values()))
 
 
 def _suite_loop(seconds: float, record: bool, company: bool = False,
@@ -131,7 +153,8 @@ def _suite_loop(seconds: float, record: bool, company: bool = False,
                     started[kind] = visitors.start_visitor(kind, env, logs / f"{kind}.log",
                                                            duration=lifetime)
             demo = launcher.DemoProcess(command)
-            if (company or flood) and demo.wait_running(RUN_ALLOWANCE_S):
+            running = demo.wait_running(RUN_ALLOWANCE_S)
+            if (company or flood) and running:
                 if company:
                     visit = max(1.0, (seconds - 4.0) / 2)
                     started["slow-reader"] = visitors.start_visitor(
@@ -141,6 +164,10 @@ def _suite_loop(seconds: float, record: bool, company: bool = False,
                     started["malformed-flood"] = visitors.start_visitor(
                         "malformed-flood", env, logs / "malformed-flood.log",
                         duration=lifetime, rate=FLOOD_RATE)
+            cpu = {}
+            if running:
+                time.sleep(CPU_WARMUP_S)
+                cpu = _cores_of(launcher.child_pids(demo.process.pid), seconds)
             code = demo.finish(lifetime)
         finally:
             for process in started.values():
@@ -151,7 +178,8 @@ def _suite_loop(seconds: float, record: bool, company: bool = False,
         if code == 0 and summary.is_file():
             result = json.loads(summary.read_text())
             return {"loop": result["loop"], "lost": _lost(result.get("lost_messages")),
-                    "visitors": reports, "scheduling": _scheduling(result.get("statuses"))}
+                    "visitors": reports, "scheduling": _scheduling(result.get("statuses")),
+                    "cpu": cpu}
         failure = {"failed": f"ptc demo exited with {code}: {demo.tail()}", "visitors": reports}
         robot_log = Path(directory) / "run" / "logs" / "baxter_sim.log"
         if robot_log.is_file():
@@ -286,6 +314,7 @@ def _ros2_run_loop(seconds: float) -> dict:
                 launch.start(node)
             _wait_for_recorder(env, 60.0)
             robot = launch.start(nodes[-1])
+            cpu = _ros2_run_cpu(launch, env, seconds)
             deadline = time.monotonic() + seconds + RUN_ALLOWANCE_S
             while robot.returncode() is None and not launch.dead() and \
                     time.monotonic() < deadline:
@@ -302,7 +331,19 @@ def _ros2_run_loop(seconds: float) -> dict:
             return {"failed": str(error)}
         return {"loop": LoopSummary.from_statuses(run.extra["loop"]).to_dict(),
                 "lost": _lost(run.extra["lost_messages"]),
-                "scheduling": _scheduling(run.extra["loop"])}
+                "scheduling": _scheduling(run.extra["loop"]), "cpu": cpu}
+
+
+def _ros2_run_cpu(launch, env: dict[str, str], seconds: float) -> dict[str, float]:
+    """The ros2-run nodes' cores, once the robot's loop runs (its status says so)."""
+    deadline = time.monotonic() + RUN_ALLOWANCE_S
+    while time.monotonic() < deadline and not launch.dead():
+        log = next(n for n in launch.nodes if n.name == "baxter_sim").log_path
+        if log.is_file() and "scheduling: loop thread" in log.read_text(errors="replace"):
+            time.sleep(CPU_WARMUP_S + 1.0)
+            return _cores_of([node.pid for node in launch.nodes], seconds)
+        time.sleep(0.2)
+    return {}
 
 
 #: ``ptc bench loop`` cases: key (for ``--cases``) -> (row title, run of ``seconds``).
@@ -403,9 +444,55 @@ def bench_loop(args: argparse.Namespace) -> int:
     print("medians over runs; fresh % in brackets: the worst run; max, timeouts and lost: the "
           "worst run; lost: published - recorded over every recorded topic ('-': not counted)")
     print(TARGETS)
+    _print_cpu(results)
     for note in notes:
         print(f"note: {note}")
     return 0
+
+
+#: The processes of the CPU table, in its column order.
+CPU_COLUMNS = ("baxter_sim", "pt_controller", "recorder", "pick_and_place")
+#: The issue's targets: robot and controller against the echo's sides, the suite in cores.
+CPU_TARGETS = "targets: robot <= 0.5x echo publisher, controller <= 0.6x echo answerer, " \
+              "suite <= 0.6 cores"
+
+
+def _print_cpu(results: dict[str, list[dict]]) -> None:
+    """CPU per tick of each process (all threads, /proc), medians over runs, and the ratios.
+
+    The suite's processes and the naive echo's, measured in the same interleaved runs: us of
+    CPU per 1 kHz tick (cores x 1000), the echo's per message it sends or answers.
+    """
+    def median(values):
+        values = [v for v in values if v is not None]
+        return float(np.median(values)) if values else None
+
+    echo = [r["cpu"] for r in results.get(BASELINE, []) if r.get("cpu")]
+    publisher = median([c.get("echo publisher") for c in echo])
+    answerer = median([c.get("echo answerer") for c in echo])
+
+    def us(cores):
+        return "-" if cores is None else f"{1000 * cores:.0f}"
+
+    print("CPU per tick, us (all threads, /proc, steady part of each run; medians):")
+    print(f"{'case':<30} " + " ".join(f"{name:>14}" for name in CPU_COLUMNS)
+          + f" {'suite cores':>12} {'robot/echo':>11} {'ctrl/echo':>10}")
+    print(f"{LOOP_CASES[BASELINE][0]:<30} {'publisher ' + us(publisher):>14} "
+          f"{'answerer ' + us(answerer):>14}")
+    for key, runs in results.items():
+        cpus = [r["cpu"] for r in runs if r.get("cpu")]
+        if key == BASELINE or not cpus:
+            continue
+        cores = {name: median([c.get(name) for c in cpus]) for name in CPU_COLUMNS}
+        total = median([sum(c.get(name, 0.0) for name in CPU_COLUMNS) for c in cpus])
+        robot = cores["baxter_sim"]
+        controller = cores["pt_controller"]
+        robot_ratio = f"{robot / publisher:.2f}" if robot and publisher else "-"
+        controller_ratio = f"{controller / answerer:.2f}" if controller and answerer else "-"
+        print(f"{LOOP_CASES[key][0]:<30} " + " ".join(f"{us(cores[name]):>14}"
+                                                      for name in CPU_COLUMNS)
+              + f" {total:>12.2f} {robot_ratio:>11} {controller_ratio:>10}")
+    print(CPU_TARGETS)
 
 
 def bench_offline(args: argparse.Namespace) -> int:

@@ -38,6 +38,7 @@ from ptc_msgs_util import baxter, realtime
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG, format_table, law_times
 from ptc_msgs_util.parameters import defaults, parameter_arguments
+from ptc_msgs_util.recording_sources import format_losses
 from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, use_suite_dds_profile
 from ptc_msgs_util.status import (
     CONTROLLER_STATUS,
@@ -49,6 +50,14 @@ from ptc_msgs_util.status import (
     RobotLoopStatus,
 )
 
+#: The node that commands the arm: the robot applies its commands only (``commander``).
+COMMANDER = "/pt_controller"
+#: ``--min-fresh`` default, %: a demo alone gives 97-99.9 % here.
+DEFAULT_MIN_FRESH_PERCENT = 90.0
+#: ROS_DOMAIN_ID: Fast DDS's ports (7400 + 250 d + ...) fit below 65536 up to 232; ROS's
+#: documentation recommends 0..101 (above, domains' ports meet Linux's ephemeral range).
+DOMAIN_ID_MAX = 232
+DOMAIN_ID_RECOMMENDED_MAX = 101
 #: Wall-clock allowance for start-up (discovery, model loading) before the loop must run.
 STARTUP_TIMEOUT_S = 60.0
 PROGRESS_PERIOD_S = 1.0
@@ -70,7 +79,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     ros.add_argument("--command-type", choices=("joint_state", "baxter_core_msgs"),
                      default="joint_state", help="message type of the torque command")
     ros.add_argument("--domain-id", type=int, default=None,
-                     help="ROS_DOMAIN_ID (default: a random one in 1..101)")
+                     help="ROS_DOMAIN_ID, 0..232 (ROS recommends 0..101; 215..232 may clash "
+                          "with ephemeral ports; default: a random one in 1..101)")
     ros.add_argument("--allow-network", action="store_true",
                      help="let discovery leave this machine (off by default: never reach a "
                           "real robot by accident)")
@@ -81,6 +91,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     ros.add_argument("--no-pin-cpus", dest="pin_cpus", action="store_false",
                      help="cpu_affinity:=none: do not give the robot and the controller a "
                           "core each")
+    ros.add_argument("--commander", default=COMMANDER, metavar="NODE",
+                     help="the only node the robot lets command the arm (its commander "
+                          "parameter; default %(default)s, the demo's controller; '': the "
+                          "first publisher of a valid command)")
+    ros.add_argument("--min-fresh", type=float, default=DEFAULT_MIN_FRESH_PERCENT,
+                     metavar="PERCENT",
+                     help="fail (exit 1) when fewer of the robot's ticks than this applied a "
+                          "command answering their state (default %(default)s %%)")
     out = parser.add_argument_group("output")
     out.add_argument("--no-record", action="store_true", help="do not record a bag")
     out.add_argument("--no-scene", action="store_true",
@@ -160,6 +178,7 @@ def demo_nodes(args: argparse.Namespace, scenario: Scenario, q0: np.ndarray, bag
         "clock_mode": "lockstep" if args.lockstep else "wall",
         "command_type": args.command_type, "duration_s": duration_s,
         "payload_mass_kg": scenario.payload_mass_kg,
+        "commander": getattr(args, "commander", COMMANDER),
         "wait_for_subscribers": 2 if record else 1, **realtime}))
     return nodes
 
@@ -259,7 +278,30 @@ def format_live_table(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def start_up_problems(args: argparse.Namespace) -> list[str]:
+    """What is wrong with the demo's own flags, found before any node starts."""
+    problems = []
+    if args.domain_id is not None and not 0 <= args.domain_id <= DOMAIN_ID_MAX:
+        problems.append(f"--domain-id {args.domain_id}: a ROS domain is 0..{DOMAIN_ID_MAX} "
+                        f"(Fast DDS's ports for it must fit below 65536); ROS recommends "
+                        f"0..{DOMAIN_ID_RECOMMENDED_MAX}")
+    if not 0 <= args.realtime_priority <= 99:
+        problems.append(f"--realtime-priority {args.realtime_priority}: 0 (off) or 1..99")
+    if not 0.0 <= args.min_fresh <= 100.0:
+        problems.append(f"--min-fresh {args.min_fresh}: a percentage, 0..100")
+    return problems
+
+
 def run(args: argparse.Namespace) -> int:
+    problems = start_up_problems(args)
+    if problems:
+        for problem in problems:
+            print(f"ptc demo: error: {problem}", file=sys.stderr)
+        return 2
+    if args.domain_id is not None and args.domain_id > DOMAIN_ID_RECOMMENDED_MAX:
+        print(f"ptc demo: note: ROS_DOMAIN_ID {args.domain_id} is outside the range ROS "
+              f"recommends (0..{DOMAIN_ID_RECOMMENDED_MAX}): its ports may clash with "
+              "ephemeral ones", file=sys.stderr)
     prepared = prepare_run(args, "demo")
     if prepared is None:
         return 2
@@ -393,8 +435,8 @@ def _report(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) 
     summary["loop"] = loop.to_dict()
     print(loop.format())
     if record:
-        print(f"recording: {summary['bag']}; lost messages (published - recorded): "
-              f"{summary['lost_messages']}")
+        print(f"recording: {summary['bag']}; "
+              f"{format_losses(summary['lost_messages'], summary['foreign_messages'])}")
     run_dir.mkdir(parents=True, exist_ok=True)
     text = json.dumps(summary, indent=2) + "\n"
     (run_dir / "summary.json").write_text(text, encoding="utf-8")
@@ -406,4 +448,51 @@ def _report(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) 
         write_figures([run_data], run_dir / "plots", model, *law_times(run_data))
         print(f"figures: {run_dir / 'plots'}")
     print(f"summary: {run_dir / 'summary.json'}")
-    return 0
+    problems = loop_problems(loop, args.min_fresh / 100.0)
+    for problem in problems:
+        print(f"ptc demo: error: {problem}", file=sys.stderr)
+    return 1 if problems else 0
+
+
+def loop_problems(loop: LoopSummary, min_fresh_ratio: float) -> list[str]:
+    """Why a finished demo failed its loop (empty: it held).
+
+    The demo's controller must have held the arm: its command publisher's GID (its status)
+    among the robot's lease holders, or, where a GID is not reported, a holder of its name
+    (a node of its name refused then means another one, left over from an earlier run say,
+    held it).  And at least ``min_fresh_ratio`` of the ticks applied a fresh command.
+    """
+    if loop.state_rate_hz is None:
+        return ["the robot reported no loop statistics"]
+    problems = []
+    if loop.commander_policy not in (None, "off") and not _controller_held(loop):
+        holders = [name for name in (loop.lease_holders or "").split(",") if name]
+        refused = f"; commands refused: {loop.foreign_commanders}" \
+            if loop.foreign_commanders else ""
+        problems.append(f"the demo's controller ({COMMANDER}) never held the arm (the robot "
+                        f"let {loop.commander_policy} command it; held by: "
+                        f"{', '.join(holders) or 'nobody'}{refused})")
+    fresh = loop.fresh_command_ratio
+    if fresh is None or math.isnan(fresh) or fresh < min_fresh_ratio:
+        shown = "n/a" if fresh is None or math.isnan(fresh) else f"{100 * fresh:.2f} %"
+        problems.append(f"fresh commands {shown} below the floor of {100 * min_fresh_ratio:g} "
+                        f"% (--min-fresh): the loop did not hold")
+    return problems
+
+
+def _controller_held(loop: LoopSummary) -> bool:
+    """Whether the demo's controller held the arm (see :func:`loop_problems`)."""
+    if loop.controller_command_gid and loop.lease_holder_gids is not None:
+        return loop.controller_command_gid in loop.lease_holder_gids.split(",")
+    holders = (loop.lease_holders or "").split(",")
+    return COMMANDER in holders and not refused_commands(loop.foreign_commanders).get(COMMANDER)
+
+
+def refused_commands(foreign_commanders: str | None) -> dict[str, int]:
+    """``/node: 510, /other: 3`` (the robot's ``foreign_commanders``) as a dict."""
+    refused: dict[str, int] = {}
+    for item in (foreign_commanders or "").split(","):
+        name, _, count = item.strip().rpartition(": ")
+        if name and count.isdigit():
+            refused[name] = refused.get(name, 0) + int(count)
+    return refused

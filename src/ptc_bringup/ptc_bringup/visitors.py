@@ -19,9 +19,12 @@ Kinds:
   topics and types), reads ``terminal_time_s`` of ``/pt_controller`` through its
   ``get_parameters`` service, and leaves (``ros2 node list``, ``ros2 param get``).
 - ``commander``: a second commander: well-formed effort commands for the 7 right-arm joints
-  at ``--rate`` Hz (``--command-type joint_state|baxter_core_msgs``, ``--start-after S``).
+  at ``--rate`` Hz (``--command-type joint_state|baxter_core_msgs``, ``--start-after S``;
+  ``--node-name NAME``: e.g. ``pt_controller``, a controller left over from an earlier run).
 - ``malformed-flood``: ``--rate`` malformed JointStates a second, alternating over the
   joint-state and command topics (wrong lengths, NaN efforts, unknown names, duplicates).
+- ``every-topic``: an empty message of the right type on every topic the recorder records,
+  ``--rate`` a second on each (a second publisher everywhere).
 
 The ROS domain and discovery range come from the environment.  Every visitor selects the
 suite's Fast DDS profile first, as the suite's processes do (``--fastdds-defaults``: keep
@@ -55,7 +58,8 @@ from ptc_msgs_util.cdr import encode_joint_state
 
 #: ``python -m`` this.
 MODULE = "ptc_bringup.visitors"
-KINDS = ("slow-reader", "best-effort-reader", "graph-visitor", "commander", "malformed-flood")
+KINDS = ("slow-reader", "best-effort-reader", "graph-visitor", "commander", "malformed-flood",
+         "every-topic")
 #: The parameter the graph visitor reads, and whose.
 VISITED_NODE = "/pt_controller"
 VISITED_PARAMETER = "terminal_time_s"
@@ -372,7 +376,7 @@ def run_commander(args: argparse.Namespace) -> dict:
     _wait(args.start_after)
     names = list(baxter.RIGHT_ARM_JOINTS)
     efforts = [float(args.effort)] * len(names)
-    participant = _Participant(_name(args.kind))
+    participant = _Participant(args.node_name or _name(args.kind))
     try:
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          reliability=ReliabilityPolicy.RELIABLE)
@@ -398,9 +402,11 @@ def run_commander(args: argparse.Namespace) -> dict:
                                    lambda: publisher.publish(stamped()))
         matched = publisher.get_subscription_count()
         participant.spin_until(time.monotonic() + args.linger)  # still in the graph, silent
+        node = participant.node.get_fully_qualified_name()
     finally:
         participant.close()
-    return {"published": sent, "rate_hz": round(sent / seconds, 1) if seconds else 0.0,
+    return {"node": node, "published": sent,
+            "rate_hz": round(sent / seconds, 1) if seconds else 0.0,
             "command_type": args.command_type, "matched_subscribers": matched}
 
 
@@ -468,12 +474,43 @@ def run_malformed_flood(args: argparse.Namespace) -> dict:
             "publishing_s": round(seconds, 3), "by_kind": counts}
 
 
+def run_every_topic(args: argparse.Namespace) -> dict:
+    """Empty (default-constructed) messages of the right type on every recorded topic."""
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from ptc_msgs_util.bag.layout import RECORDED_TOPIC_TYPES
+    from ptc_msgs_util.ros.recorder import message_class
+
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                     reliability=ReliabilityPolicy.RELIABLE)
+    participant = _Participant(_name(args.kind))
+    try:
+        messages = [(participant.node.create_publisher(message_class(msgtype), topic, qos),
+                     message_class(msgtype)()) for topic, msgtype in RECORDED_TOPIC_TYPES.items()]
+        index = [0]
+
+        def send() -> None:
+            publisher, message = messages[index[0] % len(messages)]
+            index[0] += 1
+            publisher.publish(message)
+
+        _wait(args.start_after)
+        sent, seconds = _rate_loop(args.rate * len(messages), time.monotonic() + args.duration,
+                                   send)
+        node = participant.node.get_fully_qualified_name()
+    finally:
+        participant.close()
+    return {"node": node, "published": sent, "topics": len(messages),
+            "rate_hz_per_topic": round(sent / seconds / len(messages), 1) if seconds else 0.0}
+
+
 RUNNERS: dict[str, Callable[[argparse.Namespace], dict]] = {
     "slow-reader": run_slow_reader,
     "best-effort-reader": run_best_effort_reader,
     "graph-visitor": run_graph_visitor,
     "commander": run_commander,
     "malformed-flood": run_malformed_flood,
+    "every-topic": run_every_topic,
 }
 
 
@@ -511,6 +548,8 @@ def parser() -> argparse.ArgumentParser:
     writers.add_argument("--linger", type=float, default=0.0,
                          help="commander: seconds to stay in the graph after publishing, "
                               "silent (default 0)")
+    writers.add_argument("--node-name", default=None,
+                         help="commander: the node's name (default: commander_<pid>)")
     writers.add_argument("--start-after", type=float, default=0.0,
                          help="wait this long before publishing, s")
     return command

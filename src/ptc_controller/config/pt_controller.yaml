@@ -14,8 +14,9 @@ pt_controller:
     auto_start: true            # t = 0 at the first state once a reference is present
     state_period_s: 0.001       # expected period of /robot/joint_states
     stale_after_periods: 5      # states older than this are not answered
+    sample_batch: 10            # answered states per /ptc/reference and diagnostics message
     urdf_path: ""               # estimate model (empty: example-robot-data's Baxter)
     payload_known: false        # the estimate includes the gripper's object while gripping
     payload_mass_kg: 0.0        # its mass, kg (with payload_known)
-    realtime_priority: 50       # SCHED_FIFO priority in real time (0: normal scheduling)
+    realtime_priority: 50       # SCHED_FIFO priority of the loop thread in real time (0: off)
     cpu_affinity: auto          # auto (a core of its own: the second allowed) | none | "2,3"

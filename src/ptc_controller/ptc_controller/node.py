@@ -11,8 +11,10 @@ the task at the next state.  The law carries G_hat, so the robot's own gravity c
 is suppressed (``suppress_gravity_compensation`` at 10 Hz while commanding).  In real time the
 process applies its own real-time settings (``realtime_priority``, ``cpu_affinity``).
 
-Published alongside, per answered state: ``/ptc/reference`` (the reference sample used) and
-``/ptc/controller/diagnostics`` (named channels: t, mu1, |z|, |w|, psi, compute time, errors).
+Published alongside, for every answered state, in batches of ``sample_batch`` states
+(JointTrajectory points, one per state, ``time_from_start`` its task time):
+``/ptc/reference`` (the reference sample used) and ``/ptc/controller/diagnostics`` (named
+channels: t, mu1, |z|, |w|, psi, compute time, errors).
 The task's gripper events (``/ptc/gripper_events``, latched) are sent to the gripper on
 ``/robot/end_effector/right_gripper/command`` (EndEffectorCommand with Baxter's types, else
 the std_msgs/String JSON fallback) with the first answer that reaches their time; with
@@ -47,7 +49,7 @@ from ptc_msgs_util.cdr import (
     JointStateCdrError,
     JointStateReader,
     JointStateWriter,
-    ReferenceSampleWriter,
+    SampleBatchWriter,
 )
 from ptc_msgs_util.gripper import (
     TOPIC_GRIPPER_COMMAND,
@@ -57,11 +59,13 @@ from ptc_msgs_util.gripper import (
 from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_state_map
 from ptc_msgs_util.metrics import RunningSummary
 from ptc_msgs_util.ros import qos
+from ptc_msgs_util.ros.cpu_share import CpuShare
 from ptc_msgs_util.ros.gripper_messages import GripperMessages
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare, validating_callback
+from ptc_msgs_util.ros.publisher_take import publisher_gid
 from ptc_msgs_util.ros.rejections import RejectionLog
-from ptc_msgs_util.ros.scheduling import apply_realtime_parameters
+from ptc_msgs_util.ros.scheduling import LoopScheduling
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
 from ptc_msgs_util.spline import spline_from_trajectory
 from ptc_msgs_util.status import CONTROLLER_STATUS, ControllerStatus
@@ -70,6 +74,8 @@ STATUS_PERIOD_S = 1.0
 #: Longest wait for a state before the subscription is polled (HotSubscriptions.poll): a
 #: missed wake-up then delays a state by at most this.
 STATE_WAIT_NS = 2_000_000
+#: No joint state for this long: a warning says what the controller waits for, s.
+SILENCE_WARNING_S = 5.0
 
 
 class PrescribedTimeControllerNode(StoppableNode):
@@ -104,6 +110,8 @@ class PrescribedTimeControllerNode(StoppableNode):
             command_type = JointState
         self._command_publisher = self.create_publisher(command_type, baxter.TOPIC_JOINT_COMMAND,
                                                         qos.STREAM_PUBLISHER)
+        gid = publisher_gid(self._command_publisher)
+        self._command_gid = gid.hex() if gid is not None else None
         if baxter_command:
             self._joint_command = command_type(mode=baxter.TORQUE_MODE, names=self._arm_names)
         self._command_writer = JointStateWriter(self._arm_names, effort_size=len(self._arm_names))
@@ -117,12 +125,16 @@ class PrescribedTimeControllerNode(StoppableNode):
         self._reference_publisher = self.create_publisher(
             JointTrajectory, baxter.TOPIC_REFERENCE_SAMPLE, qos.STREAM_PUBLISHER)
         self._diagnostics_publisher = self.create_publisher(
-            JointState, baxter.TOPIC_CONTROLLER_DIAGNOSTICS, qos.STREAM_PUBLISHER)
+            JointTrajectory, baxter.TOPIC_CONTROLLER_DIAGNOSTICS, qos.STREAM_PUBLISHER)
         self._status_publisher = self.create_publisher(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS,
                                                        qos.CONTROL)
-        self._reference_writer = ReferenceSampleWriter(self._arm_names)
-        self._diagnostics_writer = JointStateWriter(
-            baxter.CONTROLLER_DIAGNOSTIC_CHANNELS, len(baxter.CONTROLLER_DIAGNOSTIC_CHANNELS))
+        batch = self.values["sample_batch"]
+        self._reference_batch = SampleBatchWriter(
+            self._arm_names, ("positions", "velocities", "accelerations"), batch)
+        self._diagnostics_batch = SampleBatchWriter(
+            baxter.CONTROLLER_DIAGNOSTIC_CHANNELS, ("positions",), batch)
+        self._batch_task_start_ns: int | None = None
+        self._channels = np.zeros(len(baxter.CONTROLLER_DIAGNOSTIC_CHANNELS))
         self._state_reader = JointStateReader()
         self._state_subscription = self.create_subscription(
             JointState, baxter.TOPIC_JOINT_STATES, self._on_state, qos.LOOP_READER, raw=True)
@@ -144,9 +156,12 @@ class PrescribedTimeControllerNode(StoppableNode):
                                      service_period_s=0.05)
         #: The newest valid state taken and not yet answered: (perf counter, stamp, q, dq).
         self._newest_state: tuple[int, int, np.ndarray, np.ndarray] | None = None
-        self.scheduling = apply_realtime_parameters(
-            self, self.values, "controller",
-            real_time=not self.get_parameter("use_sim_time").value)
+        self.scheduling = LoopScheduling(self, self.values, "controller",
+                                         real_time=not self.get_parameter("use_sim_time").value)
+        self._realtime_threads = 0
+        self._cpu = CpuShare()
+        self._last_state_ns = time.monotonic_ns()
+        self._next_silence_warning_ns = 0
         self.get_logger().info(
             f"prescribed-time controller: {self.controller.law.params}, commands as "
             f"{self.values['command_type']}, auto_start={self.values['auto_start']}")
@@ -201,6 +216,7 @@ class PrescribedTimeControllerNode(StoppableNode):
 
     def _on_stop(self, _request, response):
         self.controller.stop()
+        self._flush_batches()
         response.success, response.message = True, "stopped commanding; the robot times out"
         self.get_logger().info(response.message)
         return response
@@ -258,6 +274,7 @@ class PrescribedTimeControllerNode(StoppableNode):
             self._reject("rejected_states", str(error))
             return
         self._newest_state = (started, message.stamp_ns, q, dq)
+        self._last_state_ns = time.monotonic_ns()
 
     def _answer_newest_state(self) -> None:
         """Answer the newest valid state taken (the hot path): law, command, diagnostics."""
@@ -288,20 +305,41 @@ class PrescribedTimeControllerNode(StoppableNode):
         self._publish_diagnostics(q, answer, time.perf_counter_ns() - started)
 
     def _publish_diagnostics(self, q: np.ndarray, answer: Command, compute_ns: int) -> None:
+        """The answer's reference sample and channels into their batches (sent when full)."""
         sample, out, t = answer.reference, answer.law, answer.task_time_s
-        self._reference_publisher.publish(self._reference_writer.write(
-            answer.stamp_ns, t, sample.position, sample.velocity, sample.acceleration))
+        task_start_ns = self.controller.task_start_ns
+        if task_start_ns != self._batch_task_start_ns:  # a new task: its own batches
+            self._flush_batches()
+            self._batch_task_start_ns = task_start_ns
+        task_ns = answer.stamp_ns - task_start_ns
         self.counts["answered"] += 1
         self._compute_ns_sum += compute_ns
         self._compute_ns_max = max(self._compute_ns_max, compute_ns)
         error = q - sample.position
         self.tracking.update(t, error, answer.torque)
-        channels = [t, out.mu1, math.sqrt(out.z @ out.z), math.sqrt(out.w @ out.w), out.psi,
-                    compute_ns * 1e-9, *error.tolist()]
-        self._diagnostics_publisher.publish(
-            self._diagnostics_writer.write(answer.stamp_ns, channels))
+        channels, scalars = self._channels, len(baxter.CONTROLLER_SCALAR_CHANNELS)
+        channels[:scalars] = (t, out.mu1, math.sqrt(out.z @ out.z), math.sqrt(out.w @ out.w),
+                              out.psi, compute_ns * 1e-9)
+        channels[scalars:] = error
+        reference = self._reference_batch.add(answer.stamp_ns, task_ns, sample.position,
+                                              sample.velocity, sample.acceleration)
+        diagnostics = self._diagnostics_batch.add(answer.stamp_ns, task_ns, channels)
+        if reference is not None:
+            self._reference_publisher.publish(reference)
+        if diagnostics is not None:
+            self._diagnostics_publisher.publish(diagnostics)
+
+    def _flush_batches(self) -> None:
+        """Send the reference samples and channels not sent yet (a part batch)."""
+        for batch, publisher in ((self._reference_batch, self._reference_publisher),
+                                 (self._diagnostics_batch, self._diagnostics_publisher)):
+            data = batch.flush()
+            if data is not None:
+                publisher.publish(data)
 
     def _publish_status(self) -> None:
+        self._realtime_threads = self.scheduling.realtime_threads()
+        self._warn_if_silent()
         answered = self.counts["answered"]
         self.counts["missed_wakeups"] = self._hot.missed_wakeups
         values = ControllerStatus(
@@ -309,8 +347,9 @@ class PrescribedTimeControllerNode(StoppableNode):
             task_start_stamp_ns=self.controller.task_start_ns,
             compute_mean_ms=self._compute_ns_sum / answered * 1e-6 if answered else None,
             compute_max_ms=self._compute_ns_max * 1e-6, tracking=self.tracking.snapshot(),
-            scheduling=self.scheduling,
-            state_publishers=self._state_subscription.get_publisher_count())
+            scheduling=self.scheduling.description, realtime_threads=self._realtime_threads,
+            state_publishers=self._state_subscription.get_publisher_count(),
+            command_gid=self._command_gid, cpu_share=self._cpu.update())
         status = DiagnosticStatus(
             level=DiagnosticStatus.OK, name=CONTROLLER_STATUS, hardware_id="pt_controller",
             message=values.state,
@@ -319,7 +358,24 @@ class PrescribedTimeControllerNode(StoppableNode):
         message.header.stamp = self.get_clock().now().to_msg()
         self._status_publisher.publish(message)
 
+    def _warn_if_silent(self) -> None:
+        """Say so (every SILENCE_WARNING_S at most) when no joint state came for that long."""
+        now = time.monotonic_ns()
+        silent_s = (now - self._last_state_ns) * 1e-9
+        if silent_s >= SILENCE_WARNING_S and now >= self._next_silence_warning_ns:
+            self._next_silence_warning_ns = now + int(SILENCE_WARNING_S * 1e9)
+            self.get_logger().warn(
+                f"no joint state on {baxter.TOPIC_JOINT_STATES} for {silent_s:.0f} s "
+                f"({self._state_subscription.get_publisher_count()} publisher(s) matched); "
+                "waiting for the robot")
+
     def run(self) -> None:
+        """Answer every newest state; the loop thread takes its real-time settings first.
+
+        Every wait blocks (at most STATE_WAIT_NS, then a poll): at real-time priority the
+        loop never spins, and the middleware's threads (normal scheduling) get the cores.
+        """
+        self.scheduling.enter_loop()
         gc.freeze()  # start-up objects leave the collector's scans: no long pauses
         while not self.stop_requested and self.context.ok():
             if not self._hot.wait(STATE_WAIT_NS):
@@ -328,7 +384,8 @@ class PrescribedTimeControllerNode(StoppableNode):
             self._hot.service_others(time.monotonic_ns())
 
     def finish(self) -> None:
-        """Final counts, so a recording holds the run's complete numbers."""
+        """The last samples and final counts, so a recording holds the run's every number."""
+        self._flush_batches()
         self._publish_status()
         for publisher in (self._status_publisher, self._command_publisher,
                           self._reference_publisher, self._diagnostics_publisher):

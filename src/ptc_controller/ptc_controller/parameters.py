@@ -8,7 +8,7 @@ from __future__ import annotations
 from typing import Any
 
 from ptc_controller.law import GainSchedule, PrescribedTimeParams
-from ptc_msgs_util import realtime
+from ptc_msgs_util import baxter, realtime
 from ptc_msgs_util.parameters import ParameterSpec
 
 _PAPER = PrescribedTimeParams()
@@ -32,6 +32,9 @@ PARAMETERS = LAW_PARAMETERS + realtime.PARAMETERS + (
                   "present (else wait for ~/start)"),
     ParameterSpec("state_period_s", 1e-3, "expected period of /robot/joint_states, s",
                   1e-4, 1.0),
+    ParameterSpec("sample_batch", baxter.CONTROLLER_SAMPLE_BATCH, "answered states per "
+                  "/ptc/reference and /ptc/controller/diagnostics message (JointTrajectory "
+                  "points; 1: one message per state)", 1, 1000, read_only=True),
     ParameterSpec("stale_after_periods", 5, "a state older than this many periods is not "
                   "answered (the robot's timeout takes over)", 1, 10000),
     ParameterSpec("urdf_path", "", "URDF of the estimate model (empty: example-robot-data's)",

@@ -71,10 +71,14 @@ TOPIC_ROBOT_STATE = "/robot/state"
 TOPIC_REFERENCE_TRAJECTORY = "/ptc/reference_trajectory"
 #: The reference sample the controller used for each state it answered (control rate).
 TOPIC_REFERENCE_SAMPLE = "/ptc/reference"
-#: Per-step controller diagnostics (sensor_msgs/JointState used as named channels).
+#: Per-step controller diagnostics (trajectory_msgs/JointTrajectory, channels as joint names,
+#: a point per answered state; sensor_msgs/JointState, one a state, in older bags).
 TOPIC_CONTROLLER_DIAGNOSTICS = "/ptc/controller/diagnostics"
 #: A JSON description of the run: parameters, scenario, source (std_msgs/String, latched).
 TOPIC_RUN_INFO = "/ptc/run_info"
+#: Who published what the recording holds: per topic and publisher, counts and sequence gaps
+#: (std_msgs/String JSON, written into the bag by the recorder; recording_sources.py).
+TOPIC_RECORDING_SOURCES = "/ptc/recording/sources"
 #: The URDF (std_msgs/String, latched), as robot_state_publisher offers it.
 TOPIC_ROBOT_DESCRIPTION = "/robot_description"
 #: tf2's transform topics (tf2_msgs/TFMessage): moving joints, and fixed ones (latched).
@@ -106,6 +110,9 @@ CONTROLLER_SCALAR_CHANNELS: tuple[str, ...] = (
     "psi",
     "compute_time_s",
 )
+#: Answered states per /ptc/reference and /ptc/controller/diagnostics message (the
+#: controller's ``sample_batch``): 100 messages a second each at 1 kHz.
+CONTROLLER_SAMPLE_BATCH = 10
 #: All channel names, in order, of the per-step diagnostics message: the scalars, then the
 #: tracking error eps = q - q_r (rad) per right-arm joint.
 CONTROLLER_DIAGNOSTIC_CHANNELS: tuple[str, ...] = CONTROLLER_SCALAR_CHANNELS + tuple(

@@ -1,10 +1,17 @@
-"""Real-time settings a loop process applies to itself: SCHED_FIFO priority and CPU affinity.
+"""Real-time settings of a loop process's threads: SCHED_FIFO priority and CPU affinity.
 
 The robot's and the controller's loops read their settings from their own parameters
 (``realtime_priority``, ``cpu_affinity``), so ``ros2 run``, a launch file and ``ptc demo``
-give the same loop.  The settings are applied to every thread the process has (rclpy's and
-the DDS middleware's included, as ``chrt``/``taskset`` on the command line would); threads
-started later inherit them from the thread that starts them.
+give the same loop.  They are applied once the loop's start-up is over, thread by thread
+(:func:`apply` takes thread ids; the default is the calling thread):
+:mod:`ptc_msgs_util.ros.scheduling` puts the loop's thread and its data receiver at the
+priority, the middleware's other threads one below.  A SCHED_FIFO thread runs until it
+blocks, and threads of equal priority do not preempt each other: with the whole process at
+one priority from its start (``chrt``/``taskset`` of the whole process, the suite's earlier
+behaviour) a start-up wait that returned at once starved Fast DDS's discovery for good, and
+a robot started beside a running commander never started (issue 16).
+:func:`realtime_threads` and :func:`threads_at` tell which threads run at which priority
+(threads started later inherit the settings of the thread that starts them).
 
 ``cpu_affinity`` values:
 
@@ -21,7 +28,9 @@ returned as problems for the node to warn about; the process then runs as it was
 
 from __future__ import annotations
 
+import ctypes
 import os
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -36,12 +45,14 @@ AUTO, NONE = "auto", "none"
 
 #: The two parameters of a loop node (read at start-up).
 PARAMETERS = (
-    ParameterSpec("realtime_priority", DEFAULT_PRIORITY, "SCHED_FIFO priority of the whole "
-                  "process in real time (wall clock), 1..99; 0: normal scheduling", 0, 99,
-                  read_only=True),
-    ParameterSpec("cpu_affinity", AUTO, "cores of the process in real time: auto (a core of "
-                  "its own when 2+ are allowed: the robot the first, the controller the "
-                  "second), none, or a list like '2,3'", read_only=True, any_type=True),
+    ParameterSpec("realtime_priority", DEFAULT_PRIORITY, "SCHED_FIFO priority of the loop's "
+                  "thread (and its data receiver) in real time (wall clock), 1..99, from the "
+                  "loop's start; the middleware's other threads one below; 0: normal "
+                  "scheduling", 0, 99, read_only=True),
+    ParameterSpec("cpu_affinity", AUTO, "cores of the process's threads from the loop's "
+                  "start in real time: auto (a core of its own when 2+ are allowed: the "
+                  "robot the first, the controller the second), none, or a list like '2,3'",
+                  read_only=True, any_type=True),
 )
 
 
@@ -115,23 +126,27 @@ def _threads() -> list[int]:
     try:
         return [int(tid) for tid in os.listdir("/proc/self/task")]
     except OSError:  # no procfs: the calling thread only
-        return [0]
+        return [threading.get_native_id()]
 
 
-def apply(request: RealtimeRequest) -> RealtimeOutcome:
-    """Apply ``request`` to every thread of this process; never raises for an OS refusal."""
+def apply(request: RealtimeRequest, tids: Sequence[int] = (0,)) -> RealtimeOutcome:
+    """Apply ``request`` to threads ``tids``; never raises for an OS refusal.
+
+    By default the calling thread only (on Linux, tid 0 in ``sched_setaffinity`` and
+    ``sched_setscheduler`` is the calling thread, not the process): call it from the loop's
+    thread when its start-up is over.  Returns what the calling thread runs with.
+    """
     problems = []
-    threads = _threads()
     if request.cpus is not None:
         try:
-            for tid in threads:
+            for tid in tids:
                 os.sched_setaffinity(tid, request.cpus)
         except OSError as error:
             problems.append(f"CPU affinity {list(request.cpus)} refused by the OS "
                             f"({error.strerror})")
     if request.priority:
         try:
-            for tid in threads:
+            for tid in tids:
                 os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(request.priority))
         except OSError as error:
             problems.append(
@@ -143,6 +158,53 @@ def apply(request: RealtimeRequest) -> RealtimeOutcome:
     return RealtimeOutcome(now.policy, now.cpus, problems)
 
 
+#: prctl(2) option that sets the calling thread's timer slack, ns.
+PR_SET_TIMERSLACK = 29
+#: The loop threads' timer slack: Linux lets a normal thread's timed waits overrun by up to
+#: 50 us by default, so every short wait of a loop (a wait of 0 in Fast DDS sleeps on a
+#: condition variable until a deadline already past) took 60 us here instead of 12.
+LOOP_TIMER_SLACK_NS = 1
+
+
+def set_timer_slack(slack_ns: int = LOOP_TIMER_SLACK_NS) -> bool:
+    """Set the calling thread's timer slack (``prctl(PR_SET_TIMERSLACK)``); whether it took."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(PR_SET_TIMERSLACK, ctypes.c_ulong(slack_ns), 0, 0, 0) == 0
+    except (OSError, AttributeError):  # not Linux
+        return False
+
+
+def threads() -> list[int]:
+    """The thread ids of this process."""
+    return _threads()
+
+
+def realtime_threads() -> list[int]:
+    """The threads of this process at a real-time policy (SCHED_FIFO or SCHED_RR)."""
+    found = []
+    for tid in _threads():
+        try:
+            if os.sched_getscheduler(tid) in (os.SCHED_FIFO, os.SCHED_RR):
+                found.append(tid)
+        except OSError:  # the thread ended meanwhile
+            continue
+    return found
+
+
+def threads_at(priority: int) -> list[int]:
+    """The threads of this process at SCHED_FIFO ``priority``."""
+    found = []
+    for tid in _threads():
+        try:
+            if os.sched_getscheduler(tid) == os.SCHED_FIFO and \
+                    os.sched_getparam(tid).sched_priority == priority:
+                found.append(tid)
+        except OSError:  # the thread ended meanwhile
+            continue
+    return found
+
+
 def current() -> RealtimeOutcome:
     """The calling thread's scheduling policy and affinity."""
     policy = os.sched_getscheduler(0)
@@ -151,11 +213,10 @@ def current() -> RealtimeOutcome:
     return RealtimeOutcome(name, tuple(sorted(os.sched_getaffinity(0))))
 
 
-def apply_for_role(priority: int, cpu_affinity: object, role: str) -> RealtimeOutcome:
-    """Resolve a node's two parameters for its loop role and apply them.
+def request_for_role(priority: int, cpu_affinity: object, role: str) -> RealtimeRequest:
+    """A node's two parameters, resolved for its loop role (apply it later, from the loop).
 
     Raises:
         ValueError: parameter values that cannot mean anything (bad priority, bad cores).
     """
-    return apply(RealtimeRequest(priority, resolve_cpus(cpu_affinity, role,
-                                                        os.sched_getaffinity(0))))
+    return RealtimeRequest(priority, resolve_cpus(cpu_affinity, role, os.sched_getaffinity(0)))

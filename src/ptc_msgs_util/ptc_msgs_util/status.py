@@ -82,9 +82,19 @@ class RobotLoopStatus:
         gravity_compensation: active or suppressed.
         plant_time_s: simulated time.
         limit_hits: joint-stop contacts of the plant.
-        missed_wakeups: commands a wait did not report and a poll found.
-        scheduling: what the loop process runs with (``SCHED_FIFO 50, cpus [1]``).
+        missed_wakeups: commands taken at the start of a tick rather than by its wait (they
+            came after the tick's answer, at its edge, or a wake-up went missing).
+        empty_wakeups: waits that returned early with nothing to take (each then blocks a
+            little: a real-time loop never spins).
+        scheduling: what the loop thread runs with (``SCHED_FIFO 50, cpus [1]``).
+        realtime_threads: threads of the process at the loop's real-time priority (the
+            loop's and its data receiver; the middleware's other threads one below).
+        cpu_share: cores the process used (all threads) over the last status period.
         commander: the node holding the commander lease (``none``; ``off`` without a lease).
+        commander_policy: who may hold it: a node name (the ``commander`` parameter),
+            ``first`` (the first valid commander) or ``off``.
+        lease_holders: every commander that held the arm, in order, comma-separated.
+        lease_holder_gids: their publisher GIDs (hex), in the same order.
         command_publishers: the nodes publishing on the command topic, comma-separated.
         foreign_commanders: whose commands were rejected for the lease, how many
             (``/node: 510``, comma-separated, most first).
@@ -109,8 +119,14 @@ class RobotLoopStatus:
     plant_time_s: float | None = None
     limit_hits: int | None = None
     missed_wakeups: int | None = None
+    empty_wakeups: int | None = None
     scheduling: str | None = None
+    realtime_threads: int | None = None
+    cpu_share: float | None = None
     commander: str | None = None
+    commander_policy: str | None = None
+    lease_holders: str | None = None
+    lease_holder_gids: str | None = None
     command_publishers: str | None = None
     foreign_commanders: str | None = None
     rejections: dict[str, int] = field(default_factory=dict)
@@ -148,7 +164,12 @@ class ControllerStatus:
         task_start_stamp_ns: stamp of the state at t = 0 (None before the task started).
         compute_mean_ms, compute_max_ms: state in to command out.
         tracking: the live per-joint figures (:meth:`metrics.RunningSummary.snapshot`).
-        scheduling: what the controller process runs with (``SCHED_FIFO 50, cpus [0]``).
+        scheduling: what the controller's loop thread runs with (``SCHED_FIFO 50, cpus [0]``).
+        realtime_threads: threads of the process at real-time priority (the loop's and its
+            data receiver).
+        command_gid: its command publisher's GID (hex): whether it held the arm is the
+            robot's ``lease_holder_gids``.
+        cpu_share: cores the process used (all threads) over the last status period.
         state_publishers: publishers of /robot/joint_states its subscription has matched
             (its own side of the match: the robot waits for it, see ``baxter_sim``).
     """
@@ -160,7 +181,10 @@ class ControllerStatus:
     compute_max_ms: float | None = None
     tracking: dict = field(default_factory=dict)
     scheduling: str | None = None
+    realtime_threads: int | None = None
     state_publishers: int | None = None
+    command_gid: str | None = None
+    cpu_share: float | None = None
 
     COUNTS = ("answered", "rejected_states", "stale_states", "rejected_references",
               "non_finite_torques", "expired", "missed_wakeups")
@@ -174,7 +198,10 @@ class ControllerStatus:
                 "compute_max_ms": _text(self.compute_max_ms),
                 "tracking": json.dumps(self.tracking),
                 "scheduling": _text(self.scheduling),
-                "state_publishers": _text(self.state_publishers)}
+                "realtime_threads": _text(self.realtime_threads),
+                "state_publishers": _text(self.state_publishers),
+                "command_gid": _text(self.command_gid),
+                "cpu_share": _text(self.cpu_share)}
 
     @classmethod
     def parse(cls, values: Mapping[str, str]) -> ControllerStatus:
@@ -191,33 +218,34 @@ class ControllerStatus:
                    compute_max_ms=_float(values.get("compute_max_ms")),
                    tracking=tracking if isinstance(tracking, dict) else {},
                    scheduling=_str(values.get("scheduling")),
-                   state_publishers=_int(values.get("state_publishers")))
+                   realtime_threads=_int(values.get("realtime_threads")),
+                   state_publishers=_int(values.get("state_publishers")),
+                   command_gid=_str(values.get("command_gid")),
+                   cpu_share=_float(values.get("cpu_share")))
 
 
 @dataclass(frozen=True)
 class RecorderStatus:
     """``recorder``: per topic, the messages recorded and the publishers matched.
 
-    Keys: the topic (messages), the topic followed by ``PUBLISHERS_SUFFIX``, and
-    ``polled_messages``: what the recorder's safety poll took rather than a wait (a few a
-    second arrive between a wait and the poll; a reader whose wake-ups went missing shows as
-    its whole stream).
+    Keys: the topic (messages), the topic followed by ``PUBLISHERS_SUFFIX``, and ``sources``:
+    per topic and publisher what was recorded and lost
+    (:class:`~ptc_msgs_util.recording_sources.RecordingSources` as JSON).
     """
 
     messages: dict[str, int] = field(default_factory=dict)
     publishers: dict[str, int] = field(default_factory=dict)
-    polled_messages: int | None = None
+    sources: str | None = None
 
     PUBLISHERS_SUFFIX = " publishers"
-    POLLED_MESSAGES = "polled_messages"
+    SOURCES = "sources"
 
     def key_values(self) -> dict[str, str]:
         """The status's values, key -> string."""
         return {**{topic: str(count) for topic, count in self.messages.items()},
                 **{topic + self.PUBLISHERS_SUFFIX: str(count)
                    for topic, count in self.publishers.items()},
-                **({} if self.polled_messages is None
-                   else {self.POLLED_MESSAGES: str(self.polled_messages)})}
+                **({} if self.sources is None else {self.SOURCES: self.sources})}
 
     @classmethod
     def parse(cls, values: Mapping[str, str]) -> RecorderStatus:
@@ -231,7 +259,7 @@ class RecorderStatus:
                 publishers[key[:-len(cls.PUBLISHERS_SUFFIX)]] = count
             else:
                 messages[key] = count
-        return cls(messages, publishers, _int(values.get(cls.POLLED_MESSAGES)))
+        return cls(messages, publishers, _str(values.get(cls.SOURCES)))
 
 
 def readers_matched_states(statuses: Mapping[str, Mapping[str, str]]) -> dict[str, bool]:
@@ -281,30 +309,40 @@ class LoopSummary:
     states_published: int | None = None
     missed_wakeups: int | None = None
     scheduling: str | None = None
+    cpu_share: float | None = None
     commander: str | None = None
+    commander_policy: str | None = None
+    lease_holders: str | None = None
+    lease_holder_gids: str | None = None
     command_publishers: str | None = None
     foreign_commanders: str | None = None
     foreign_commands: int | None = None
     controller_scheduling: str | None = None
+    controller_command_gid: str | None = None
+    controller_cpu_share: float | None = None
 
     #: Fields that are not the robot status's own.
-    _DERIVED = ("foreign_commands", "controller_scheduling")
+    _DERIVED = ("foreign_commands", "controller_scheduling", "controller_command_gid",
+                "controller_cpu_share")
 
     @classmethod
     def from_statuses(cls, statuses: Mapping[str, Mapping[str, str]]) -> LoopSummary:
         """From the last status of each reporter (status name -> key -> value)."""
         controller = ControllerStatus.parse(statuses.get(CONTROLLER_STATUS, {}))
-        return cls.of(RobotLoopStatus.parse(statuses.get(ROBOT_STATUS, {})),
-                      controller.scheduling)
+        return cls.of(RobotLoopStatus.parse(statuses.get(ROBOT_STATUS, {})), controller)
 
     @classmethod
-    def of(cls, robot: RobotLoopStatus, controller_scheduling: str | None = None) -> LoopSummary:
-        """From the robot's status (and the controller's scheduling)."""
+    def of(cls, robot: RobotLoopStatus,
+           controller: ControllerStatus | None = None) -> LoopSummary:
+        """From the robot's status (and the controller's scheduling and command GID)."""
         own = {f.name: getattr(robot, f.name) for f in dataclasses.fields(cls)
                if f.name not in cls._DERIVED}
         reported = robot.state_rate_hz is not None
+        controller = controller or ControllerStatus()
         return cls(**own, foreign_commands=robot.rejections.get(FOREIGN_COMMAND, 0)
-                   if reported else None, controller_scheduling=controller_scheduling)
+                   if reported else None, controller_scheduling=controller.scheduling,
+                   controller_command_gid=controller.command_gid,
+                   controller_cpu_share=controller.cpu_share)
 
     def to_dict(self) -> dict:
         """JSON form: the counters, and ``round_trip_ms`` {p50, p99, max}."""
@@ -316,11 +354,17 @@ class LoopSummary:
                 "timeouts": self.timeouts, "rejected_commands": self.rejected_commands,
                 "states_published": self.states_published,
                 "missed_wakeups": self.missed_wakeups,
-                "commander": self.commander, "command_publishers": self.command_publishers,
+                "commander": self.commander, "commander_policy": self.commander_policy,
+                "lease_holders": self.lease_holders,
+                "lease_holder_gids": self.lease_holder_gids,
+                "controller_command_gid": self.controller_command_gid,
+                "command_publishers": self.command_publishers,
                 "foreign_commands": self.foreign_commands,
                 "foreign_commanders": self.foreign_commanders,
                 "scheduling": {"robot": self.scheduling,
-                               "controller": self.controller_scheduling}}
+                               "controller": self.controller_scheduling},
+                "cpu_share": {"robot": self.cpu_share,
+                              "controller": self.controller_cpu_share}}
 
     def format(self) -> str:
         """One line of loop statistics (or why there are none)."""

@@ -11,9 +11,10 @@
 """
 
 from ptc_msgs_util.bag.check import BagReport, check_bag, repair_bag
-from ptc_msgs_util.bag.run import lost_messages, read_run, rejected_messages
+from ptc_msgs_util.bag.run import lost_messages, publisher_accounts, read_run, rejected_messages
 from ptc_msgs_util.bag.source import BagReadError
 from ptc_msgs_util.bag.writer import BagWriter, write_offline_bag
 
-__all__ = ["BagReadError", "BagReport", "BagWriter", "check_bag", "lost_messages", "read_run",
+__all__ = ["BagReadError", "BagReport", "BagWriter", "check_bag", "lost_messages",
+           "publisher_accounts", "read_run",
            "rejected_messages", "repair_bag", "write_offline_bag"]

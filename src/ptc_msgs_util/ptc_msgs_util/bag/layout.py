@@ -9,14 +9,17 @@ topic                               type                                  stamp 
 /robot/joint_states                 sensor_msgs/msg/JointState            sample time, 1 kHz
 /robot/limb/right/joint_command     sensor_msgs/msg/JointState (effort)   stamp of the state
                                     or baxter_core_msgs/msg/JointCommand  it answers
-/ptc/reference                      trajectory_msgs/msg/JointTrajectory   stamp of the state;
-                                    (one point: q_r, dq_r, ddq_r; time_   control rate
-                                    from_start = task time)
-/ptc/controller/diagnostics         sensor_msgs/msg/JointState, named     stamp of the state;
-                                    channels in ``position`` (see         control rate
+/ptc/reference                      trajectory_msgs/msg/JointTrajectory   a point per state
+                                    (points: q_r, dq_r, ddq_r; time_      (10 a message);
+                                    from_start = task time)               stamp: the first's
+/ptc/controller/diagnostics         trajectory_msgs/msg/JointTrajectory   as /ptc/reference
+                                    (channels as joint names, values in
+                                    ``positions``: see
                                     ``CONTROLLER_DIAGNOSTIC_CHANNELS``)
 /ptc/reference_trajectory           trajectory_msgs/msg/JointTrajectory   once (the knots)
 /ptc/run_info                       std_msgs/msg/String (JSON)            once
+/ptc/recording/sources              std_msgs/msg/String (JSON: per topic  1 Hz and at the end
+                                    and publisher, counts and losses)     (recorder only)
 /diagnostics                        diagnostic_msgs/msg/DiagnosticArray   1 Hz (loop quality)
 /ptc/gripper_events                 trajectory_msgs/msg/JointTrajectory   once (the task's
                                     (joint right_gripper; 0 grip, 100     grips and releases)
@@ -48,6 +51,7 @@ from ptc_msgs_util.baxter import (
     TOPIC_DIAGNOSTICS,
     TOPIC_JOINT_COMMAND,
     TOPIC_JOINT_STATES,
+    TOPIC_RECORDING_SOURCES,
     TOPIC_REFERENCE_PATH,
     TOPIC_REFERENCE_SAMPLE,
     TOPIC_REFERENCE_TRAJECTORY,
@@ -78,7 +82,7 @@ SUITE_TOPIC_TYPES: dict[str, str] = {
     TOPIC_JOINT_STATES: JOINT_STATE_TYPE,
     TOPIC_JOINT_COMMAND: JOINT_STATE_TYPE,
     TOPIC_REFERENCE_SAMPLE: JOINT_TRAJECTORY_TYPE,
-    TOPIC_CONTROLLER_DIAGNOSTICS: JOINT_STATE_TYPE,
+    TOPIC_CONTROLLER_DIAGNOSTICS: JOINT_TRAJECTORY_TYPE,
     TOPIC_REFERENCE_TRAJECTORY: JOINT_TRAJECTORY_TYPE,
     TOPIC_RUN_INFO: STRING_TYPE,
     TOPIC_DIAGNOSTICS: DIAGNOSTIC_ARRAY_TYPE,
@@ -111,12 +115,17 @@ SCENE_TOPIC_TYPES: dict[str, str] = {
 #: What the recorder records by default (the scene it writes itself, see ``scene``).
 RECORDED_TOPIC_TYPES: dict[str, str] = {**SUITE_TOPIC_TYPES, **PARAMETER_TOPIC_TYPES}
 
+#: What the recorder writes about the recording itself.
+RECORDER_TOPIC_TYPES: dict[str, str] = {TOPIC_RECORDING_SOURCES: STRING_TYPE}
+
 #: Message types a reader accepts on each topic: the suite's, and Baxter's own command type.
 ACCEPTED_TYPES: dict[str, tuple[str, ...]] = {
     **{topic: (msgtype,) for topic, msgtype in
-       {**RECORDED_TOPIC_TYPES, **SCENE_TOPIC_TYPES}.items()},
+       {**RECORDED_TOPIC_TYPES, **SCENE_TOPIC_TYPES, **RECORDER_TOPIC_TYPES}.items()},
     **{topic: (SUITE_TOPIC_TYPES[topic], msgtype) for topic, msgtype in
        BAXTER_TOPIC_TYPES.items()},
+    # One JointState per answered state in the suite's bags before the batches.
+    TOPIC_CONTROLLER_DIAGNOSTICS: (JOINT_TRAJECTORY_TYPE, JOINT_STATE_TYPE),
 }
 
 #: Topics published once and latched (transient local, depth 1) rather than streamed.

@@ -20,9 +20,11 @@ Task time is ``(stamp - task_start) / 1e9`` s.  The task start is, in this order
 ``/ptc/run_info``, the stamp of the first ``/ptc/reference`` sample at ``time_from_start`` 0,
 else the earliest sample's stamp minus its ``time_from_start`` (a recording that joined late).
 
-Lost messages per topic are published minus recorded where the publisher's final count is in
-the bag (``/diagnostics``), else the gaps in the topic's stamps: with the median step between
-distinct stamps as the period, a step of n periods is n - 1 lost messages.
+Lost messages per topic are the suite's own publisher's (:func:`recording_losses`): from the
+recorder's per-publisher accounts (sequence numbers), else published minus recorded where
+the publisher's final count is in the bag (``/diagnostics``), else the gaps in the topic's
+stamps (with the median step between distinct stamps as the period, a step of n periods is
+n - 1 lost messages); never negative.  Other publishers' messages are counted apart.
 
 The law's parameters are, per parameter: what the caller gives (``law_overrides``), the
 controller's recorded parameters (``/ptc/parameters`` or ``/parameter_events``: the value at
@@ -34,9 +36,10 @@ Every problem raises :class:`BagReadError` with the bag and what is missing in t
 
 from __future__ import annotations
 
+import itertools
 import json
 import struct
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -45,7 +48,7 @@ import numpy as np
 from rosbags.serde import SerdeError
 
 from ptc_msgs_util.bag.decode import Group, Skipped, decode_topic
-from ptc_msgs_util.bag.layout import JOINT_STATE_TYPE, STRING_TYPE
+from ptc_msgs_util.bag.layout import JOINT_STATE_TYPE, JOINT_TRAJECTORY_TYPE, STRING_TYPE
 from ptc_msgs_util.bag.source import BagReadError, RawBag, open_bag
 from ptc_msgs_util.baxter import (
     CONTROLLER_SCALAR_CHANNELS,
@@ -54,12 +57,14 @@ from ptc_msgs_util.baxter import (
     TOPIC_DIAGNOSTICS,
     TOPIC_JOINT_COMMAND,
     TOPIC_JOINT_STATES,
+    TOPIC_RECORDING_SOURCES,
     TOPIC_REFERENCE_SAMPLE,
     TOPIC_REFERENCE_TRAJECTORY,
     TOPIC_RUN_INFO,
     TORQUE_LIMITS_NM,
     TORQUE_MODE,
 )
+from ptc_msgs_util.cdr import batch_point_stamps
 from ptc_msgs_util.gripper import (
     TOPIC_GRIPPER_EVENTS,
     TOPIC_GRIPPER_STATE,
@@ -75,6 +80,7 @@ from ptc_msgs_util.parameter_record import (
     ParameterHistory,
     changes_of_event,
 )
+from ptc_msgs_util.recording_sources import RecordingSources
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.spline import PiecewiseQuintic
 from ptc_msgs_util.status import PUBLISHED_COUNTS, ROBOT_STATUS
@@ -312,17 +318,33 @@ def _command_torque(bag: RawBag, states: _States, notes: list[str],
     return _scatter(num_rows, rows, torque[is_torque][answered]), log_time
 
 
-def _run_info(bag: RawBag, notes: list[str]) -> dict:
-    recorded = bag.messages(TOPIC_RUN_INFO)
+def _newest_usable(bag: RawBag, topic: str, use: Callable[[object], Any],
+                   notes: list[str]) -> Any:
+    """``use`` of the newest message of a once-published topic that it accepts (None: none).
+
+    Another publisher on the topic (a user's tool, a left-over node) may have sent something
+    else since: each unusable message is named in ``notes`` and the one before is tried.
+    """
+    recorded = bag.messages(topic)
     if recorded is None:
-        return {}
-    text = bag.deserialize(recorded.raw[-1], recorded.msgtype).data
-    try:
-        info = json.loads(text)
-    except json.JSONDecodeError as error:
-        notes.append(f"{TOPIC_RUN_INFO} is not JSON ({error}); ignored")
-        return {}
-    return info if isinstance(info, dict) else {}
+        return None
+    for row in range(len(recorded.raw) - 1, -1, -1):
+        try:
+            return use(bag.deserialize(recorded.raw[row], recorded.msgtype))
+        except (ValueError, KeyError, TypeError, struct.error, SerdeError) as error:
+            notes.append(f"{topic}: message {row} unusable ({str(error).split(': ')[-1]}); "
+                         "ignored")
+    return None
+
+
+def _run_info(bag: RawBag, notes: list[str]) -> dict:
+    def use(message) -> dict:
+        info = json.loads(message.data)  # JSONDecodeError is a ValueError
+        if not isinstance(info, dict):
+            raise ValueError("not a JSON object")
+        return info
+
+    return _newest_usable(bag, TOPIC_RUN_INFO, use, notes) or {}
 
 
 def _parameter_history(bag: RawBag, skipped: Skipped) -> ParameterHistory:
@@ -437,14 +459,7 @@ def _gripper_states(bag: RawBag, skipped: Skipped) -> tuple[np.ndarray, np.ndarr
 
 
 def _gripper_events(bag: RawBag, notes: list[str]) -> tuple[GripperEvent, ...]:
-    recorded = bag.messages(TOPIC_GRIPPER_EVENTS)
-    if recorded is None:
-        return ()
-    try:
-        return events_from_trajectory(bag.deserialize(recorded.raw[-1], recorded.msgtype))
-    except (ValueError, KeyError, TypeError, struct.error, SerdeError) as error:
-        notes.append(f"{TOPIC_GRIPPER_EVENTS} unusable ({error}); ignored")
-        return ()
+    return _newest_usable(bag, TOPIC_GRIPPER_EVENTS, events_from_trajectory, notes) or ()
 
 
 def _carrying(states: _States, time_s: np.ndarray, gripper: tuple | None,
@@ -469,12 +484,17 @@ def _carrying(states: _States, time_s: np.ndarray, gripper: tuple | None,
     return None, "no gripper record"
 
 
-def _reference_spline(bag: RawBag) -> PiecewiseQuintic | None:
-    """The reference knots of ``/ptc/reference_trajectory``, as the spline the controller used."""
-    recorded = bag.messages(TOPIC_REFERENCE_TRAJECTORY)
-    if recorded is None:
-        return None
-    message = bag.deserialize(recorded.raw[-1], recorded.msgtype)
+def _reference_spline(bag: RawBag, notes: list[str]) -> PiecewiseQuintic | None:
+    """The reference knots of ``/ptc/reference_trajectory``, as the spline the controller used.
+
+    The newest usable message (:func:`_newest_usable`).
+    """
+    return _newest_usable(bag, TOPIC_REFERENCE_TRAJECTORY,
+                          lambda message: _spline_of(bag, message), notes)
+
+
+def _spline_of(bag: RawBag, message) -> PiecewiseQuintic:
+    """A reference message's knots as a spline (BagReadError, a ValueError, if unusable)."""
     index = _joint_map_indices(bag, TOPIC_REFERENCE_TRAJECTORY, arm_command_map(),
                                list(message.joint_names))
     points = message.points
@@ -495,23 +515,80 @@ def _reference_spline(bag: RawBag) -> PiecewiseQuintic | None:
                            f"({error})") from None
 
 
-def _lost_per_topic(stamped: dict[str, np.ndarray], loop: dict) -> dict[str, int]:
-    """Messages lost per topic.
+#: The suite node that publishes each stream topic: the losses analysis reports are its.
+OWN_PUBLISHERS = {TOPIC_JOINT_STATES: "/baxter_sim", TOPIC_JOINT_COMMAND: "/pt_controller",
+                  TOPIC_REFERENCE_SAMPLE: "/pt_controller",
+                  TOPIC_CONTROLLER_DIAGNOSTICS: "/pt_controller"}
+#: Topics whose publisher's final count is one per message (the batched ones are not).
+_COUNTED_PER_MESSAGE = (TOPIC_JOINT_STATES, TOPIC_JOINT_COMMAND)
 
-    Published minus recorded when the publisher's final count is in the bag (the suite's
-    nodes report theirs on /diagnostics); else the gaps in the stamp sequence.
-    A controller answers only the newest state, so gaps in its stamps are states it skipped
-    (``unanswered_states``), not losses, once its own count says how many it sent.
+
+def recording_sources(bag: RawBag) -> RecordingSources | None:
+    """The recorder's newest per-publisher accounts in the bag (None: the bag has none)."""
+    recorded = bag.messages(TOPIC_RECORDING_SOURCES)
+    if recorded is None:
+        return None
+    for raw in reversed(recorded.raw):
+        try:
+            return RecordingSources.from_json(bag.deserialize(raw, recorded.msgtype).data)
+        except (ValueError, TypeError, struct.error, SerdeError):
+            continue
+    return None
+
+
+@dataclass
+class Losses:
+    """What a recording lacks of the suite's own publishers, and what others added.
+
+    Attributes:
+        lost: topic -> messages of the suite's publisher (OWN_PUBLISHERS) the recording
+            lacks, never negative.
+        foreign: topic -> other publisher (node name) -> messages of it recorded.
+        source: how they were counted.
     """
-    lost = {}
+
+    lost: dict[str, int]
+    foreign: dict[str, dict[str, int]]
+    source: str
+
+
+def recording_losses(bag: RawBag, stamped: Mapping[str, np.ndarray], loop: dict,
+                     notes: list[str]) -> Losses:
+    """Losses per publisher (:class:`Losses`) of the topics in ``stamped``.
+
+    With the recorder's accounts (``/ptc/recording/sources``): each publisher's own sequence
+    numbers say what it lost (:meth:`PublisherAccount.lost`; for states and commands the
+    tail after the last recorded one too, from the publisher's final count on
+    /diagnostics), and other publishers' messages are counted apart.  Without (an older
+    bag, another recorder's): published minus recorded where the publisher's final count is
+    in the bag, else the gaps in the stamps, never below zero; a bag that holds more than
+    was published says so in ``notes`` (other publishers, or a count older than the end).
+    """
+    sources = recording_sources(bag)
+    lost: dict[str, int] = {}
+    foreign: dict[str, dict[str, int]] = {}
     for topic, stamps in stamped.items():
         reporter, key = PUBLISHED_COUNTS.get(topic, ("", ""))
         published = loop.get(reporter, {}).get(key)
-        if published is not None and str(published).isdigit():
-            lost[topic] = int(published) - int(stamps.size)
+        published = int(published) if published is not None and str(published).isdigit() \
+            else None
+        own, others = (sources.own_and_foreign(topic, OWN_PUBLISHERS.get(topic, ""))
+                       if sources is not None and topic in sources.topics else (None, {}))
+        if others:
+            foreign[topic] = others
+        if own is not None and own.lost() is not None:
+            lost[topic] = own.lost(published if topic in _COUNTED_PER_MESSAGE else None)
+        elif published is not None:
+            lost[topic] = max(0, published - int(stamps.size))
+            if stamps.size > published:
+                notes.append(f"{topic}: {stamps.size} messages recorded, {published} published "
+                             f"by {reporter.split(':')[0]}: the bag holds other publishers' "
+                             "messages too (or the count is older than the recording's end)")
         else:
             lost[topic] = lost_messages(stamps)
-    return lost
+    source = ("the recorder's per-publisher accounts" if sources is not None else
+              "published counts and stamp gaps (no per-publisher accounts in the bag)")
+    return Losses(lost, foreign, source)
 
 
 def _loop_statistics(bag: RawBag) -> dict:
@@ -531,35 +608,94 @@ def _loop_statistics(bag: RawBag) -> dict:
     return latest
 
 
+def _point_samples(bag: RawBag, topic: str, groups: list[Group], joint_map: JointMap,
+                   value_fields: dict[str, str],
+                   skipped: Skipped) -> tuple[_Samples, np.ndarray]:
+    """Every point of a topic of batched JointTrajectories, and each point's task time, ns.
+
+    ``/ptc/reference`` and ``/ptc/controller/diagnostics`` carry one point per answered state
+    (:class:`~ptc_msgs_util.cdr.SampleBatchWriter`; one point a message in older bags): a
+    point's stamp is the header's plus its ``time_from_start`` minus the first point's.
+    ``value_fields``: output name -> the point's field (``positions``, ...).  A message the
+    nodes would reject is counted once in ``skipped`` (by its first point).
+    """
+    count = len(bag.topics[topic].raw)
+    header = _stamps(groups, count)
+    first = _stamps([g for g in groups if "points[0].time_from_start.sec" in g.fields], count,
+                    "points[0].time_from_start")
+    parts, task_times = [], []
+    for k in range(max((_num_points(group) for group in groups), default=0)):
+        with_point = [g for g in groups if _num_points(g) > k]
+        samples = _joint_samples(
+            bag, topic, with_point, joint_map, "joint_names",
+            {name: f"points[{k}].{field}" for name, field in value_fields.items()},
+            skipped=skipped if k == 0 else Skipped())
+        task_ns = _stamps(with_point, count, f"points[{k}].time_from_start")[samples.rows]
+        samples.stamp_ns = batch_point_stamps(header[samples.rows], task_ns,
+                                              first[samples.rows])
+        parts.append(samples)
+        task_times.append(task_ns)
+    if not parts:
+        return _Samples(np.zeros(0, np.intp), np.zeros(0, np.int64),
+                        {name: np.zeros((0, len(joint_map.joint_names)))
+                         for name in value_fields}), np.zeros(0, np.int64)
+    return (_Samples(np.concatenate([part.rows for part in parts]),
+                     np.concatenate([part.stamp_ns for part in parts]),
+                     {name: np.concatenate([part.values[name] for part in parts])
+                      for name in value_fields}),
+            np.concatenate(task_times))
+
+
+def _num_points(group: Group) -> int:
+    """How many points the messages of a JointTrajectory group hold."""
+    return next(k for k in itertools.count()
+                 if f"points[{k}].time_from_start.sec" not in group.fields)
+
+
 def _controller_channels(bag: RawBag, states: _States,
                          skipped: Skipped) -> tuple[dict[str, np.ndarray], np.ndarray | None]:
-    """mu1 and the other scalar channels onto the state rows, and the topic's stamps."""
-    if bag.messages(TOPIC_CONTROLLER_DIAGNOSTICS) is None:
+    """mu1 and the other scalar channels onto the state rows, and the samples' stamps.
+
+    Batched JointTrajectory points (channel names as joint names, values in ``positions``:
+    :func:`_point_samples`), or, in older bags, one JointState a state (values in
+    ``position``).  Channels a message does not name are NaN; names it adds are ignored.
+    """
+    recorded = bag.messages(TOPIC_CONTROLLER_DIAGNOSTICS)
+    if recorded is None:
         return {}, None
     groups = decode_topic(bag, TOPIC_CONTROLLER_DIAGNOSTICS, skipped)
-    count = len(bag.topics[TOPIC_CONTROLLER_DIAGNOSTICS].raw)
-    stamps = _stamps(groups, count)
+    count = len(recorded.raw)
+    batched = recorded.msgtype == JOINT_TRAJECTORY_TYPE
+    header = _stamps(groups, count)
+    first = _stamps([g for g in groups if _num_points(g)], count,
+                    "points[0].time_from_start") if batched else header
     wanted = [name for name in CONTROLLER_SCALAR_CHANNELS if name != "task_time_s"]
-    values = {name: np.full(count, np.nan) for name in wanted}
-    kept = np.zeros(count, dtype=bool)
+    stamps: list[np.ndarray] = []
+    values: dict[str, list[np.ndarray]] = {name: [] for name in wanted}
     for group in groups:
-        names = list(group.message.name)
-        positions = group.fields["position"]
-        if positions.shape[1] != len(names):
-            skipped.add(TOPIC_CONTROLLER_DIAGNOSTICS, "wrong lengths", group.rows.size,
-                        f"position has {positions.shape[1]} values for {len(names)} channel "
-                        "names")
-            continue
-        kept[group.rows] = True
-        for name in wanted:
-            if name in names:
-                values[name][group.rows] = positions[:, names.index(name)]
-    stamps = stamps[kept]
-    values = {name: column[kept] for name, column in values.items()}
-    present = [name for name in wanted if not np.isnan(values[name]).all()]
-    rows, which = _match_stamps(states.stamp_ns, stamps)
+        names = list(group.message.joint_names if batched else group.message.name)
+        for k in range(_num_points(group) if batched else 1):
+            positions = group.fields[f"points[{k}].positions" if batched else "position"]
+            if positions.shape[1] != len(names):
+                if k == 0:
+                    skipped.add(TOPIC_CONTROLLER_DIAGNOSTICS, "wrong lengths", group.rows.size,
+                                f"{positions.shape[1]} values for {len(names)} channel names")
+                break
+            rows = group.rows
+            stamps.append(batch_point_stamps(
+                header[rows], _stamps([group], count, f"points[{k}].time_from_start")[rows],
+                first[rows]) if batched else header[rows])
+            for name in wanted:
+                values[name].append(positions[:, names.index(name)] if name in names
+                                    else np.full(rows.size, np.nan))
+    sample_stamps = np.concatenate(stamps) if stamps else np.zeros(0, np.int64)
+    columns = {name: np.concatenate(parts) if parts else np.zeros(0)
+               for name, parts in values.items()}
+    present = [name for name in wanted if not np.isnan(columns[name]).all()]
+    rows, which = _match_stamps(states.stamp_ns, sample_stamps)
     num_rows = states.stamp_ns.size
-    return {name: _scatter(num_rows, rows, values[name][which]) for name in present}, stamps
+    return ({name: _scatter(num_rows, rows, columns[name][which]) for name in present},
+            sample_stamps)
 
 
 @dataclass
@@ -574,15 +710,10 @@ def _reference_samples(bag: RawBag, skipped: Skipped) -> _ReferenceSamples | Non
     if bag.messages(TOPIC_REFERENCE_SAMPLE) is None:
         return None
     groups = decode_topic(bag, TOPIC_REFERENCE_SAMPLE, skipped)
-    samples = _joint_samples(bag, TOPIC_REFERENCE_SAMPLE, groups, arm_command_map(),
-                             "joint_names", {"position": "points[0].positions",
-                                             "velocity": "points[0].velocities",
-                                             "acceleration": "points[0].accelerations"},
-                             skipped=skipped)
-    with_point = [g for g in groups if "points[0].time_from_start.sec" in g.fields]
-    count = len(bag.topics[TOPIC_REFERENCE_SAMPLE].raw)
-    time_from_start = _stamps(with_point, count, "points[0].time_from_start")[samples.rows]
-    return _ReferenceSamples(samples, time_from_start / _NS_PER_S)
+    samples, task_ns = _point_samples(bag, TOPIC_REFERENCE_SAMPLE, groups, arm_command_map(),
+                                      {"position": "positions", "velocity": "velocities",
+                                       "acceleration": "accelerations"}, skipped)
+    return _ReferenceSamples(samples, task_ns / _NS_PER_S)
 
 
 def _task_start(states: _States, info: dict, recorded: _ReferenceSamples | None,
@@ -665,7 +796,8 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
 
     Returns:
         The run.  ``extra`` holds ``bag``, ``loop`` (the last status of each reporter on
-        ``/diagnostics``), ``lost_messages`` (per topic), ``unanswered_states``,
+        ``/diagnostics``), ``lost_messages`` (per topic: the suite's own publisher's, >= 0),
+        ``foreign_messages`` (per topic, other publishers' recorded), ``unanswered_states``,
         ``states_without_reference``, ``reference_source``,
         ``task_start_source``, ``command_type`` and ``notes`` (what was assumed, for people).
 
@@ -690,7 +822,8 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
     if waypoints is not None:
         spline, spline_source = waypoints, "the waypoints"
     else:
-        spline, spline_source = _reference_spline(bag), f"{TOPIC_REFERENCE_TRAJECTORY} knots"
+        spline, spline_source = (_reference_spline(bag, notes),
+                                 f"{TOPIC_REFERENCE_TRAJECTORY} knots")
     if recorded is None and spline is None:
         raise BagReadError(f"{path}: no reference: the bag has no {TOPIC_REFERENCE_SAMPLE} and no "
                            f"{TOPIC_REFERENCE_TRAJECTORY}; pass the task's waypoints "
@@ -724,7 +857,7 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
         stamped[TOPIC_REFERENCE_SAMPLE] = recorded.samples.stamp_ns
     if channel_stamps is not None:
         stamped[TOPIC_CONTROLLER_DIAGNOSTICS] = channel_stamps
-    lost = _lost_per_topic(stamped, loop)
+    losses = recording_losses(bag, stamped, loop, notes)
     return RunData(
         label=label or (path.stem if path.is_file() else path.name),
         joint_names=RIGHT_ARM_JOINTS,
@@ -744,7 +877,9 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
             "carrying_source": carrying_source,
             "bag": str(path),
             "loop": loop,
-            "lost_messages": lost,
+            "lost_messages": losses.lost,
+            "foreign_messages": losses.foreign,
+            "losses_source": losses.source,
             "unanswered_states": lost_messages(command_stamps),
             "states_without_reference": dropped,
             "reference_source": reference.source,
@@ -754,6 +889,15 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
             "notes": notes,
         },
     )
+
+
+def publisher_accounts(path: str | Path) -> RecordingSources | None:
+    """The recorder's per-publisher accounts of a bag (None: it has none).
+
+    Raises:
+        BagReadError: the bag cannot be opened.
+    """
+    return recording_sources(open_bag(Path(path)))
 
 
 def rejected_messages(path: str | Path) -> Skipped:

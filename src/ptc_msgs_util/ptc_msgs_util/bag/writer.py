@@ -41,6 +41,7 @@ from ptc_msgs_util.bag.metadata import StorageFile, build_metadata, topic_metada
 from ptc_msgs_util.baxter import (
     BAXTER_JOINT_STATE_ORDER,
     CONTROLLER_DIAGNOSTIC_CHANNELS,
+    CONTROLLER_SAMPLE_BATCH,
     CONTROLLER_SCALAR_CHANNELS,
     STREAM_HISTORY_DEPTH,
     TOPIC_CONTROLLER_DIAGNOSTICS,
@@ -50,6 +51,7 @@ from ptc_msgs_util.baxter import (
     TOPIC_REFERENCE_TRAJECTORY,
     TOPIC_RUN_INFO,
 )
+from ptc_msgs_util.cdr import SampleBatchWriter
 from ptc_msgs_util.gripper import (
     EVENT_JOINT,
     HOLD_FORCE_PERCENT,
@@ -285,8 +287,12 @@ def offline_gripper_state(stamp_ns: int, holding: bool) -> GripperState:
 def write_offline_bag(path: str | Path, run: RunData, reference: PiecewiseQuintic,
                       run_info: dict, full_state_position: dict[str, float] | None = None,
                       scene: RobotScene | None = None,
-                      gripper_events: tuple[GripperEvent, ...] = ()) -> dict[str, int]:
+                      gripper_events: tuple[GripperEvent, ...] = (),
+                      sample_batch: int = CONTROLLER_SAMPLE_BATCH) -> dict[str, int]:
     """Write an offline run in the suite's layout; returns the message count per topic.
+
+    ``/ptc/reference`` and ``/ptc/controller/diagnostics`` go in batches of
+    ``sample_batch`` states, as the controller sends them.
 
     Stamps are the run's task time (the offline clock starts at 0 ns with the task).
     Joints the run does not simulate appear on ``/robot/joint_states`` at rest
@@ -303,7 +309,10 @@ def write_offline_bag(path: str | Path, run: RunData, reference: PiecewiseQuinti
                      for name in BAXTER_JOINT_STATE_ORDER])
     full_names = list(BAXTER_JOINT_STATE_ORDER)
     arm_names = list(run.joint_names)
-    channel_names = list(CONTROLLER_DIAGNOSTIC_CHANNELS)
+    references = SampleBatchWriter(arm_names, ("positions", "velocities", "accelerations"),
+                                   sample_batch)
+    diagnostics = SampleBatchWriter(CONTROLLER_DIAGNOSTIC_CHANNELS, ("positions",),
+                                    sample_batch)
     with BagWriter(path) as bag:
         for topic, msgtype in SUITE_TOPIC_TYPES.items():
             bag.add_topic(topic, msgtype, latched=topic in LATCHED_TOPICS)
@@ -340,9 +349,15 @@ def write_offline_bag(path: str | Path, run: RunData, reference: PiecewiseQuinti
                     stamp, bool(carrying[k])).to_json()))
             bag.write(TOPIC_JOINT_COMMAND, stamp, joint_state_message(
                 stamp, arm_names, _EMPTY, _EMPTY, run.command_torque[k]))
-            bag.write(TOPIC_REFERENCE_SAMPLE, stamp, trajectory_message(
-                stamp, run.joint_names, run.time_s[k:k + 1], run.reference_position[k:k + 1],
-                run.reference_velocity[k:k + 1], run.reference_acceleration[k:k + 1]))
-            bag.write(TOPIC_CONTROLLER_DIAGNOSTICS, stamp, joint_state_message(
-                stamp, channel_names, channels[k]))
+            # Batched as the controller sends them (offline, task time is the stamp).
+            for topic, batch, values in (
+                    (TOPIC_REFERENCE_SAMPLE, references, (run.reference_position[k],
+                                                          run.reference_velocity[k],
+                                                          run.reference_acceleration[k])),
+                    (TOPIC_CONTROLLER_DIAGNOSTICS, diagnostics, (channels[k],))):
+                data = batch.add(stamp, stamp, *values)
+                if data is None and k == run.num_samples - 1:
+                    data = batch.flush()
+                if data is not None:
+                    bag.write_serialized(topic, stamp, data)
         return dict(bag.counts)

@@ -60,6 +60,19 @@ def _loaded_library(name: str) -> ctypes.CDLL:
     return ctypes.CDLL(name)
 
 
+def _rmw_function(name: str):
+    """``name`` from the rmw library rcl uses (rmw_implementation, else the one it links)."""
+    for line in Path("/proc/self/maps").read_text().splitlines():
+        path = line.split()[-1] if line.split() else ""
+        library = Path(path).name
+        if library.startswith("librmw") and library.endswith(".so") and \
+                "rosidl" not in library and "dds_common" not in library:
+            function = getattr(ctypes.CDLL(path), name, None)
+            if function is not None:
+                return function
+    return None
+
+
 class _Libraries:
     _instance: _Libraries | None = None
 
@@ -82,6 +95,13 @@ class _Libraries:
         self.fini_array = rcutils.rcutils_uint8_array_fini
         self.fini_array.argtypes = [ctypes.POINTER(_Uint8Array)]
         self.fini_array.restype = ctypes.c_int
+        self.rmw_handle = rcl.rcl_publisher_get_rmw_handle
+        self.rmw_handle.argtypes = [ctypes.c_void_p]
+        self.rmw_handle.restype = ctypes.c_void_p
+        self.get_gid = _rmw_function("rmw_get_gid_for_publisher")
+        if self.get_gid is not None:
+            self.get_gid.argtypes = [ctypes.c_void_p, ctypes.POINTER(_Gid)]
+            self.get_gid.restype = ctypes.c_int
 
     @classmethod
     def get(cls) -> _Libraries:
@@ -99,12 +119,14 @@ class TakenMessage:
         publisher_gid: the sending publisher's GID (16 bytes).
         sequence_number: the publisher's own number of the message (1, 2, 3, ...).
         source_timestamp_ns: when the publisher wrote it (system clock).
+        received_timestamp_ns: when this process's middleware received it (system clock).
     """
 
     data: bytes
     publisher_gid: bytes
     sequence_number: int
     source_timestamp_ns: int
+    received_timestamp_ns: int = 0
 
 
 class PublisherTake:
@@ -146,11 +168,37 @@ class PublisherTake:
         info = self._info
         return TakenMessage(ctypes.string_at(self._array.buffer, self._array.buffer_length),
                             bytes(info.publisher_gid.data), info.publication_sequence_number,
-                            info.source_timestamp)
+                            info.source_timestamp, info.received_timestamp)
+
+
+def publisher_gid(publisher) -> bytes | None:
+    """The GID of an rclpy publisher, as the graph and a taken message's info give it.
+
+    None if the rmw library cannot be asked (the middleware's own ``rmw_get_gid_for_publisher``
+    through rcl's handle of the publisher; rclpy 7.1 has no accessor for it).
+    """
+    lib = _Libraries.get()
+    if lib.get_gid is None:
+        return None
+    gid = _Gid()
+    with publisher.handle:
+        rmw_publisher = lib.rmw_handle(publisher.handle.pointer)
+        if not rmw_publisher or lib.get_gid(rmw_publisher, ctypes.byref(gid)) != RCL_RET_OK:
+            lib.reset_error()
+            return None
+    return bytes(gid.data)
 
 
 #: The graph's node name of an endpoint whose participant's node list has not arrived yet.
 UNKNOWN_NODE_NAME = "_NODE_NAME_UNKNOWN_"
+
+
+def node_name(text: str) -> str | None:
+    """A node name as the graph gives it, e.g. ``/pt_controller`` (None for an empty text)."""
+    text = text.strip()
+    if not text:
+        return None
+    return text if text.startswith("/") else "/" + text
 
 
 def publisher_names(node, topic: str) -> dict[bytes, str]:

@@ -6,10 +6,13 @@ positions (and the reference's knots), from which it also writes the scene
 (``/robot_description``, ``/tf_static``, ``/tf`` at ``tf_rate_hz``, the reference path as
 markers; :mod:`ptc_msgs_util.bag.scene`).  Readers are RELIABLE with a 5000-deep
 history (streams) or TRANSIENT_LOCAL (latched topics, so what was published before the
-recorder started still arrives).  On SIGINT/SIGTERM the recorder drains what has arrived,
-then writes the MCAP summary and metadata.yaml; after a SIGKILL the bag is readable up to its
-last flushed chunk (see :mod:`ptc_msgs_util.bag.writer`).  It publishes its counts per topic on
-``/diagnostics`` at 1 Hz.
+recorder started still arrives).  Every message is taken with its publisher's GID and
+sequence number: per topic and publisher the recorder counts what it recorded and what it
+lost (:mod:`ptc_msgs_util.recording_sources`), writes that into the bag
+(``/ptc/recording/sources``) every second and at the end, and publishes it with its counts
+on ``/diagnostics`` at 1 Hz.  On SIGINT/SIGTERM it drains what has arrived, then writes the
+MCAP summary and metadata.yaml; after a SIGKILL the bag is readable up to its last flushed
+chunk (see :mod:`ptc_msgs_util.bag.writer`).
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from ptc_msgs_util.bag.layout import (
     BAXTER_TOPIC_TYPES,
     LATCHED_TOPICS,
     RECORDED_TOPIC_TYPES,
+    RECORDER_TOPIC_TYPES,
     SUITE_TOPIC_TYPES,
 )
 from ptc_msgs_util.bag.scene import SceneWriter
@@ -40,12 +44,14 @@ from ptc_msgs_util.cdr import CdrError, JointStateReader, header_stamp_ns
 from ptc_msgs_util.joint_map import arm_command_map
 from ptc_msgs_util.parameter_record import PARAMETER_RECORD_DEPTH, TOPIC_PARAMETERS
 from ptc_msgs_util.parameters import ParameterSpec
+from ptc_msgs_util.recording_sources import RecordingSources
 from ptc_msgs_util.robot_scene import RobotScene
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.parameter_record import PARAMETER_RECORD
 from ptc_msgs_util.ros.params import declare
-from ptc_msgs_util.ros.wait_loop import HotSubscriptions
+from ptc_msgs_util.ros.publisher_take import PublisherTake, TakenMessage, publisher_names
+from ptc_msgs_util.ros.wait_loop import HotSubscriptions, sleep_until
 from ptc_msgs_util.spline import spline_from_trajectory
 from ptc_msgs_util.status import RECORDER_STATUS, RecorderStatus
 
@@ -73,13 +79,14 @@ PARAMETERS = (
 #: 20 ms bring nothing): a recorder that fell behind catches up instead of losing its backlog.
 DRAIN_ON_STOP_S = 2.0
 STATUS_PERIOD_NS = 1_000_000_000
-#: The recorder takes what arrived at most this often: one wake-up then serves ~5 messages of
-#: each 1 kHz topic instead of one (a wake-up, its wait set and its dispatch cost more than a
-#: message's write; see :meth:`RecorderNode.run`).  The 5000-deep readers hold 5 s.
-TAKE_PERIOD_NS = 5_000_000
-#: How often every subscription is also polled, whatever the waits reported (a reader whose
-#: wake-up went missing would otherwise overflow its history unseen; wait_loop.poll).
-POLL_PERIOD_NS = 50_000_000
+#: The recorder takes whatever its readers hold this often, and sleeps in between (no
+#: waits: with ~2 000 messages a second flowing, a wait returns at once anyway, and costs
+#: more than the takes; see :meth:`RecorderNode.run`).  The 5000-deep readers hold 5 s.
+TAKE_PERIOD_NS = 10_000_000
+#: How often the executor (parameters, the node's services) gets a turn, s.
+SERVICE_PERIOD_S = 0.1
+#: How often the graph is asked again for the names of publishers it had not named, ns.
+NAME_LOOKUP_PERIOD_NS = 1_000_000_000
 
 
 def message_class(type_name: str):
@@ -111,6 +118,7 @@ class RecorderNode(StoppableNode):
             raise ValueError(f"no known type for topics {unknown}; known: {sorted(types)}")
         self.bag = BagWriter(output, values["chunk_kib"] * 1024, values["compression"])
         self._recorded: dict[str, Subscription] = {}
+        self.sources = RecordingSources()
         self.scene: SceneWriter | None = None
         if values["scene"] and baxter.TOPIC_JOINT_STATES in values["topics"]:
             period_ns = int(1e9 / values["tf_rate_hz"]) if values["tf_rate_hz"] else 0
@@ -133,32 +141,53 @@ class RecorderNode(StoppableNode):
                                                        qos.CONTROL)
         self.executor_for_others = SingleThreadedExecutor()
         self.executor_for_others.add_node(self)
-        self._hot = HotSubscriptions(self, list(self._recorded.values()),
-                                     self.executor_for_others)
+        self._taken = {topic: PublisherTake(sub) for topic, sub in self._recorded.items()}
+        self._hot = HotSubscriptions(
+            self, list(self._recorded.values()), self.executor_for_others, SERVICE_PERIOD_S,
+            takers={self._recorded[topic]: take.take for topic, take in self._taken.items()})
+        self._next_name_lookup_ns = 0
+        self.bag.add_topic(baxter.TOPIC_RECORDING_SOURCES,
+                           RECORDER_TOPIC_TYPES[baxter.TOPIC_RECORDING_SOURCES])
         self.get_logger().info(f"recording {len(self._recorded)} topics into {output}")
 
     def _writer_for(self, topic: str):
+        """The callback recording ``topic``'s taken messages (:class:`TakenMessage`)."""
         write = self.bag.write_serialized
-        if topic == baxter.TOPIC_JOINT_STATES and self.scene is not None:
-            return self._record_state
-        if topic == baxter.TOPIC_REFERENCE_TRAJECTORY and self.scene is not None:
-            return self._record_reference
+        account = self.sources.account
+        scene = topic == baxter.TOPIC_JOINT_STATES and self.scene is not None
+        reference = topic == baxter.TOPIC_REFERENCE_TRAJECTORY and self.scene is not None
 
-        def record(data: bytes, info: dict) -> None:
-            write(topic, info.get("received_timestamp") or time.time_ns(), data)
+        def record(taken: TakenMessage) -> None:
+            log_time = taken.received_timestamp_ns or time.time_ns()
+            write(topic, log_time, taken.data)
+            gid = taken.publisher_gid.hex()
+            publisher = account(topic, gid)
+            if publisher.recorded == 0:
+                publisher.node = self._publisher_name(topic, gid)
+            publisher.add(taken.sequence_number)
+            if scene:  # a stamp peek: the scene decodes the few it draws, after the takes
+                self.scene.offer(log_time, header_stamp_ns(taken.data), taken.data)
+            elif reference:
+                self._draw_reference(log_time, taken.data)
 
         return record
 
-    def _record_state(self, data: bytes, info: dict) -> None:
-        """Record a joint state as received, and offer it to the scene (a stamp peek).
+    def _publisher_name(self, topic: str, gid: str) -> str | None:
+        """The node of a publisher on ``topic``, as the graph names it (None: not yet)."""
+        return {key.hex(): name for key, name in publisher_names(self, topic).items()}.get(gid)
 
-        Nothing is decoded per message (a flood of malformed states cost the recorder most
-        of a core when each was): the scene holds the first few states of each ``/tf``
-        period, and :meth:`_decode_state` reads them after the wait, however late.
-        """
-        log_time = info.get("received_timestamp") or time.time_ns()
-        self.bag.write_serialized(baxter.TOPIC_JOINT_STATES, log_time, data)
-        self.scene.offer(log_time, header_stamp_ns(data), data)
+    def _name_publishers(self) -> None:
+        """Ask the graph again for the publishers it had not named (at most once a second)."""
+        now = time.monotonic_ns()
+        unnamed = self.sources.unnamed()
+        if not unnamed or now < self._next_name_lookup_ns:
+            return
+        self._next_name_lookup_ns = now + NAME_LOOKUP_PERIOD_NS
+        for topic in {topic for topic, _ in unnamed}:
+            names = {key.hex(): name for key, name in publisher_names(self, topic).items()}
+            for gid, account in self.sources.topics[topic].items():
+                if account.node is None:
+                    account.node = names.get(gid)
 
     def _decode_state(self, data: bytes):
         """A held state as (stamp ns, names, positions); None if undecodable.
@@ -171,10 +200,8 @@ class RecorderNode(StoppableNode):
             return None
         return state.stamp_ns, state.names, state.position
 
-    def _record_reference(self, data: bytes, info: dict) -> None:
-        """Record the reference as received, then draw its gripper path (the scene)."""
-        log_time = info.get("received_timestamp") or time.time_ns()
-        self.bag.write_serialized(baxter.TOPIC_REFERENCE_TRAJECTORY, log_time, data)
+    def _draw_reference(self, log_time: int, data: bytes) -> None:
+        """Draw the reference's gripper path in the scene (the reference is recorded)."""
         try:
             reference = spline_from_trajectory(deserialize_message(data, JointTrajectory),
                                                arm_command_map())
@@ -184,54 +211,58 @@ class RecorderNode(StoppableNode):
         self.scene.add_reference(log_time, reference)
 
     def status(self) -> DiagnosticStatus:
-        """Messages recorded and publishers matched, per topic."""
+        """Messages recorded and publishers matched, per topic; who published them."""
         values = RecorderStatus(
             messages=dict(self.bag.counts),
             publishers={topic: subscription.get_publisher_count()
                         for topic, subscription in self._recorded.items()},
-            polled_messages=self._hot.missed_wakeups)
+            sources=self.sources.to_json())
         return DiagnosticStatus(
             level=DiagnosticStatus.OK, name=RECORDER_STATUS, hardware_id=str(self.bag.path),
             message=f"{sum(self.bag.counts.values())} messages",
             values=[KeyValue(key=k, value=v) for k, v in values.key_values().items()])
 
+    def _write_sources(self) -> None:
+        """The per-publisher accounts into the bag (the newest is what analysis reads)."""
+        self.bag.write_serialized(baxter.TOPIC_RECORDING_SOURCES, time.time_ns(),
+                                  serialize_message(String(data=self.sources.to_json())))
+
     def run(self) -> None:
         """Record until asked to stop, then drain briefly and close the bag.
 
-        Each cycle waits for messages, takes all that arrived, then sleeps out the rest of
-        :data:`TAKE_PERIOD_NS`, so the recorder wakes at most 200 times a second however many
-        topics stream (measured: ~35 % of a core with one wake-up per message at ~4000
-        messages/s, ~28 % now).  Every :data:`POLL_PERIOD_NS` it also polls every reader
-        (counted in the status as ``polled_messages``).
+        Every :data:`TAKE_PERIOD_NS` the recorder takes whatever its readers hold, then
+        sleeps out the period: it blocks in a sleep, never in a wait (a 1 kHz stream keeps a
+        wait returning at once, and one costs more than the takes it saves).  The scene is
+        drawn after the takes, the executor runs every SERVICE_PERIOD_S, the status and the
+        per-publisher accounts go out once a second.
         """
         gc.freeze()
-        next_status = next_poll = time.monotonic_ns()
+        next_status = time.monotonic_ns()
         while not self.stop_requested and self.context.ok():
-            woke = time.monotonic_ns()
-            self._hot.wait(50_000_000)
-            now = time.monotonic_ns()
-            if now >= next_poll:
-                next_poll = now + POLL_PERIOD_NS
-                self._hot.poll()
+            started = time.monotonic_ns()
+            self._hot.take_all()
             if self.scene is not None:
                 self.scene.draw_offered(self._decode_state)
-            self._hot.service_others(now)
-            if now >= next_status:
-                next_status = now + STATUS_PERIOD_NS
+            self._hot.service_others(started)
+            if started >= next_status:
+                next_status = started + STATUS_PERIOD_NS
+                self._name_publishers()
+                self._write_sources()
                 self._status_publisher.publish(DiagnosticArray(status=[self.status()]))
-            rest_ns = woke + TAKE_PERIOD_NS - time.monotonic_ns()
-            if rest_ns > 0 and not self.stop_requested:
-                time.sleep(rest_ns / 1e9)
+            if not self.stop_requested:
+                sleep_until(started + TAKE_PERIOD_NS)
         drain_until = time.monotonic_ns() + int(DRAIN_ON_STOP_S * 1e9)
         while self.context.ok() and time.monotonic_ns() < drain_until:
-            if not self._hot.wait(20_000_000) and not self._hot.poll():
-                break
+            if not self._hot.take_all():
+                if not self._hot.wait(20_000_000):
+                    break
         if self.scene is not None:
             self.scene.draw_offered(self._decode_state)
+        self._name_publishers()
+        self._write_sources()
         self.bag.close()
-        self.get_logger().info(
-            f"closed {self.bag.path}: {sum(self.bag.counts.values())} messages "
-            f"({self._hot.missed_wakeups} taken by the safety poll rather than a wait)")
+        self.get_logger().info(f"closed {self.bag.path}: {sum(self.bag.counts.values())} "
+                               "messages")
 
     def close(self) -> None:
         self.bag.close()

@@ -9,6 +9,11 @@ normal executor, spun when the loop has slack (:meth:`HotSubscriptions.service_o
 The hot subscriptions move to a callback group no executor may run, so that only this loop
 ever takes their messages.
 
+A wait never spins: one that returns early with nothing to take (an entity reported ready
+whose take finds nothing) is counted in :attr:`HotSubscriptions.empty_wakeups`, and after two
+in a row the next waits first sleep a little (:data:`EMPTY_WAKEUP_BACKOFF_NS`), so a loop at
+SCHED_FIFO keeps blocking and never starves the threads that share its core.
+
 This uses rclpy's C extension (``rclpy.impl.implementation_singleton``) the way
 ``rclpy.executors`` does; it is pinned with rclpy 7.1.x (Jazzy) in requirements.lock.
 """
@@ -24,6 +29,12 @@ from rclpy.executors import Executor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.subscription import Subscription
+
+#: A wait that returns more than this before its timeout and dispatched nothing woke for
+#: nothing (an rcl wait may return a few microseconds early on its own).
+EARLY_WAKEUP_NS = 100_000
+#: After two such wake-ups in a row, each wait first sleeps this long (at most its timeout).
+EMPTY_WAKEUP_BACKOFF_NS = 200_000
 
 
 class _LoopOnly(CallbackGroup):
@@ -67,26 +78,50 @@ class HotSubscriptions:
         self._next_service_ns = 0
         #: Messages found by :meth:`poll` that no wait had reported (missed wake-ups).
         self.missed_wakeups = 0
+        #: Waits that returned early with nothing to take (see the module docstring).
+        self.empty_wakeups = 0
+        self._empty_in_a_row = 0
 
     def wait(self, timeout_ns: int) -> int:
         """Block up to ``timeout_ns`` (0: poll) for messages, dispatch them; returns how many."""
+        timeout_ns = max(0, int(timeout_ns))
+        if self._empty_in_a_row >= 2 and timeout_ns:  # woken for nothing: block a while
+            backoff_ns = min(timeout_ns, EMPTY_WAKEUP_BACKOFF_NS)
+            time.sleep(backoff_ns * 1e-9)
+            timeout_ns -= backoff_ns
+        started = time.monotonic_ns()
         wait_set = self._wait_set
         wait_set.clear_entities()
         for subscription in self._subscriptions:
             wait_set.add_subscription(subscription.handle)
-        wait_set.wait(max(0, int(timeout_ns)))
+        wait_set.wait(timeout_ns)
         ready = wait_set.get_ready_entities("subscription")
         dispatched = 0
         if ready:
             for subscription, pointer in zip(self._subscriptions, self._pointers, strict=True):
                 if pointer in ready:
                     dispatched += self._dispatch(subscription)
+        if dispatched or time.monotonic_ns() - started >= timeout_ns - EARLY_WAKEUP_NS:
+            self._empty_in_a_row = 0
+        else:
+            self._empty_in_a_row += 1
+            self.empty_wakeups += 1
         return dispatched
 
     def _dispatch(self, subscription: Subscription) -> int:
         taker = self._takers.get(subscription)
         return self._drain(subscription) if taker is None else \
             self._drain_with(taker, subscription.callback)
+
+    def take_all(self) -> int:
+        """Take and dispatch whatever the subscriptions hold, without a wait; how many.
+
+        What a loop does at the start of its tick for messages that arrived since its last
+        wait (not counted as missed wake-ups: :meth:`poll` is the safety net).  A take from
+        an empty reader costs ~3 us; a wait of 0 costs ~12 us of CPU (the middleware builds
+        and tears down its wait set).
+        """
+        return sum(self._dispatch(subscription) for subscription in self._subscriptions)
 
     def poll(self) -> int:
         """Take and dispatch whatever the subscriptions hold, whether or not a wait woke.
@@ -97,7 +132,7 @@ class HotSubscriptions:
         A take finds them; on an empty reader it costs one call (~5 us).  Returns how many
         (counted in :attr:`missed_wakeups`).
         """
-        found = sum(self._dispatch(subscription) for subscription in self._subscriptions)
+        found = self.take_all()
         self.missed_wakeups += found
         return found
 
@@ -130,13 +165,18 @@ class HotSubscriptions:
             taken += 1
         return taken
 
-    def wait_until(self, deadline_ns: int) -> None:
-        """Dispatch hot messages until the monotonic clock reaches ``deadline_ns``."""
+    def wait_until(self, deadline_ns: int, done: Callable[[], bool] | None = None) -> bool:
+        """Dispatch hot messages until the monotonic clock reaches ``deadline_ns``.
+
+        With ``done``: return as soon as it is true after a dispatch (then whether it was).
+        """
         while True:
             remaining = deadline_ns - time.monotonic_ns()
             if remaining <= 0 or not self._context.ok():
-                return
-            self.wait(remaining)
+                return False
+            if self.wait(remaining) and done is not None and done():
+                return True
+
 
     def service_others(self, now_ns: int) -> bool:
         """Let the executor run ready work (services, parameters, timers).
@@ -149,3 +189,10 @@ class HotSubscriptions:
         self._next_service_ns = now_ns + self._service_period_ns
         self._executor.spin_once(timeout_sec=0.0)
         return True
+
+
+def sleep_until(deadline_ns: int) -> None:
+    """Sleep (block) until the monotonic clock reaches ``deadline_ns``."""
+    remaining = deadline_ns - time.monotonic_ns()
+    if remaining > 0:
+        time.sleep(remaining * 1e-9)

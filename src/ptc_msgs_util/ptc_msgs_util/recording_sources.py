@@ -1,0 +1,149 @@
+"""Who published what a recording holds: per topic and publisher, counts and losses (pure).
+
+A topic can have several publishers: the suite's own (the robot's states, the controller's
+commands) and others (a user's tool, a left-over node, a flood).  The recorder takes each
+message with its publisher's GID and the publisher's own sequence number (1, 2, 3, ... per
+publisher, :mod:`ptc_msgs_util.ros.publisher_take`) and keeps one :class:`PublisherAccount`
+per (topic, publisher): how many it recorded, the first and last sequence numbers, and the
+numbers it never got (``gaps``: lost while matched).  A publisher's loss is therefore its own,
+never another's messages subtracted from it, and never negative:
+
+- ``missed_at_start = first_sequence - 1``: published before the recorder matched it;
+- ``gaps``: lost in between;
+- after the last one recorded: ``published - last_sequence`` where the publisher's final
+  count is known (the suite's nodes report theirs on /diagnostics), else unknown.
+
+The accounts go into the bag (``/ptc/recording/sources``, JSON) every second and at the
+end, so a recording killed mid-run keeps them up to its last second.  No ROS here.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+
+
+@dataclass
+class PublisherAccount:
+    """What the recorder got from one publisher on one topic.
+
+    Attributes:
+        node: the publisher's node, as the graph names it (None: not named yet).
+        recorded: messages recorded.
+        first_sequence, last_sequence: the publisher's numbers of the first and last
+            recorded (None: the middleware gave none).
+        gaps: numbers skipped between them: messages lost while matched.
+    """
+
+    node: str | None = None
+    recorded: int = 0
+    first_sequence: int | None = None
+    last_sequence: int | None = None
+    gaps: int = 0
+
+    def add(self, sequence: int) -> None:
+        """One message recorded, with the publisher's sequence number (<= 0: none)."""
+        self.recorded += 1
+        if sequence <= 0:
+            return
+        if self.last_sequence is None:
+            self.first_sequence = self.last_sequence = sequence
+        elif sequence > self.last_sequence:
+            self.gaps += sequence - self.last_sequence - 1
+            self.last_sequence = sequence
+        else:  # older than the last (a reliable reader never delivers that): fills a gap
+            self.gaps = max(0, self.gaps - 1)
+            self.first_sequence = min(self.first_sequence, sequence)
+
+    @property
+    def missed_at_start(self) -> int | None:
+        """Messages it published before the recording got its first (None: unknown)."""
+        return None if self.first_sequence is None else self.first_sequence - 1
+
+    def lost(self, published: int | None = None) -> int | None:
+        """Its messages the recording lacks, >= 0 (None without sequence numbers).
+
+        ``published``: its final count, if known (the tail after the last recorded).
+        """
+        if self.first_sequence is None:
+            return None
+        tail = max(0, published - self.last_sequence) if published is not None else 0
+        return self.missed_at_start + self.gaps + tail
+
+
+@dataclass
+class RecordingSources:
+    """Every (topic, publisher) of a recording: topic -> publisher GID (hex) -> account."""
+
+    topics: dict[str, dict[str, PublisherAccount]] = field(default_factory=dict)
+
+    def account(self, topic: str, gid: str) -> PublisherAccount:
+        return self.topics.setdefault(topic, {}).setdefault(gid, PublisherAccount())
+
+    def unnamed(self) -> list[tuple[str, str]]:
+        """(topic, GID) of the publishers the graph has not named yet."""
+        return [(topic, gid) for topic, accounts in self.topics.items()
+                for gid, account in accounts.items() if account.node is None]
+
+    def to_json(self) -> str:
+        return json.dumps({topic: {gid: asdict(account) for gid, account in accounts.items()}
+                           for topic, accounts in self.topics.items()}, sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> RecordingSources:
+        """Parsed back; a malformed text raises ValueError."""
+        try:
+            data = json.loads(text)
+            return cls({topic: {gid: PublisherAccount(**account)
+                                for gid, account in accounts.items()}
+                        for topic, accounts in data.items()})
+        except (json.JSONDecodeError, TypeError, AttributeError) as error:
+            raise ValueError(f"not a recording's sources: {error}") from None
+
+    def own_and_foreign(self, topic: str, own_node: str) -> tuple[PublisherAccount | None,
+                                                                   dict[str, int]]:
+        """The account of ``own_node``'s publisher on ``topic`` and the others' counts.
+
+        Several publishers of that node name (one left over from an earlier run, say): the
+        one with most messages is the own one, the others count as foreign.  Foreign ones
+        are keyed by node name (``publisher <gid>`` where unnamed).
+        """
+        accounts = self.topics.get(topic, {})
+        own_gid = max((gid for gid, account in accounts.items() if account.node == own_node),
+                      key=lambda gid: accounts[gid].recorded, default=None)
+        foreign: dict[str, int] = {}
+        for gid, account in accounts.items():
+            if gid != own_gid:
+                name = account.node or f"publisher {gid}"
+                foreign[name] = foreign.get(name, 0) + account.recorded
+        return (accounts[own_gid] if own_gid is not None else None), foreign
+
+
+def format_accounts(sources: RecordingSources) -> list[str]:
+    """A table: per topic and publisher, messages recorded and lost (``ptc bag check``)."""
+    rows = [(topic, account.node or f"publisher {gid}", account)
+            for topic, accounts in sorted(sources.topics.items())
+            for gid, account in sorted(accounts.items(), key=lambda kv: -kv[1].recorded)]
+    if not rows:
+        return []
+    width = max(len(topic) for topic, _, _ in rows)
+    node_width = max(len(node) for _, node, _ in rows)
+    lines = [f"{'topic':<{width}} {'publisher':<{node_width}} {'recorded':>9} "
+             f"{'before':>7} {'gaps':>6}"]
+    for topic, node, account in rows:
+        before = account.missed_at_start
+        known = before is not None
+        lines.append(f"{topic:<{width}} {node:<{node_width}} {account.recorded:>9} "
+                     f"{before if known else 'n/a':>7} {account.gaps if known else 'n/a':>6}")
+    return lines
+
+
+def format_losses(lost: dict[str, int], foreign: dict[str, dict[str, int]]) -> str:
+    """One line: the suite's own publishers' losses, then what other publishers added."""
+    text = "lost of the suite's publishers: " + (
+        ", ".join(f"{topic} {count}" for topic, count in lost.items()) or "nothing counted")
+    if foreign:
+        text += "; recorded from other publishers: " + "; ".join(
+            f"{topic} " + ", ".join(f"{node} {count}" for node, count in nodes.items())
+            for topic, nodes in foreign.items())
+    return text
