@@ -534,3 +534,45 @@ def test_sample_batches_are_what_rclpy_serialises_and_carry_each_stamp(fields, s
     assert stamps == (task_start + task_ns).tolist()  # every sample's own stamp, exactly
     with pytest.raises(ValueError, match="at least one"):
         SampleBatchWriter(names, fields, 0)
+
+
+# --- the controller's hot path: the arm's values of a state, validated in one go -----------------
+def test_read_joints_is_read_then_gather_for_good_and_bad_states():
+    from ptc_msgs_util.joint_map import JointMapError, arm_state_map
+
+    rng = np.random.default_rng(5)
+    names = list(baxter.BAXTER_JOINT_STATE_ORDER)
+    arm = arm_state_map()
+    reader = JointStateReader()
+    shuffled = list(rng.permutation(names))
+    for order in (names, shuffled, names):  # layouts come and go, each read as itself
+        arrays = [rng.normal(size=len(order)) for _ in range(3)]
+        data = encode_joint_state(123_456_789, order, *arrays)
+        stamp, values = reader.read_joints(data, arm)
+        message = reader.read(data)
+        assert stamp == message.stamp_ns == 123_456_789
+        for row, field in enumerate(("position", "velocity", "effort")):
+            np.testing.assert_array_equal(values[row], arm.gather(
+                message.names, getattr(message, field), field))
+    no_effort = encode_joint_state(1, names, np.zeros(17), np.ones(17))
+    _, values = reader.read_joints(no_effort, arm)
+    assert np.isnan(values[2]).all() and (values[1] == 1.0).all()
+    nan_on_the_arm = np.zeros(17)
+    nan_on_the_arm[names.index("right_e0")] = np.nan
+    bad = {
+        r"non-finite velocity on \['right_e0'\]": encode_joint_state(1, names, np.zeros(17),
+                                                                      nan_on_the_arm),
+        "velocity has 0 values": encode_joint_state(1, names, np.zeros(17)),
+        "effort has 3 values": encode_joint_state(1, names, np.zeros(17), np.zeros(17),
+                                                  np.zeros(3)),
+        "unknown joint names": encode_joint_state(1, [*names[:-1], "nose"], *[np.zeros(17)] * 3),
+        "duplicate joint names": encode_joint_state(1, [*names[:-1], names[0]],
+                                                    *[np.zeros(17)] * 3),
+    }
+    for reason, data in bad.items():
+        with pytest.raises(JointMapError, match=reason):
+            reader.read_joints(data, arm)
+    # a NaN on a joint that is not the arm's is no fault (only the arm's values are read)
+    head_nan = np.zeros(17)
+    head_nan[names.index("head_pan")] = np.nan
+    reader.read_joints(encode_joint_state(1, names, head_nan, np.zeros(17)), arm)

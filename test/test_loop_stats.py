@@ -213,3 +213,14 @@ def test_summary_of_an_idle_loop_has_nan_not_errors():
     assert math.isnan(summary["fresh_command_ratio"])
     assert all(math.isnan(v) for v in summary["round_trip_ms"].values())
     assert summary["round_trips"] == summary["states_published"] == 0
+
+
+def test_a_round_trip_read_below_zero_counts_as_zero_not_as_the_longest():
+    """Two threads' clock reads can order an answer's receive stamp before its send time."""
+    from ptc_baxter_sim.loop_stats import LoopStatistics
+
+    stats = LoopStatistics()
+    for round_trip_ns in (-3_000, 200_000, 300_000):
+        stats.command_received(round_trip_ns)
+    rtt = stats.round_trip_ms()
+    assert rtt["max"] == 0.3 and rtt["p99"] <= 0.31, rtt

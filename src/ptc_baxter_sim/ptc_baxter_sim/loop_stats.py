@@ -41,6 +41,7 @@ class LoopStatistics:
         """A valid command arrived; ``round_trip_ns`` when the state it answers is known."""
         self.loop_closed = True
         if round_trip_ns is not None:
+            round_trip_ns = max(0, round_trip_ns)  # clocks read by two threads: never < 0
             index = min(round_trip_ns // RTT_BIN_NS, RTT_BINS - 1)
             self._rtt_histogram[index] += 1
             self._rtt_count += 1

@@ -78,12 +78,16 @@ from ptc_msgs_util.status import (
 )
 
 STEP_PERIOD_NS = int(round(1e9 / baxter.MOTOR_LOOP_RATE_HZ))  # Baxter's motor loop
+#: A JointState command's one field (position and velocity may be sent too, and are ignored).
+EFFORT_ONLY = ("effort",)
 STATISTICS_PERIOD_NS = 1_000_000_000
 GRAVITY_TOPIC_PERIOD_NS = 10_000_000  # 100 Hz
 #: Gripper state and /robot/state: every this many steps of plant time (100 Hz).
 STATE_TOPICS_EVERY_STEPS = 10
 LOCKSTEP_EPOCH_NS = 1_000_000_000  # simulated time starts at 1 s (0 reads as "unset")
 RESEND_WHILE_WAITING_NS = 100_000_000  # lock-step, before the loop closes
+#: Wall clock: a tick that starts late still sleeps this long, ns (it blocks: see the loop).
+LATE_TICK_SLEEP_NS = 50_000
 #: Wall clock: the executor's other work (services, parameters) runs only when a tick has
 #: this much time left.
 SERVICE_SLACK_NS = 700_000
@@ -299,13 +303,13 @@ class BaxterSimNode(StoppableNode):
 
     def _on_effort_command(self, taken: TakenMessage) -> None:
         try:
-            message = self._command_reader.read(taken.data)
-            torque = self._command_map.gather(message.names, message.effort, "effort")
+            stamp_ns, values = self._command_reader.read_joints(
+                taken.data, self._command_map, EFFORT_ONLY, optional=())
         except (JointMapError, JointStateCdrError) as error:
             self._reject("command", str(error))
             return
         if self._leased(taken):
-            self._accept_command(torque, message.stamp_ns, taken.received_timestamp_ns)
+            self._accept_command(values[0], stamp_ns, taken.received_timestamp_ns)
 
     def _on_joint_command(self, taken: TakenMessage) -> None:
         try:
@@ -419,13 +423,14 @@ class BaxterSimNode(StoppableNode):
         self._efforts[self._arm_index] = effort
         data = self._state_writer.write(stamp, self._positions, self._velocities, self._efforts)
         self._publish_clock(stamp)
-        self._state_publisher.publish(data)
-        self._last_state_bytes = data
-        now = time.monotonic_ns()
-        self.stats.state_published(now)
+        # The send time is read before the publication: the answer's receive stamp can come
+        # before publish() returns (lock-step, a fast controller).
         slot = self.step_index % SENT_RING
         self._sent_stamp[slot] = stamp
         self._sent_wall_ns[slot] = time.time_ns()
+        self._state_publisher.publish(data)
+        self._last_state_bytes = data
+        self.stats.state_published(time.monotonic_ns())
         self._last_state_stamp = stamp
 
     def _publish_clock(self, stamp: int) -> None:
@@ -702,7 +707,9 @@ class BaxterSimNode(StoppableNode):
                     self._publish_statistics(stamp)
                 elif self._hot.service_others(now):
                     last_service = now
-            sleep_until(next_tick)
+            # Block every tick, even a late one: at real-time priority a loop that only
+            # catches up would keep its core from the middleware's threads (one below it).
+            sleep_until(max(next_tick, time.monotonic_ns() + LATE_TICK_SLEEP_NS))
 
 
 def main(argv: list[str] | None = None) -> int:

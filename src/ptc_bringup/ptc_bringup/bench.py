@@ -89,13 +89,15 @@ def _cpu_window(seconds: float) -> float:
     return max(1.0, seconds - CPU_MARGIN_S)
 
 
-def _naive_loop(seconds: float) -> dict:
+def _naive_loop(seconds: float, lean: bool = False) -> dict:
+    """The naive echo (or, ``lean``, the floor of the suite's own path): its loop and CPU."""
     env = launcher.ros_environment(random.randint(1, 101), localhost_only=True)
     command = [sys.executable, "-m", "ptc_bringup.naive_echo"]
-    echo = subprocess.Popen([*command, "echo", str(seconds + 15)], env=env,
+    prefix = "lean-" if lean else ""
+    echo = subprocess.Popen([*command, f"{prefix}echo", str(seconds + 15)], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        robot = subprocess.Popen([*command, "robot", str(seconds)], env=env,
+        robot = subprocess.Popen([*command, f"{prefix}robot", str(seconds)], env=env,
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(CPU_WARMUP_S + 1.0)  # its own start-up and the subscriber's match
         cores = cores_used([robot.pid, echo.pid], _cpu_window(seconds))
@@ -107,6 +109,26 @@ def _naive_loop(seconds: float) -> dict:
         echo.wait()
     return {"loop": json.loads(output),
             "cpu": {"echo publisher": cores.get(robot.pid), "echo answerer": cores.get(echo.pid)}}
+
+
+def _pingpong(seconds: float) -> dict:
+    """Cycles a second of a bare two-process ping-pong through the suite's path.
+
+    What bounds lock-step (a state out, its answer back, nothing computed): the suite's
+    lean wait and raw publications, at normal priority as lock-step runs.
+    """
+    env = launcher.ros_environment(random.randint(1, 101), localhost_only=True)
+    command = [sys.executable, "-m", "ptc_bringup.naive_echo"]
+    pong = subprocess.Popen([*command, "lean-pong", str(seconds + 15)], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        result = subprocess.run([*command, "lean-ping", str(seconds)], env=env,
+                                capture_output=True, text=True, timeout=seconds + 60,
+                                check=True)
+    finally:
+        pong.kill()
+        pong.wait()
+    return {"pingpong": json.loads(result.stdout)}
 
 
 def _cores_of(pids: list[int], seconds: float) -> dict[str, float]:
@@ -125,7 +147,7 @@ def _lost(lost_messages: dict | None) -> int | None:
 
 
 def _suite_loop(seconds: float, record: bool, company: bool = False,
-                flood: bool = False) -> dict:
+                flood: bool = False, lockstep: bool = False) -> dict:
     """One ``ptc demo`` run, with the visitors of "in company" or the malformed flood.
 
     Company: a best-effort reader of states and commands and a graph visitor (a new
@@ -144,6 +166,8 @@ def _suite_loop(seconds: float, record: bool, company: bool = False,
                    str(summary), "--domain-id", str(domain)]
         if not record:
             command.append("--no-record")
+        if lockstep:
+            command.append("--lockstep")
         lifetime = seconds + RUN_ALLOWANCE_S  # stopped when the demo is done
         started: dict[str, subprocess.Popen] = {}
         demo = None
@@ -346,15 +370,22 @@ def _ros2_run_cpu(launch, env: dict[str, str], seconds: float) -> dict[str, floa
     return {}
 
 
+#: The suite's own message path with no work: what bounds its loop's CPU from below.
+FLOOR = "floor"
+#: The same path as a ping-pong: what bounds lock-step's rate from above.
+PINGPONG = "pingpong"
 #: ``ptc bench loop`` cases: key (for ``--cases``) -> (row title, run of ``seconds``).
 LOOP_CASES: dict[str, tuple[str, Callable[[float], dict]]] = {
     "naive": ("naive rclpy echo (baseline)", _naive_loop),
+    "floor": ("the suite's path, no work", lambda s: _naive_loop(s, lean=True)),
+    PINGPONG: ("lock-step floor: ping-pong", lambda s: _pingpong(s)),
     "alone": ("suite, no recorder", lambda s: _suite_loop(s, record=False)),
     "recorded": ("suite + recorder", lambda s: _suite_loop(s, record=True)),
     "company": ("suite in company", lambda s: _suite_loop(s, record=True, company=True)),
     "ros2-run": ("ros2 run defaults", _ros2_run_loop),
     "flood": (f"under ~{FLOOD_RATE:.0f} malformed msg/s",
               lambda s: _suite_loop(s, record=True, flood=True)),
+    "lockstep": ("lock-step, recorded", lambda s: _suite_loop(s, record=True, lockstep=True)),
 }
 BASELINE = "naive"
 #: The targets the table is read against.
@@ -410,7 +441,8 @@ def bench_loop(args: argparse.Namespace) -> int:
     notes = []
     for key, runs in results.items():
         name = LOOP_CASES[key][0]
-        done = [r for r in runs if "loop" in r and r["loop"].get("state_rate_hz") is not None]
+        done = [r for r in runs if "loop" in r and r["loop"].get("state_rate_hz") is not None
+                and "round_trip_ms" in r["loop"]]  # the floor has none: CPU table only
         for failed in (r for r in runs if "failed" in r):
             kept = " (its loop statistics from its bag are in the row)" if "loop" in failed \
                 else ""
@@ -421,7 +453,8 @@ def bench_loop(args: argparse.Namespace) -> int:
             if r.get("scheduling"):
                 notes.append(f"{name}: scheduling: {r['scheduling']}")
         if not done:
-            print(f"{name:<30} {'(no run finished)':>9}")
+            if key not in (FLOOR, PINGPONG):  # no loop figures: their own lines have them
+                print(f"{name:<30} {'(no run finished)':>9}")
             continue
         loops = [r["loop"] for r in done]
 
@@ -445,6 +478,12 @@ def bench_loop(args: argparse.Namespace) -> int:
           "worst run; lost: published - recorded over every recorded topic ('-': not counted)")
     print(TARGETS)
     _print_cpu(results)
+    pings = [r["pingpong"]["cycles_per_s"] for r in results.get(PINGPONG, [])
+             if r.get("pingpong")]
+    if pings:
+        print(f"lock-step floor: a bare ping-pong through the suite's path does "
+              f"{np.median(pings):.0f} cycles a second (lock-step's states a second with no "
+              "work)")
     for note in notes:
         print(f"note: {note}")
     return 0
@@ -467,9 +506,12 @@ def _print_cpu(results: dict[str, list[dict]]) -> None:
         values = [v for v in values if v is not None]
         return float(np.median(values)) if values else None
 
-    echo = [r["cpu"] for r in results.get(BASELINE, []) if r.get("cpu")]
-    publisher = median([c.get("echo publisher") for c in echo])
-    answerer = median([c.get("echo answerer") for c in echo])
+    def sides(key: str) -> tuple[float | None, float | None]:
+        echo = [r["cpu"] for r in results.get(key, []) if r.get("cpu")]
+        return (median([c.get("echo publisher") for c in echo]),
+                median([c.get("echo answerer") for c in echo]))
+
+    publisher, answerer = sides(BASELINE)
 
     def us(cores):
         return "-" if cores is None else f"{1000 * cores:.0f}"
@@ -477,11 +519,14 @@ def _print_cpu(results: dict[str, list[dict]]) -> None:
     print("CPU per tick, us (all threads, /proc, steady part of each run; medians):")
     print(f"{'case':<30} " + " ".join(f"{name:>14}" for name in CPU_COLUMNS)
           + f" {'suite cores':>12} {'robot/echo':>11} {'ctrl/echo':>10}")
-    print(f"{LOOP_CASES[BASELINE][0]:<30} {'publisher ' + us(publisher):>14} "
-          f"{'answerer ' + us(answerer):>14}")
+    for key in (BASELINE, FLOOR):
+        if key in results:
+            up, down = sides(key)
+            print(f"{LOOP_CASES[key][0]:<30} {'publisher ' + us(up):>14} "
+                  f"{'answerer ' + us(down):>14}")
     for key, runs in results.items():
         cpus = [r["cpu"] for r in runs if r.get("cpu")]
-        if key == BASELINE or not cpus:
+        if key in (BASELINE, FLOOR) or not cpus or key == "lockstep":
             continue
         cores = {name: median([c.get(name) for c in cpus]) for name in CPU_COLUMNS}
         total = median([sum(c.get(name, 0.0) for name in CPU_COLUMNS) for c in cpus])

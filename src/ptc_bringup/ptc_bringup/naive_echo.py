@@ -5,6 +5,12 @@ What a first rclpy implementation does: a 1 kHz timer publishes a
 ``JointState`` from a subscription callback; both spin a ``SingleThreadedExecutor``;
 best-effort, depth 1.  ``python -m ptc_bringup.naive_echo robot SECONDS`` prints its loop
 statistics as JSON; ``... echo SECONDS`` answers.
+
+``lean-robot`` and ``lean-echo`` are the floor of the suite's own path: the same two
+processes doing nothing but what the suite's loop does to move the messages (CDR bytes from a
+template, the suite's QoS and Fast DDS profile, a lean wait on one subscription, a take at
+each tick, a sleep between ticks, the loop threads' real-time settings), with no plant, no
+law and no bookkeeping.  What the suite's nodes cost above it is their work.
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from ptc_msgs_util.baxter import BAXTER_JOINT_STATE_ORDER, RIGHT_ARM_JOINTS
+from ptc_msgs_util.cdr import JointStateWriter, header_stamp_ns
 
 QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                  reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -94,12 +101,127 @@ def echo(seconds: float) -> None:
         executor.spin_once(timeout_sec=0.05)
 
 
+def _lean_endpoints(name: str, role: str, out_topic: str, in_topic: str):
+    """A lean node: the suite's real-time settings, raw endpoints, the lean wait.
+
+    The caller's loop applies the settings.
+
+    Returns:
+        (node, scheduling, publisher, subscription, wait, received bytes).
+    """
+    from ptc_msgs_util import realtime
+    from ptc_msgs_util.ros import qos
+    from ptc_msgs_util.ros.scheduling import LoopScheduling
+    from ptc_msgs_util.ros.wait_loop import HotSubscriptions
+
+    node = Node(name)
+    values = {"realtime_priority": realtime.DEFAULT_PRIORITY, "cpu_affinity": realtime.AUTO}
+    scheduling = LoopScheduling(node, values, role, real_time=True)
+    publisher = node.create_publisher(JointState, out_topic, qos.STREAM_PUBLISHER)
+    received: list[bytes] = []
+    subscription = node.create_subscription(JointState, in_topic, received.append,
+                                            qos.LOOP_READER, raw=True)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    hot = HotSubscriptions(node, [subscription], executor)
+    return node, scheduling, publisher, subscription, hot, received
+
+
+def lean_robot(seconds: float) -> dict:
+    from ptc_msgs_util.ros.wait_loop import sleep_until
+
+    node, scheduling, publisher, subscription, hot, answers = _lean_endpoints(
+        "lean_robot", "robot", "/lean/joint_states", "/lean/joint_command")
+    names = BAXTER_JOINT_STATE_ORDER
+    writer = JointStateWriter(names, len(names), len(names), len(names))
+    values = np.zeros(len(names))
+    while publisher.get_subscription_count() == 0 or subscription.get_publisher_count() == 0:
+        time.sleep(0.05)
+    time.sleep(0.5)
+    scheduling.enter_loop()
+    fresh = stale = published = 0
+    last = None
+    period = 1_000_000
+    started = next_tick = time.monotonic_ns()
+    while next_tick - started < seconds * 1e9:
+        hot.take_all()
+        if last is not None and answers:
+            newest = header_stamp_ns(answers[-1])
+            fresh, stale = (fresh + 1, stale) if newest == last else (fresh, stale + 1)
+        answers.clear()
+        last = time.time_ns()
+        publisher.publish(writer.write(last, values, values, values))
+        published += 1
+        next_tick += period
+        sleep_until(next_tick)
+    elapsed = (time.monotonic_ns() - started) * 1e-9
+    return {"state_rate_hz": published / elapsed,
+            "fresh_command_ratio": fresh / (fresh + stale) if fresh + stale else float("nan"),
+            "stale_ticks": stale}
+
+
+def lean_echo(seconds: float) -> None:
+
+    _, scheduling, publisher, _, hot, states = _lean_endpoints(
+        "lean_echo", "controller", "/lean/joint_command", "/lean/joint_states")
+    writer = JointStateWriter(RIGHT_ARM_JOINTS, effort_size=len(RIGHT_ARM_JOINTS))
+    effort = np.zeros(len(RIGHT_ARM_JOINTS))
+    scheduling.enter_loop()
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if hot.wait(2_000_000) and states:
+            publisher.publish(writer.write(header_stamp_ns(states[-1]), effort=effort))
+            states.clear()
+
+
+def lean_ping(seconds: float) -> dict:
+    """State out, answer back, as fast as they go (normal priority, as lock-step runs)."""
+    _, _, publisher, subscription, hot, answers = _lean_endpoints(
+        "lean_ping", "robot", "/lean/ping", "/lean/pong")
+    data = JointStateWriter(BAXTER_JOINT_STATE_ORDER, 17, 17, 17).write(
+        1, np.zeros(17), np.zeros(17), np.zeros(17))
+    while publisher.get_subscription_count() == 0 or subscription.get_publisher_count() == 0:
+        time.sleep(0.05)
+    time.sleep(0.5)
+    cycles, started = 0, time.monotonic()
+    while time.monotonic() - started < seconds:
+        publisher.publish(data)
+        while not answers and hot.wait(100_000_000) == 0 and \
+                time.monotonic() - started < seconds + 1.0:
+            pass  # each wait blocks up to 100 ms (a lost answer: the next ping resends)
+        answers.clear()
+        cycles += 1
+    return {"cycles_per_s": cycles / (time.monotonic() - started)}
+
+
+def lean_pong(seconds: float) -> None:
+    _, _, publisher, _, hot, pings = _lean_endpoints(
+        "lean_pong", "controller", "/lean/pong", "/lean/ping")
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if hot.wait(100_000_000) and pings:
+            publisher.publish(pings[-1])
+            pings.clear()
+
+
 def main() -> int:
     role, seconds = sys.argv[1], float(sys.argv[2])
+    if role.startswith("lean"):
+        from ptc_msgs_util.ros.dds_profile import use_suite_dds_profile
+
+        use_suite_dds_profile()
     rclpy.init()
     try:
         if role == "robot":
             print(json.dumps(robot(seconds)))
+        elif role == "lean-robot":
+            print(json.dumps(lean_robot(seconds)))
+        elif role == "lean-echo":
+            lean_echo(seconds)
+        elif role == "lean-ping":
+            print(json.dumps(lean_ping(seconds)))
+        elif role == "lean-pong":
+            lean_pong(seconds)
         else:
             echo(seconds)
     finally:

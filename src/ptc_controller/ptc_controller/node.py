@@ -156,8 +156,13 @@ class PrescribedTimeControllerNode(StoppableNode):
                                      service_period_s=0.05)
         #: The newest valid state taken and not yet answered: (perf counter, stamp, q, dq).
         self._newest_state: tuple[int, int, np.ndarray, np.ndarray] | None = None
+        simulated_time = self.get_parameter("use_sim_time").value
         self.scheduling = LoopScheduling(self, self.values, "controller",
-                                         real_time=not self.get_parameter("use_sim_time").value)
+                                         real_time=not simulated_time)
+        #: The ROS clock, ns: the system clock's own reading outside simulated time (rclpy's
+        #: clock builds two objects a call, ~5 us on the loop's path).
+        self._now_ns = (lambda: self.get_clock().now().nanoseconds) if simulated_time \
+            else time.time_ns
         self._realtime_threads = 0
         self._cpu = CpuShare()
         self._last_state_ns = time.monotonic_ns()
@@ -264,16 +269,12 @@ class PrescribedTimeControllerNode(StoppableNode):
     def _on_state(self, data: bytes) -> None:
         """Read and validate one joint state (raw CDR bytes); the newest valid is answered."""
         started = time.perf_counter_ns()
-        try:
-            message = self._state_reader.read(data)
-            q = self._state_map.gather(message.names, message.position, "position")
-            dq = self._state_map.gather(message.names, message.velocity, "velocity")
-            if len(message.effort):  # optional in a JointState; checked like the rest if there
-                self._state_map.gather(message.names, message.effort, "effort")
+        try:  # the effort is optional in a JointState, and checked like the rest if there
+            stamp_ns, values = self._state_reader.read_joints(data, self._state_map)
         except (JointMapError, JointStateCdrError) as error:
             self._reject("rejected_states", str(error))
             return
-        self._newest_state = (started, message.stamp_ns, q, dq)
+        self._newest_state = (started, stamp_ns, values[0], values[1])
         self._last_state_ns = time.monotonic_ns()
 
     def _answer_newest_state(self) -> None:
@@ -283,7 +284,7 @@ class PrescribedTimeControllerNode(StoppableNode):
         started, stamp_ns, q, dq = self._newest_state
         self._newest_state = None
         starting = self.controller.task_start_ns is None
-        answer = self.controller.answer(stamp_ns, self.get_clock().now().nanoseconds, q, dq)
+        answer = self.controller.answer(stamp_ns, self._now_ns(), q, dq)
         if isinstance(answer, Rejection):
             self._reject(answer.kind, answer.reason)
             return

@@ -397,6 +397,7 @@ class JointStateReader:
 
     def __init__(self) -> None:
         self._placements: list[_Placement] = []
+        self._gathers: dict[tuple[int, int], tuple] = {}
 
     def _placement(self, data: bytes) -> _Placement:
         if data[:2] == _CDR_LE:
@@ -418,6 +419,57 @@ class JointStateReader:
                   for n, offset in zip(placement.counts, placement.data_offsets, strict=True)]
         return DecodedJointState(sec * NANOSECONDS + nanosec, placement.names, *arrays)
 
+    def read_joints(self, data: bytes, joint_map, fields: tuple[str, ...] = _ARRAYS,
+                    optional: tuple[str, ...] = ("effort",)) -> tuple[int, np.ndarray]:
+        """The stamp and the (len(fields), J) values of ``joint_map``'s joints.
+
+        What :meth:`read` and ``joint_map.gather`` of each field give, validated alike (a
+        field in ``optional`` may be empty: a row of NaN then), in a few numpy calls: the
+        loops' hot path.  The arrays are read through one float64 view of the message (CDR
+        aligns them to 8 bytes from the encapsulation).
+
+        Raises:
+            JointStateCdrError: malformed bytes.
+            ValueError: (``joint_map.error``) bad names, wrong lengths, non-finite values.
+        """
+        placement = self._placement(data)
+        key = (id(placement), id(joint_map), fields)
+        plan = self._gathers.get(key)
+        if plan is None or plan[0] is not placement:
+            plan = (placement, *self._gather_plan(placement, joint_map, fields, optional))
+            if len(self._gathers) >= 4 * self.KEPT_LAYOUTS:
+                self._gathers.clear()
+            self._gathers[key] = plan
+        _, index, present = plan
+        sec, nanosec = _STAMP.unpack_from(data, placement.stamp_offset)
+        values = np.frombuffer(data, "<f8", (len(data) - _CDR_HEADER) // 8, _CDR_HEADER)[index]
+        if not np.isfinite(values).all():
+            row = int(np.flatnonzero(~np.isfinite(values).all(axis=1))[0])
+            bad = [joint_map.joint_names[j] for j in np.flatnonzero(~np.isfinite(values[row]))]
+            raise joint_map.error(f"non-finite {present[row]} on {bad}")
+        if len(present) < len(fields):  # an optional field left empty
+            full = np.full((len(fields), values.shape[1]), np.nan)
+            full[[fields.index(name) for name in present]] = values
+            values = full
+        return sec * NANOSECONDS + nanosec, values
+
+    @staticmethod
+    def _gather_plan(placement: _Placement, joint_map, fields: tuple[str, ...],
+                     optional: tuple[str, ...]) -> tuple[np.ndarray, tuple[str, ...]]:
+        """Indices into the message's float64 view of the wanted joints' values."""
+        names = placement.names
+        index = joint_map.indices(names)  # validates the names
+        rows, present = [], []
+        for name in fields:
+            slot = _ARRAYS.index(name)
+            count, offset = placement.counts[slot], placement.data_offsets[slot]
+            if name in optional and count == 0:
+                continue
+            if count != len(names):
+                raise joint_map.error(f"{name} has {count} values for {len(names)} names")
+            rows.append((offset - _CDR_HEADER) // 8 + index)
+            present.append(name)
+        return np.array(rows).reshape(len(rows), len(index)), tuple(present)
 
 
 class JointStateWriter:

@@ -58,6 +58,9 @@ class JointMap:
             self._index_cache[key] = result
         return result
 
+    #: The error this map raises (for readers that validate on its behalf).
+    error = JointMapError
+
     def gather(self, names: Sequence[str], values: Sequence[float], field: str) -> np.ndarray:
         """Values of ``field`` (a label for errors) in kinematic order, validated.
 

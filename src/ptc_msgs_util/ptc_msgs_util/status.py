@@ -82,8 +82,8 @@ class RobotLoopStatus:
         gravity_compensation: active or suppressed.
         plant_time_s: simulated time.
         limit_hits: joint-stop contacts of the plant.
-        missed_wakeups: commands taken at the start of a tick rather than by its wait (they
-            came after the tick's answer, at its edge, or a wake-up went missing).
+        missed_wakeups: commands a poll found that no wait had reported (lock-step; in
+            real time the robot takes what arrived at every tick and waits for nothing).
         empty_wakeups: waits that returned early with nothing to take (each then blocks a
             little: a real-time loop never spins).
         scheduling: what the loop thread runs with (``SCHED_FIFO 50, cpus [1]``).
