@@ -18,16 +18,20 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
+import numpy as np
 import pytest
 from ros_harness import isolated_env
 
 from ptc_bringup.launcher import DemoProcess, child_pids
 from ptc_bringup.visitors import final_report, start_visitor, stop_visitor
 from ptc_msgs_util import baxter
-from ptc_msgs_util.bag.run import OWN_PUBLISHERS
-
-pytestmark = pytest.mark.ros
+from ptc_msgs_util.bag.run import OWN_PUBLISHERS, recording_losses
+from ptc_msgs_util.bag.source import RawBag, RawTopic
+from ptc_msgs_util.baxter import TOPIC_RECORDING_SOURCES
+from ptc_msgs_util.recording_sources import RecordingSources
+from ptc_msgs_util.status import PUBLISHED_COUNTS
 
 PTC = str(Path(sys.executable).parent / "ptc")
 DURATION_S = 6.0
@@ -68,6 +72,7 @@ def _accounts_table(output: str) -> list[list[str]]:
     return rows
 
 
+@pytest.mark.ros
 def test_a_stranger_on_every_topic_is_counted_apart_and_costs_the_suite_nothing(tmp_path):
     env = isolated_env()
     stranger = start_visitor("every-topic", env, tmp_path / "stranger.log",
@@ -104,6 +109,7 @@ def test_a_stranger_on_every_topic_is_counted_apart_and_costs_the_suite_nothing(
     assert stream_topics <= topics_of_stranger, rows
 
 
+@pytest.mark.ros
 def test_a_killed_recorder_s_repaired_bag_has_no_negative_loss(tmp_path):
     env = isolated_env()
     demo = _demo(env, tmp_path / "run")
@@ -125,3 +131,48 @@ def test_a_killed_recorder_s_repaired_bag_has_no_negative_loss(tmp_path):
     assert lost[baxter.TOPIC_JOINT_STATES] < 100, lost  # its accounts end a second early
     rows = _accounts_table(_bag_check(bag))
     assert all(int(cell) >= 0 for row in rows for cell in row[-3:] if re.fullmatch(r"-?\d+", cell))
+
+
+def _bag_with_accounts(states_log_ms: list[int], accounts_log_ms: int,
+                       accounts: RecordingSources) -> RawBag:
+    """A bag (no ROS) of joint states logged at the given times and one accounts snapshot."""
+    topics = {
+        baxter.TOPIC_JOINT_STATES: RawTopic("sensor_msgs/msg/JointState",
+                                            [ms * 1_000_000 for ms in states_log_ms],
+                                            [b""] * len(states_log_ms)),
+        TOPIC_RECORDING_SOURCES: RawTopic("std_msgs/msg/String", [accounts_log_ms * 1_000_000],
+                                          [accounts.to_json().encode()]),
+    }
+    return RawBag("unit", topics, {}, lambda raw, _type: SimpleNamespace(data=raw.decode()),
+                  True, [])
+
+
+@pytest.mark.parametrize("stranger", [False, True])
+def test_messages_recorded_after_the_last_accounts_are_not_lost(stranger):
+    """A recorder killed between accounts: its last second of states is recorded, not lost.
+
+    The robot published 300 states (its count on /diagnostics); the recorder's last accounts,
+    at 200 ms, had states 1..200; the bag logged 100 more after them.  Lost: none.  With a
+    stranger on the topic those 100 cannot be told apart, and the analysis says so.
+    """
+    sources = RecordingSources()
+    own = sources.account(baxter.TOPIC_JOINT_STATES, "01")
+    own.node = OWN_PUBLISHERS[baxter.TOPIC_JOINT_STATES]
+    for sequence in range(1, 201):
+        own.add(sequence)
+    if stranger:
+        sources.account(baxter.TOPIC_JOINT_STATES, "02").node = "/stranger"
+    bag = _bag_with_accounts(list(range(1, 301)), 200, sources)
+    reporter, key = PUBLISHED_COUNTS[baxter.TOPIC_JOINT_STATES]
+    notes: list[str] = []
+    losses = recording_losses(bag, {baxter.TOPIC_JOINT_STATES: np.arange(300)},
+                              {reporter: {key: "300"}}, notes)
+    lost = losses.lost[baxter.TOPIC_JOINT_STATES]
+    if stranger:
+        assert lost == 100 and any("after the recorder's last accounts" in n for n in notes)
+    else:
+        assert lost == 0 and not notes
+    sources_after_kill = _bag_with_accounts(list(range(1, 201)), 200, sources)  # the rest lost
+    losses = recording_losses(sources_after_kill, {baxter.TOPIC_JOINT_STATES: np.arange(200)},
+                              {reporter: {key: "300"}}, [])
+    assert losses.lost[baxter.TOPIC_JOINT_STATES] == 100

@@ -36,6 +36,7 @@ Every problem raises :class:`BagReadError` with the bag and what is missing in t
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import json
 import struct
@@ -525,15 +526,31 @@ _COUNTED_PER_MESSAGE = (TOPIC_JOINT_STATES, TOPIC_JOINT_COMMAND)
 
 def recording_sources(bag: RawBag) -> RecordingSources | None:
     """The recorder's newest per-publisher accounts in the bag (None: the bag has none)."""
+    newest = _newest_sources(bag)
+    return newest[0] if newest is not None else None
+
+
+def _newest_sources(bag: RawBag) -> tuple[RecordingSources, int] | None:
+    """The newest readable accounts and their log time, ns (None: the bag has none)."""
     recorded = bag.messages(TOPIC_RECORDING_SOURCES)
     if recorded is None:
         return None
-    for raw in reversed(recorded.raw):
+    for raw, log_time_ns in zip(reversed(recorded.raw), reversed(recorded.log_time_ns),
+                                strict=True):
         try:
-            return RecordingSources.from_json(bag.deserialize(raw, recorded.msgtype).data)
+            return (RecordingSources.from_json(bag.deserialize(raw, recorded.msgtype).data),
+                    log_time_ns)
         except (ValueError, TypeError, struct.error, SerdeError):
             continue
     return None
+
+
+def _recorded_after(bag: RawBag, topic: str, log_time_ns: int) -> int:
+    """How many of ``topic``'s messages the bag logged after ``log_time_ns``."""
+    recorded = bag.messages(topic)
+    if recorded is None:
+        return 0
+    return len(recorded.log_time_ns) - bisect.bisect_right(recorded.log_time_ns, log_time_ns)
 
 
 @dataclass
@@ -564,7 +581,8 @@ def recording_losses(bag: RawBag, stamped: Mapping[str, np.ndarray], loop: dict,
     in the bag, else the gaps in the stamps, never below zero; a bag that holds more than
     was published says so in ``notes`` (other publishers, or a count older than the end).
     """
-    sources = recording_sources(bag)
+    newest = _newest_sources(bag)
+    sources, sources_log_time_ns = newest if newest is not None else (None, 0)
     lost: dict[str, int] = {}
     foreign: dict[str, dict[str, int]] = {}
     for topic, stamps in stamped.items():
@@ -577,7 +595,19 @@ def recording_losses(bag: RawBag, stamped: Mapping[str, np.ndarray], loop: dict,
         if others:
             foreign[topic] = others
         if own is not None and own.lost() is not None:
-            lost[topic] = own.lost(published if topic in _COUNTED_PER_MESSAGE else None)
+            # A recording that ended without its final accounts (a killed recorder, then
+            # repaired) logged messages after its newest accounts: they are the own
+            # publisher's where those accounts saw no other (else they cannot be told apart).
+            after = _recorded_after(bag, topic, sources_log_time_ns)
+            if after and others:
+                notes.append(f"{topic}: {after} messages recorded after the recorder's last "
+                             "accounts, with other publishers on the topic: not counted as "
+                             "the suite's own")
+            own_recorded_after = 0 if others else after
+            counted = published if topic in _COUNTED_PER_MESSAGE else None
+            if counted is not None:
+                counted = max(0, counted - own_recorded_after)
+            lost[topic] = own.lost(counted)
         elif published is not None:
             lost[topic] = max(0, published - int(stamps.size))
             if stamps.size > published:
