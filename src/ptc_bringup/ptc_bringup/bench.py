@@ -89,15 +89,19 @@ def _cpu_window(seconds: float) -> float:
     return max(1.0, seconds - CPU_MARGIN_S)
 
 
-def _naive_loop(seconds: float, lean: bool = False) -> dict:
-    """The naive echo (or, ``lean``, the floor of the suite's own path): its loop and CPU."""
-    env = launcher.ros_environment(random.randint(1, 101), localhost_only=True)
+def _echo_pair(prefix: str, seconds: float, env: dict[str, str] | None = None,
+               port_from_echo: bool = False) -> dict:
+    """Run ``naive_echo.py <prefix>echo`` and ``<prefix>robot``: the robot's loop, both CPUs.
+
+    ``port_from_echo``: the echo prints the port it answers on, passed to the robot.
+    """
     command = [sys.executable, "-m", "ptc_bringup.naive_echo"]
-    prefix = "lean-" if lean else ""
     echo = subprocess.Popen([*command, f"{prefix}echo", str(seconds + 15)], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.PIPE if port_from_echo else subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, text=True)
     try:
-        robot = subprocess.Popen([*command, f"{prefix}robot", str(seconds)], env=env,
+        port = [echo.stdout.readline().strip()] if port_from_echo else []
+        robot = subprocess.Popen([*command, f"{prefix}robot", str(seconds), *port], env=env,
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(CPU_WARMUP_S + 1.0)  # its own start-up and the subscriber's match
         cores = cores_used([robot.pid, echo.pid], _cpu_window(seconds))
@@ -109,6 +113,17 @@ def _naive_loop(seconds: float, lean: bool = False) -> dict:
         echo.wait()
     return {"loop": json.loads(output),
             "cpu": {"echo publisher": cores.get(robot.pid), "echo answerer": cores.get(echo.pid)}}
+
+
+def _naive_loop(seconds: float, lean: bool = False) -> dict:
+    """The naive echo (or, ``lean``, the floor of the suite's own path): its loop and CPU."""
+    env = launcher.ros_environment(random.randint(1, 101), localhost_only=True)
+    return _echo_pair("lean-" if lean else "", seconds, env)
+
+
+def _kernel_loop(seconds: float) -> dict:
+    """The same two-process 1 kHz echo over a bare UDP socket: the kernel's floor, its CPU."""
+    return _echo_pair("udp-", seconds, port_from_echo=True)
 
 
 def _pingpong(seconds: float) -> dict:
@@ -372,12 +387,15 @@ def _ros2_run_cpu(launch, env: dict[str, str], seconds: float) -> dict[str, floa
 
 #: The suite's own message path with no work: what bounds its loop's CPU from below.
 FLOOR = "floor"
+#: The same echo over a bare UDP socket: what the kernel costs under any middleware.
+KERNEL = "kernel"
 #: The same path as a ping-pong: what bounds lock-step's rate from above.
 PINGPONG = "pingpong"
 #: ``ptc bench loop`` cases: key (for ``--cases``) -> (row title, run of ``seconds``).
 LOOP_CASES: dict[str, tuple[str, Callable[[float], dict]]] = {
     "naive": ("naive rclpy echo (baseline)", _naive_loop),
-    "floor": ("the suite's path, no work", lambda s: _naive_loop(s, lean=True)),
+    FLOOR: ("the suite's path, no work", lambda s: _naive_loop(s, lean=True)),
+    KERNEL: ("bare UDP echo, no middleware", _kernel_loop),
     PINGPONG: ("lock-step floor: ping-pong", lambda s: _pingpong(s)),
     "alone": ("suite, no recorder", lambda s: _suite_loop(s, record=False)),
     "recorded": ("suite + recorder", lambda s: _suite_loop(s, record=True)),
@@ -442,7 +460,7 @@ def bench_loop(args: argparse.Namespace) -> int:
     for key, runs in results.items():
         name = LOOP_CASES[key][0]
         done = [r for r in runs if "loop" in r and r["loop"].get("state_rate_hz") is not None
-                and "round_trip_ms" in r["loop"]]  # the floor has none: CPU table only
+                and "round_trip_ms" in r["loop"]]  # the floors have none: CPU table only
         for failed in (r for r in runs if "failed" in r):
             kept = " (its loop statistics from its bag are in the row)" if "loop" in failed \
                 else ""
@@ -453,7 +471,7 @@ def bench_loop(args: argparse.Namespace) -> int:
             if r.get("scheduling"):
                 notes.append(f"{name}: scheduling: {r['scheduling']}")
         if not done:
-            if key not in (FLOOR, PINGPONG):  # no loop figures: their own lines have them
+            if key not in (FLOOR, KERNEL, PINGPONG):  # no loop figures: their own lines have them
                 print(f"{name:<30} {'(no run finished)':>9}")
             continue
         loops = [r["loop"] for r in done]
@@ -519,14 +537,14 @@ def _print_cpu(results: dict[str, list[dict]]) -> None:
     print("CPU per tick, us (all threads, /proc, steady part of each run; medians):")
     print(f"{'case':<30} " + " ".join(f"{name:>14}" for name in CPU_COLUMNS)
           + f" {'suite cores':>12} {'robot/echo':>11} {'ctrl/echo':>10}")
-    for key in (BASELINE, FLOOR):
+    for key in (BASELINE, FLOOR, KERNEL):
         if key in results:
             up, down = sides(key)
             print(f"{LOOP_CASES[key][0]:<30} {'publisher ' + us(up):>14} "
                   f"{'answerer ' + us(down):>14}")
     for key, runs in results.items():
         cpus = [r["cpu"] for r in runs if r.get("cpu")]
-        if key in (BASELINE, FLOOR) or not cpus or key == "lockstep":
+        if key in (BASELINE, FLOOR, KERNEL) or not cpus or key == "lockstep":
             continue
         cores = {name: median([c.get(name) for c in cpus]) for name in CPU_COLUMNS}
         total = median([sum(c.get(name, 0.0) for name in CPU_COLUMNS) for c in cpus])

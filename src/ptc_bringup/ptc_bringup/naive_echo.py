@@ -11,11 +11,17 @@ processes doing nothing but what the suite's loop does to move the messages (CDR
 template, the suite's QoS and Fast DDS profile, a lean wait on one subscription, a take at
 each tick, a sleep between ticks, the loop threads' real-time settings), with no plant, no
 law and no bookkeeping.  What the suite's nodes cost above it is their work.
+
+``udp-robot`` and ``udp-echo`` are the kernel's floor under both: the same two processes, the
+same 1 kHz sleep and state-sized datagrams, over a bare loopback UDP socket with blocking
+reads, no middleware at all (the echo prints its port; the robot takes it).  What the lean
+path costs above it is rclpy and Fast DDS (its receive thread, the wait set, the take).
 """
 
 from __future__ import annotations
 
 import json
+import socket
 import sys
 import time
 
@@ -204,8 +210,62 @@ def lean_pong(seconds: float) -> None:
             pings.clear()
 
 
+#: A JointState of 17 joints with position, velocity and effort is about this many bytes.
+UDP_STATE_BYTES = 700
+UDP_COMMAND_BYTES = 200
+
+
+def udp_robot(seconds: float, port: int) -> dict:
+    """A datagram to ``port`` every 1 ms (sleeping between), its answer read back; JSON."""
+    sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sender.bind(("127.0.0.1", 0))
+    sender.settimeout(0.002)
+    state = bytes(UDP_STATE_BYTES)
+    fresh = stale = published = 0
+    period = 1_000_000
+    started = next_tick = time.monotonic_ns()
+    while next_tick - started < seconds * 1e9:
+        sender.sendto(state, ("127.0.0.1", port))
+        published += 1
+        try:
+            sender.recv(2048)
+            fresh += 1
+        except TimeoutError:
+            stale += 1
+        next_tick += period
+        remaining = next_tick - time.monotonic_ns()
+        if remaining > 0:
+            time.sleep(remaining * 1e-9)
+    elapsed = (time.monotonic_ns() - started) * 1e-9
+    return {"state_rate_hz": published / elapsed,
+            "fresh_command_ratio": fresh / (fresh + stale) if fresh + stale else float("nan"),
+            "stale_ticks": stale}
+
+
+def udp_echo(seconds: float) -> None:
+    """Answer every datagram with a command-sized one; prints its port first."""
+    receiver = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    receiver.bind(("127.0.0.1", 0))
+    print(receiver.getsockname()[1], flush=True)
+    receiver.settimeout(0.1)
+    command = bytes(UDP_COMMAND_BYTES)
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        try:
+            _, sender = receiver.recvfrom(2048)
+        except TimeoutError:
+            continue
+        receiver.sendto(command, sender)
+
+
 def main() -> int:
     role, seconds = sys.argv[1], float(sys.argv[2])
+    if role == "udp-echo":
+        udp_echo(seconds)
+        return 0
+    if role == "udp-robot":
+        print(json.dumps(udp_robot(seconds, int(sys.argv[3]))))
+        return 0
     if role.startswith("lean"):
         from ptc_msgs_util.ros.dds_profile import use_suite_dds_profile
 
