@@ -1,11 +1,11 @@
 # The README's two commands: `make demo` and `make test`.  On first use either one builds
-# everything it needs: .venv/ with the pinned dependencies (requirements.lock), the five
+# everything it needs: .venv/ with the pinned dependencies (requirements.lock), the six
 # packages installed into it (editable), and the colcon workspace (install/) for `ros2 run`.
 
 PYTHON ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
-PACKAGES := ptc_msgs_util ptc_controller ptc_baxter_sim ptc_trajectory ptc_bringup
+PACKAGES := ptc_msgs_util ptc_controller ptc_baxter_sim ptc_trajectory ptc_bringup ptc_tools
 READY := $(VENV)/.ptc-ready
 PACKAGE_FILES := $(foreach p,$(PACKAGES),src/$(p)/setup.py src/$(p)/setup.cfg src/$(p)/package.xml)
 PYTEST_ARGS ?=

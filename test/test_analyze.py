@@ -416,7 +416,7 @@ def test_rosbag2_bag_with_baxter_joint_commands(tmp_path):
 def test_malformed_and_foreign_messages_are_skipped_counted_and_named(offline, tmp_path,
                                                                       capsys):
     """A clean bag, and the same with what the nodes reject interleaved: the same figures."""
-    from ptc_bringup.visitors import malformed_messages
+    from ptc_tools.visitors import malformed_messages
 
     bad = malformed_messages()  # wrong lengths, NaN, unknown and duplicate names, both topics
     undecodable = b"\x00\x01\x00\x00\x07"  # a CDR header and 1 byte: no JointState

@@ -13,6 +13,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
+from ptc_bringup import cli
 from ptc_bringup.cli import COMMANDS, main
 from ptc_msgs_util.baxter import BAXTER_JOINT_STATE_ORDER, CONTROLLER_SAMPLE_BATCH, RIGHT_ARM_JOINTS
 
@@ -32,6 +33,27 @@ def test_every_subcommand_has_help(command, capsys):
         main([command, "--help"])
     assert exit_info.value.code == 0
     assert "usage: ptc " + command in capsys.readouterr().out
+
+
+def test_the_tools_add_ptc_bench_through_the_entry_point(capsys):
+    """``bench`` is not the product's: ptc_tools adds it (``ptc.commands``)."""
+    assert "bench" not in COMMANDS and "bench" in cli._commands()
+    with pytest.raises(SystemExit) as exit_info:
+        main(["bench", "--help"])
+    assert exit_info.value.code == 0 and "usage: ptc bench" in capsys.readouterr().out
+
+
+def test_a_broken_command_entry_point_costs_only_itself(monkeypatch, capsys):
+    class Broken:
+        name, value = "broken", "nowhere.module"
+
+        def load(self):
+            raise ImportError("No module named 'nowhere'")
+
+    monkeypatch.setattr(cli, "entry_points", lambda group: [Broken()])
+    commands = cli._commands()
+    assert set(commands) == set(COMMANDS)  # the product's commands still all there
+    assert "command 'broken' (nowhere.module) not loaded" in capsys.readouterr().err
 
 
 @pytest.fixture(scope="module")

@@ -145,8 +145,8 @@ def _loop_with_a_second_commander(ros, command_type: str, lease: bool):
     from ros_harness import START_TIMEOUT_S, ros_args
     from ros_streams import ArmStates, Statuses
 
-    from ptc_bringup.visitors import final_report, start_visitor, stop_visitor
     from ptc_msgs_util.status import ROBOT_STATUS, RobotLoopStatus
+    from ptc_tools.visitors import final_report, start_visitor, stop_visitor
 
     statuses = Statuses(ros.probe)
     states = ArmStates(ros.probe)

@@ -1,6 +1,6 @@
 """The 1 kHz loop in company (issue 8): ``ptc demo`` with visitors on its ROS domain.
 
-The visitors are plain rclpy processes (``ptc_bringup.visitors``) standing in for people
+The visitors are plain rclpy processes (``ptc_tools.visitors``) standing in for people
 with the ``ros2`` command line: (a) a slow RELIABLE reader of the joint states (10 ms per
 message) joining mid-run, twice; (b) a best-effort reader of states and commands started
 with the demo, while the suite starts up; (c) a new participant every second that lists
@@ -28,7 +28,7 @@ from ros_harness import isolated_env
 from ros_streams import recorded_states
 
 from ptc_bringup.launcher import DemoProcess
-from ptc_bringup.visitors import final_report, read_reports, start_visitor, stop_visitor
+from ptc_tools.visitors import final_report, read_reports, start_visitor, stop_visitor
 
 pytestmark = pytest.mark.ros
 

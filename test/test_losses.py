@@ -25,13 +25,13 @@ import pytest
 from ros_harness import isolated_env
 
 from ptc_bringup.launcher import DemoProcess, child_pids
-from ptc_bringup.visitors import final_report, start_visitor, stop_visitor
 from ptc_msgs_util import baxter
 from ptc_msgs_util.bag.run import OWN_PUBLISHERS, recording_losses
 from ptc_msgs_util.bag.source import RawBag, RawTopic
 from ptc_msgs_util.baxter import TOPIC_RECORDING_SOURCES
 from ptc_msgs_util.recording_sources import RecordingSources
 from ptc_msgs_util.status import PUBLISHED_COUNTS
+from ptc_tools.visitors import final_report, start_visitor, stop_visitor
 
 PTC = str(Path(sys.executable).parent / "ptc")
 DURATION_S = 6.0

@@ -1,7 +1,9 @@
 """ROS package habits, checked over every module of every package (no hand-picked lists).
 
 - Imports run downward: ``ptc_msgs_util`` imports none of the others; the three role
-  packages import only ``ptc_msgs_util``; only ``ptc_bringup`` imports them all.
+  packages import only ``ptc_msgs_util``; ``ptc_bringup`` imports those four; the tools
+  (``ptc_tools``: load generators, baselines, benchmarks) sit on top, and nothing of the
+  product imports them.
 - Pure modules: outside a package's ``node.py`` and ``ptc_msgs_util/ros/`` nothing imports
   rclpy or a ROS interface package, and nothing calls a clock (the cores take time as an
   argument; a module may accept a clock, never read one itself).
@@ -27,10 +29,11 @@ ROOT = Path(__file__).resolve().parents[1]
 GROUND = "ptc_msgs_util"
 ROLES = ("ptc_controller", "ptc_baxter_sim", "ptc_trajectory")
 TOP = "ptc_bringup"
-PACKAGES = (GROUND, *ROLES, TOP)
+TOOLS = "ptc_tools"
+PACKAGES = (GROUND, *ROLES, TOP, TOOLS)
 #: Which of the suite's packages each package may import.
 MAY_IMPORT = {GROUND: {GROUND}, **{role: {GROUND, role} for role in ROLES},
-              TOP: set(PACKAGES)}
+              TOP: {GROUND, *ROLES, TOP}, TOOLS: set(PACKAGES)}
 #: rosdep key of each imported module (ROS interface packages are their own key).
 ROSDEP_KEYS = {"rclpy": "rclpy", "ament_index_python": "ament_index_python",
                "numpy": "python3-numpy", "yaml": "python3-yaml",
@@ -73,7 +76,7 @@ def _is_ros_interface(name: str) -> bool:
 def _is_ros_adapter(package: str, path: Path) -> bool:
     """A node module or the ROS plumbing: the only places that may touch ROS."""
     relative = path.relative_to(ROOT / "src" / package / package)
-    return relative.name == "node.py" or relative.parts[0] == "ros" or package == TOP
+    return relative.name == "node.py" or relative.parts[0] == "ros" or package in (TOP, TOOLS)
 
 
 @pytest.mark.parametrize("package", PACKAGES)

@@ -24,7 +24,7 @@ from ros_harness import isolated_env
 
 from ptc_bringup.demo import COMMANDER, refused_commands
 from ptc_bringup.launcher import DemoProcess
-from ptc_bringup.visitors import final_report, start_visitor, stop_visitor
+from ptc_tools.visitors import final_report, start_visitor, stop_visitor
 
 pytestmark = pytest.mark.ros
 

@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("ptc_msgs_util", "ptc_controller", "ptc_baxter_sim", "ptc_trajectory", "ptc_bringup")
+PACKAGES = ("ptc_msgs_util", "ptc_controller", "ptc_baxter_sim", "ptc_trajectory", "ptc_bringup",
+            "ptc_tools")
 #: Executables each package installs under install/<pkg>/lib/<pkg>/ (what `ros2 run` finds).
 EXECUTABLES = {
     "ptc_msgs_util": ["recorder"],
@@ -22,6 +23,7 @@ EXECUTABLES = {
     "ptc_baxter_sim": ["baxter_sim"],
     "ptc_trajectory": ["pick_and_place"],
     "ptc_bringup": ["ptc"],
+    "ptc_tools": [],  # ptc bench, through ptc's ptc.commands entry point
 }
 
 
@@ -59,7 +61,7 @@ def test_colcon_build_installs_every_executable(tmp_path):
         ["bash", "-c", f". {tmp_path}/install/setup.bash && {ptc} --help"],
         capture_output=True, text=True, timeout=120)
     assert started.returncode == 0, started.stderr
-    assert "simulate" in started.stdout
+    assert "simulate" in started.stdout and "bench" in started.stdout  # ptc_tools adds it
     _installed_nodes_start_and_stop(tmp_path)
 
 

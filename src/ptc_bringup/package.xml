@@ -10,8 +10,6 @@
   <buildtool_depend>ament_python</buildtool_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>ptc_msgs_util</exec_depend>
   <exec_depend>ptc_controller</exec_depend>
   <exec_depend>ptc_baxter_sim</exec_depend>

@@ -115,6 +115,12 @@ NAME_LOOKUP_PERIOD_NS = 20_000_000
 SENT_RING = 4096
 #: At exit: time the readers (the recorder) get to acknowledge the last messages.
 FINAL_ACK_TIMEOUT = Duration(seconds=2)
+#: At exit, the joint states: a recorder starved of CPU can be seconds behind (seen in
+#: company on 2 cores: 3.5 s, its last 1.4 s lost when the robot left after 2 s); the writer
+#: keeps STREAM_HISTORY_DEPTH (5 s) of them to repair from, so it waits as long, saying so.
+FINAL_STATE_ACK_TIMEOUT_S = 5.0
+#: ... and says what it waits for once it has waited this long.
+FINAL_ACK_NOTICE_S = 1.0
 
 
 def load_baxter_type(name: str):
@@ -480,11 +486,26 @@ class BaxterSimNode(StoppableNode):
             message=f"{status.mode}; fresh {status.fresh_command_ratio:.4f}",
             values=[KeyValue(key=k, value=v) for k, v in status.key_values().items()])
 
+    def _wait_for_states_acked(self) -> None:
+        """Let every reliable reader of the joint states (a recorder) get the last of them."""
+        publisher = self._state_publisher
+        if publisher.wait_for_all_acked(Duration(seconds=FINAL_ACK_NOTICE_S)):
+            return
+        rest = FINAL_STATE_ACK_TIMEOUT_S - FINAL_ACK_NOTICE_S
+        self.get_logger().info(
+            f"waiting up to {rest:g} s more for the {publisher.get_subscription_count()} "
+            f"reader(s) of {baxter.TOPIC_JOINT_STATES} to acknowledge the last states "
+            "(a recorder behind)")
+        if not publisher.wait_for_all_acked(Duration(seconds=rest)):
+            self.get_logger().warning(
+                f"a reader of {baxter.TOPIC_JOINT_STATES} did not acknowledge the last states "
+                f"within {FINAL_STATE_ACK_TIMEOUT_S:g} s: its recording may lack the last ones")
+
     def finish(self) -> None:
         """Final statistics, so a recording holds the run's complete counts."""
         self._publish_statistics(self._last_state_stamp or 0)
         self._diagnostics_publisher.wait_for_all_acked(FINAL_ACK_TIMEOUT)
-        self._state_publisher.wait_for_all_acked(FINAL_ACK_TIMEOUT)
+        self._wait_for_states_acked()
         self.get_logger().info(f"stopped at t = {self.plant_time_s:.3f} s: "
                                f"{self.stats.summary(self.arm.timeouts)}")
 

@@ -16,11 +16,32 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ptc_bringup.visitors import stop_visitor
 from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, user_environment
+
+
+def stop_process(process: subprocess.Popen, grace_s: float,
+                 before_kill: Callable[[subprocess.Popen], None] | None = None) -> int:
+    """SIGINT, then SIGKILL by PID after ``grace_s``; returns the exit code.
+
+    ``before_kill``: called once the grace period has passed, before the SIGKILL (to dump a
+    hung child's stacks, say).
+    """
+    if process.poll() is None:
+        try:
+            os.kill(process.pid, signal.SIGINT)
+            process.wait(timeout=grace_s)
+        except ProcessLookupError:
+            pass
+        except subprocess.TimeoutExpired:
+            if before_kill is not None:
+                before_kill(process)
+            if process.poll() is None:
+                os.kill(process.pid, signal.SIGKILL)
+    return process.wait(timeout=grace_s)
 
 
 def find_executable(package: str, name: str) -> str:
@@ -96,7 +117,7 @@ class DemoProcess:
     def stop(self) -> None:
         """SIGINT (it stops its nodes); SIGKILL by PID to it and any node it leaves behind."""
         nodes = child_pids(self.process.pid) if self.process.poll() is None else []
-        stop_visitor(self.process, grace_s=30.0)
+        stop_process(self.process, grace_s=30.0)
         for pid in nodes:
             try:
                 os.kill(pid, signal.SIGKILL)

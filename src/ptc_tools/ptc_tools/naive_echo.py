@@ -3,7 +3,7 @@
 What a first rclpy implementation does: a 1 kHz timer publishes a
 17-joint ``sensor_msgs/JointState``; a second process answers each with a 7-joint effort
 ``JointState`` from a subscription callback; both spin a ``SingleThreadedExecutor``;
-best-effort, depth 1.  ``python -m ptc_bringup.naive_echo robot SECONDS`` prints its loop
+best-effort, depth 1.  ``python -m ptc_tools.naive_echo robot SECONDS`` prints its loop
 statistics as JSON; ``... echo SECONDS`` answers.
 
 ``lean-robot`` and ``lean-echo`` are the floor of the suite's own path: the same two

@@ -5,7 +5,7 @@ publishers on the same ROS domain.  Each visitor is one process, written the way
 own script or the ``ros2`` command line would be (rclpy's executors, ordinary QoS), so the
 tests and ``ptc bench loop`` can reproduce those users without the ``ros2`` CLI::
 
-    python -m ptc_bringup.visitors KIND [--duration S] [options]
+    python -m ptc_tools.visitors KIND [--duration S] [options]
 
 Kinds:
 
@@ -53,11 +53,12 @@ import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
+from ptc_bringup.launcher import stop_process
 from ptc_msgs_util import baxter
 from ptc_msgs_util.cdr import encode_joint_state
 
 #: ``python -m`` this.
-MODULE = "ptc_bringup.visitors"
+MODULE = "ptc_tools.visitors"
 KINDS = ("slow-reader", "best-effort-reader", "graph-visitor", "commander", "malformed-flood",
          "every-topic")
 #: The parameter the graph visitor reads, and whose.
@@ -119,18 +120,10 @@ STOP_GRACE_S = 15.0
 def stop_visitor(process: subprocess.Popen, grace_s: float = STOP_GRACE_S) -> int:
     """SIGINT, then SIGKILL by PID after ``grace_s``; returns the exit code.
 
-    Also for other children (``ptc demo``).  A visitor still running after the grace period
-    first dumps its threads' stacks into its log (:data:`DUMP_SIGNAL`), to show where it hung.
+    A visitor still running after the grace period first dumps its threads' stacks into its
+    log (:data:`DUMP_SIGNAL`), to show where it hung.
     """
-    if process.poll() is None:
-        try:
-            os.kill(process.pid, signal.SIGINT)
-            process.wait(timeout=grace_s)
-        except ProcessLookupError:
-            pass
-        except subprocess.TimeoutExpired:
-            _dump_then_kill(process)
-    return process.wait(timeout=grace_s)
+    return stop_process(process, grace_s, before_kill=_dump_stacks)
 
 
 def _is_visitor(process: subprocess.Popen) -> bool:
@@ -138,15 +131,13 @@ def _is_visitor(process: subprocess.Popen) -> bool:
     return isinstance(args, list | tuple) and list(args[1:3]) == ["-m", MODULE]
 
 
-def _dump_then_kill(process: subprocess.Popen) -> None:
+def _dump_stacks(process: subprocess.Popen) -> None:
     if _is_visitor(process):  # only ours handle the signal (it would end another process)
         try:
             os.kill(process.pid, DUMP_SIGNAL)
             process.wait(timeout=1.0)
         except (ProcessLookupError, subprocess.TimeoutExpired):
             pass
-    if process.poll() is None:
-        os.kill(process.pid, signal.SIGKILL)
 
 
 def read_reports(log_path: str | Path) -> list[dict]:
@@ -516,7 +507,7 @@ RUNNERS: dict[str, Callable[[argparse.Namespace], dict]] = {
 
 def parser() -> argparse.ArgumentParser:
     command = argparse.ArgumentParser(
-        prog="python -m ptc_bringup.visitors",
+        prog="python -m ptc_tools.visitors",
         description="A plain-rclpy visitor of a running suite (the domain from the "
                     "environment); JSON reports on stdout.")
     command.add_argument("kind", choices=KINDS)

@@ -19,12 +19,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ptc_bringup.bench import per_call_us
 from ptc_bringup.offline_loop import Scenario, run_offline
 from ptc_bringup.sweep import engine
 from ptc_bringup.sweep.batch import run_batch
 from ptc_bringup.sweep.spec import expand_spec
 from ptc_msgs_util.arm_model import ArmModel
+from ptc_tools.timing import per_call_us
 from ptc_trajectory.pick_and_place import pick_and_place_task
 
 
