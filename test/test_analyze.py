@@ -24,9 +24,10 @@ from ptc_msgs_util.bag.layout import (
     BAXTER_JOINT_COMMAND_TYPE,
     JOINT_STATE_TYPE,
 )
+from ptc_msgs_util.bag.message_builders import joint_state_message
 from ptc_msgs_util.bag.source import open_bag
 from ptc_msgs_util.bag.writer import TYPESTORE as BAG_TYPES
-from ptc_msgs_util.bag.writer import BagWriter, joint_state_message
+from ptc_msgs_util.bag.writer import BagWriter
 from ptc_msgs_util.baxter import (
     BAXTER_JOINT_STATE_ORDER,
     POSITION_MODE,

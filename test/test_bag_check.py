@@ -144,7 +144,8 @@ def test_not_a_bag_is_unreadable(tmp_path, capsys):
 RECORDER = """
 import sys
 import numpy as np
-from ptc_msgs_util.bag.writer import BagWriter, joint_state_message
+from ptc_msgs_util.bag.message_builders import joint_state_message
+from ptc_msgs_util.bag.writer import BagWriter
 from ptc_msgs_util.baxter import BAXTER_JOINT_STATE_ORDER, RIGHT_ARM_JOINTS
 states, commands = "/robot/joint_states", "/robot/limb/right/joint_command"
 with BagWriter(sys.argv[1]) as bag:

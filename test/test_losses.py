@@ -26,7 +26,7 @@ from ros_harness import isolated_env
 
 from ptc_bringup.launcher import DemoProcess, child_pids
 from ptc_msgs_util import baxter
-from ptc_msgs_util.bag.run import OWN_PUBLISHERS, recording_losses
+from ptc_msgs_util.bag.losses import OWN_PUBLISHERS, recording_losses
 from ptc_msgs_util.bag.source import RawBag, RawTopic
 from ptc_msgs_util.baxter import TOPIC_RECORDING_SOURCES
 from ptc_msgs_util.recording_sources import RecordingSources

@@ -4,6 +4,10 @@
   packages import only ``ptc_msgs_util``; ``ptc_bringup`` imports those four; the tools
   (``ptc_tools``: load generators, baselines, benchmarks) sit on top, and nothing of the
   product imports them.
+- No import circles between modules, function-level imports included (a circle hidden in a
+  function is still a circle: the two modules cannot be understood, or moved, apart).
+- Errors: every exception class of a product package derives from that package's base in its
+  ``errors.py``, and every base from ``ptc_msgs_util.errors.PtcError``.
 - Pure modules: outside a package's ``node.py`` and ``ptc_msgs_util/ros/`` nothing imports
   rclpy or a ROS interface package, and nothing calls a clock (the cores take time as an
   argument; a module may accept a clock, never read one itself).
@@ -17,6 +21,8 @@
 from __future__ import annotations
 
 import ast
+import importlib
+import inspect
 import re
 import subprocess
 import sys
@@ -85,6 +91,114 @@ def test_imports_run_downward(package):
     for path in _sources(package):
         used = _imports(path) & suite
         assert used <= MAY_IMPORT[package], (path, used - MAY_IMPORT[package])
+
+
+def _module_names() -> dict[str, Path]:
+    """Dotted name of every module of the suite (a package's ``__init__`` is the package)."""
+    names = {}
+    for package in PACKAGES:
+        for path in _modules(package):
+            parts = path.relative_to(ROOT / "src" / package).with_suffix("").parts
+            names[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return names
+
+
+def _module_imports(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
+    """The suite's modules that ``name`` imports anywhere in it (functions included).
+
+    ``from a.b import c`` imports module ``a.b.c`` where that is a module, else ``a.b``.
+    """
+    package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+    used = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            used.update(alias.name for alias in node.names if alias.name in modules)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                base = ".".join([*package[:len(package) - node.level + 1], *base.split(".")])
+            for alias in node.names:
+                target = f"{base}.{alias.name}"
+                if target in modules:
+                    used.add(target)
+                elif base.strip(".") in modules:
+                    used.add(base.strip("."))
+    return used - {name}
+
+
+def _import_circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components of more than one module (Tarjan, iterative)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    circles = []
+    for root in sorted(graph):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        while work:
+            node, successors = work[-1]
+            successor = next(successors, None)
+            if successor is not None:
+                if successor not in index:
+                    index[successor] = low[successor] = len(index)
+                    stack.append(successor)
+                    work.append((successor, iter(sorted(graph[successor]))))
+                elif successor in stack:
+                    low[node] = min(low[node], index[successor])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[node])
+            if low[node] == index[node]:
+                component = []
+                while True:
+                    member = stack.pop()
+                    component.append(member)
+                    if member == node:
+                        break
+                if len(component) > 1:
+                    circles.append(sorted(component))
+    return circles
+
+
+def test_import_circles_are_found():
+    assert _import_circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [
+        ["a", "b", "c"]]
+    assert _import_circles({"a": {"b"}, "b": set(), "c": {"a", "b"}}) == []
+
+
+def test_no_module_imports_itself_back():
+    modules = _module_names()
+    assert len(modules) > 50, sorted(modules)
+    graph = {name: _module_imports(name, path, modules) for name, path in modules.items()}
+    assert sum(map(len, graph.values())) > 100, "the import graph is nearly empty"
+    assert _import_circles(graph) == []
+
+
+#: The error base of each product package (its ``errors.py``).
+ERROR_BASES = {GROUND: "MsgsUtilError", "ptc_controller": "ControllerError",
+               "ptc_baxter_sim": "SimulatedRobotError", "ptc_trajectory": "TrajectoryError",
+               TOP: "BringupError"}
+
+
+@pytest.mark.parametrize("package", sorted(ERROR_BASES))
+def test_every_error_derives_from_its_package_base(package):
+    root = importlib.import_module("ptc_msgs_util.errors").PtcError
+    base = getattr(importlib.import_module(f"{package}.errors"), ERROR_BASES[package])
+    assert issubclass(base, root), base.__mro__
+    errors = []
+    for name in _module_names():
+        if name.split(".")[0] != package:
+            continue
+        module = importlib.import_module(name)
+        errors += [member for _, member in inspect.getmembers(module, inspect.isclass)
+                   if issubclass(member, BaseException) and member.__module__ == name]
+    assert base in errors
+    outside = [error for error in errors if not issubclass(error, base) and error is not root]
+    assert not outside, [f"{error.__module__}.{error.__qualname__}" for error in outside]
 
 
 @pytest.mark.parametrize("package", (GROUND, *ROLES))

@@ -37,8 +37,9 @@ from ptc_msgs_util.gripper import (
     state_from_json,
 )
 from ptc_msgs_util.metrics import summarize
+from ptc_trajectory.errors import WaypointFileError
 from ptc_trajectory.pick_and_place import pick_and_place_task
-from ptc_trajectory.waypoints import WaypointFileError, parse_task
+from ptc_trajectory.waypoints import parse_task
 
 MASS_KG = 1.0
 G = 9.81

@@ -9,12 +9,13 @@ import pytest
 
 from ptc_msgs_util.baxter import RIGHT_ARM_JOINTS
 from ptc_msgs_util.spline import PiecewiseQuintic
+from ptc_trajectory.errors import WaypointFileError
 from ptc_trajectory.pick_and_place import (
     PICK_AND_PLACE_WAYPOINTS,
     check_admissible,
     pick_and_place_reference,
 )
-from ptc_trajectory.waypoints import WaypointFileError, load_waypoints, parse_waypoints
+from ptc_trajectory.waypoints import load_waypoints, parse_waypoints
 
 
 def test_pick_and_place_stays_inside_every_limit_with_torque_margin(model):

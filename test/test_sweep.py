@@ -16,10 +16,11 @@ import pytest
 
 from ptc_baxter_sim.plant import Disturbance
 from ptc_bringup.cli import main
+from ptc_bringup.errors import SpecError
 from ptc_bringup.offline_loop import Scenario, run_offline
 from ptc_bringup.sweep import engine
 from ptc_bringup.sweep.batch import run_batch
-from ptc_bringup.sweep.spec import SpecError, batch_groups, expand_spec, load_spec
+from ptc_bringup.sweep.spec import batch_groups, expand_spec, load_spec
 from ptc_controller.law import GainSchedule, PrescribedTimeParams
 from ptc_controller.sampled_data import zeta_limit
 from ptc_msgs_util.arm_model import ModelMismatch

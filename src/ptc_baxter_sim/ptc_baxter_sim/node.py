@@ -35,9 +35,10 @@ from std_msgs.msg import Bool, Empty, Float64, UInt16
 from ptc_baxter_sim.commander_lease import CommanderLease
 from ptc_baxter_sim.gripper import SimulatedGripper
 from ptc_baxter_sim.loop_stats import LoopStatistics
-from ptc_baxter_sim.parameters import AUTO_SUBSCRIBERS, PARAMETERS, arm_model, disturbance
+from ptc_baxter_sim.parameters import PARAMETERS, arm_model, disturbance
 from ptc_baxter_sim.plant import ArmPlant
 from ptc_baxter_sim.robot import ArmMode, RobotConfig, SimulatedRightArm
+from ptc_baxter_sim.ros.readers_handshake import wait_for_state_readers
 from ptc_msgs_util import baxter
 from ptc_msgs_util.cdr import (
     JointStateCdrError,
@@ -45,6 +46,7 @@ from ptc_msgs_util.cdr import (
     JointStateWriter,
     clock_message,
 )
+from ptc_msgs_util.errors import ParameterError
 from ptc_msgs_util.gripper import (
     TOPIC_GRIPPER_COMMAND,
     TOPIC_GRIPPER_STATE,
@@ -66,15 +68,11 @@ from ptc_msgs_util.ros.publisher_take import (
 )
 from ptc_msgs_util.ros.rejections import RejectionLog
 from ptc_msgs_util.ros.scheduling import LoopScheduling
-from ptc_msgs_util.ros.startup import StartupWait
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions, sleep_until
 from ptc_msgs_util.status import (
-    CONTROLLER_STATUS,
     FOREIGN_COMMAND,
-    RECORDER_STATUS,
     ROBOT_STATUS,
     RobotLoopStatus,
-    readers_matched_states,
 )
 
 STEP_PERIOD_NS = int(round(1e9 / baxter.MOTOR_LOOP_RATE_HZ))  # Baxter's motor loop
@@ -94,20 +92,6 @@ SERVICE_SLACK_NS = 700_000
 #: ... but at least this often, slack or not: ticks slower than 0.3 ms (the plant on its
 #: joint stops while disabled takes ~0.4 ms) left the robot deaf to enable and reset.
 SERVICE_MAX_GAP_NS = 100_000_000
-DISCOVERY_SETTLE_S = 0.5
-#: ``wait_for_subscribers`` -1: how long discovery gets to show the readers already on the
-#: graph before they are counted, and the longest wait for them to match.
-GRAPH_SETTLE_S = 1.5
-GRAPH_STILL_S = 1.0
-AUTO_WAIT_TIMEOUT_S = 15.0
-#: The suite's readers of the joint states that confirm their side of the match, by the node
-#: name the graph shows (a remapped name is matched on the robot's side only).
-SUITE_READERS = {"/recorder": RECORDER_STATUS, "/pt_controller": CONTROLLER_STATUS}
-#: After its readers matched: how long to listen to /diagnostics for the suite's readers
-#: (controller, recorder) to confirm their side of the match (their statuses come at 1 Hz),
-#: and the longest wait for that confirmation.
-READER_STATUS_LISTEN_S = 1.2
-READER_CONFIRM_TIMEOUT_S = 10.0
 #: A command from a publisher the graph has not named yet makes the robot ask the graph
 #: again, at most this often (the named commander's first commands would be refused else).
 NAME_LOOKUP_PERIOD_NS = 20_000_000
@@ -128,7 +112,7 @@ def load_baxter_type(name: str):
     try:
         return getattr(importlib.import_module("baxter_core_msgs.msg"), name)
     except (ImportError, AttributeError) as error:
-        raise ValueError("command_type 'baxter_core_msgs' needs the baxter_core_msgs package "
+        raise ParameterError("command_type 'baxter_core_msgs' needs the baxter_core_msgs package "
                          f"with {name} (source its workspace first): {error}") from None
 
 
@@ -140,10 +124,10 @@ class BaxterSimNode(StoppableNode):
         self.values = values = declare(self, PARAMETERS)
         initial = np.array(values["initial_positions"], dtype=float)
         if initial.shape != (baxter.NUM_ARM_JOINTS,) or not np.all(np.isfinite(initial)):
-            raise ValueError("initial_positions must be 7 finite numbers (rad)")
+            raise ParameterError("initial_positions must be 7 finite numbers (rad)")
         model = arm_model(values)
         if not model.within_position_limits(initial):
-            raise ValueError("initial_positions are outside the joint ranges")
+            raise ParameterError("initial_positions are outside the joint ranges")
         plant = ArmPlant(model, STEP_PERIOD_NS * 1e-9, disturbance(values), initial,
                          np.zeros(model.nv))
         self.arm = SimulatedRightArm(
@@ -394,7 +378,7 @@ class BaxterSimNode(StoppableNode):
     @staticmethod
     def _ticks_per_state(rate_hz: float) -> int:
         if not (100.0 <= rate_hz <= 1000.0):
-            raise ValueError(f"joint state rate must be within [100, 1000] Hz, got {rate_hz}")
+            raise ParameterError(f"joint state rate must be within [100, 1000] Hz, got {rate_hz}")
         return max(1, int(round(1000.0 / rate_hz)))
 
     def _on_rate(self, message: UInt16) -> None:
@@ -543,104 +527,16 @@ class BaxterSimNode(StoppableNode):
             self._hot.service_others(now)
 
     def _wait_for_subscribers(self) -> None:
-        """Wait, within a bound, for the readers of the joint states to match on both sides.
-
-        ``wait_for_subscribers`` readers; -1: the readers the graph shows once it has been
-        still for GRAPH_STILL_S (discovery here takes 0.5 to 3 s to show the nodes already
-        running), and whoever joins meanwhile.  The publisher's count is the writer's side
-        of each match.  A reader may not have matched the writer yet and would drop the
-        first states (seen in company: the controller blind for 2.2 s, the recorder missing
-        435 states), so the suite's own readers are also asked: their /diagnostics statuses
-        say whether they have matched a joint-state publisher, and one the graph shows
-        (``/recorder``, ``/pt_controller``) must have said so.  With a ``commander`` named,
-        the graph must first name its command publisher (else its first commands could not
-        be told from a stranger's: seen in company, 22 of them refused).  Then discovery
-        gets DISCOVERY_SETTLE_S more.  Every phase ends by its deadline, with a warning naming
-        what did not come; none of them spins (:class:`StartupWait`).
-        """
-        wanted = self.values["wait_for_subscribers"]
-        if not wanted:
-            return
-        wait = StartupWait(self, self.executor_for_others, lambda: self.stop_requested)
-        topic = baxter.TOPIC_JOINT_STATES
-        statuses: dict[str, dict[str, str]] = {}
-
-        def on_status(message: DiagnosticArray) -> None:
-            for status in message.status:
-                statuses[status.name] = {kv.key: kv.value for kv in status.values}
-
-        listener = self.create_subscription(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS,
-                                            on_status, qos.CONTROL)
-        auto = wanted == AUTO_SUBSCRIBERS
-        timeout_s = min(self.values["startup_timeout_s"], AUTO_WAIT_TIMEOUT_S) if auto \
-            else self.values["startup_timeout_s"]
-        started = time.monotonic()
-        if auto:
-            self.get_logger().info(f"waiting for the readers of {topic} on the graph (at most "
-                                   f"{timeout_s:g} s)")
-            graph = {"seen": (), "since": started}
-
-            def still() -> bool:
-                now, seen = time.monotonic(), tuple(sorted(self._subscriber_names(topic)))
-                if seen != graph["seen"]:
-                    graph["seen"], graph["since"] = seen, now
-                return now - started >= GRAPH_SETTLE_S and now - graph["since"] >= GRAPH_STILL_S
-
-            wait.until(still, timeout_s, lambda: f"the graph to show the readers of {topic}")
-        else:
-            self.get_logger().info(f"waiting for {wanted} readers of {topic} (at most "
-                                   f"{timeout_s:g} s)")
-        target = {"readers": max(wanted, 0)}
-
-        def matched() -> bool:
-            if auto:
-                target["readers"] = max(target["readers"], self.count_subscribers(topic))
-            return self._state_publisher.get_subscription_count() >= target["readers"]
-
-        def readers() -> str:
-            return (f"{target['readers']} reader(s) of {topic} to match "
-                    f"({self._state_publisher.get_subscription_count()} matched; on the graph: "
-                    f"{sorted(self._subscriber_names(topic)) or 'none'})")
-
-        def unconfirmed() -> list[str]:
-            on_graph = set(self._subscriber_names(topic))
-            expected = {status for node, status in SUITE_READERS.items() if node in on_graph}
-            matched_states = readers_matched_states(statuses)
-            return sorted({*(n for n, ok in matched_states.items() if not ok),
-                           *(expected - set(matched_states))})
-
-        try:
-            remaining = max(0.0, timeout_s - (time.monotonic() - started))
-            if self.lease.required is not None:
-                wait.until(self._commander_known, remaining, lambda: (
-                    f"the commander {self.lease.required} on {baxter.TOPIC_JOINT_COMMAND} "
-                    f"(publishers: {self._command_publisher_names() or 'none'})"))
-                remaining = max(0.0, timeout_s - (time.monotonic() - started))
-            if wait.until(matched, remaining, readers):
-                listen_until = time.monotonic() + READER_STATUS_LISTEN_S
-                wait.until(lambda: time.monotonic() >= listen_until and not unconfirmed(),
-                           READER_CONFIRM_TIMEOUT_S, lambda: (
-                               "the suite's readers to confirm their side of the match: "
-                               f"{unconfirmed()} (they would miss the first states)"))
-        finally:
-            self.destroy_subscription(listener)
-        wait.pause(DISCOVERY_SETTLE_S)
+        """The readers' handshake (:mod:`ptc_baxter_sim.ros.readers_handshake`)."""
+        wait_for_state_readers(self, self._state_publisher, self.executor_for_others,
+                               lambda: self.stop_requested, self.values["wait_for_subscribers"],
+                               self.values["startup_timeout_s"], self.lease.required,
+                               self._command_publisher_names)
 
     def _command_publisher_names(self) -> list[str]:
         publishers = publisher_names(self, baxter.TOPIC_JOINT_COMMAND)
         self._commander_names.update(publishers)
         return sorted(publishers.values())
-
-    def _commander_known(self) -> bool:
-        """Whether the graph names a command publisher as the required commander.
-
-        Until it does, the commander's commands could not be told from a stranger's.
-        """
-        return self.lease.required in self._command_publisher_names()
-
-    def _subscriber_names(self, topic: str) -> list[str]:
-        return [f"{e.node_namespace.rstrip('/')}/{e.node_name}"
-                for e in self.get_subscriptions_info_by_topic(topic)]
 
     def run(self) -> None:
         """The 1 kHz loop, on the wall clock or in lock-step, until ``duration_s``.

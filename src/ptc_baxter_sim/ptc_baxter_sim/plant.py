@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ptc_baxter_sim.errors import PlantSetupError
 from ptc_msgs_util.arm_model import ArmModel
 
 
@@ -30,7 +31,7 @@ class Disturbance:
     def __post_init__(self) -> None:
         for name in ("amplitude_nm", "frequency_rad_s", "bias_nm"):
             if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"{name} must be finite, got {getattr(self, name)}")
+                raise PlantSetupError(f"{name} must be finite, got {getattr(self, name)}")
 
     def at(self, t_s: float) -> float:
         """D_i(t), the same on every joint, Nm."""
@@ -61,7 +62,7 @@ class ArmPlant:
         t0_s: float = 0.0,
     ) -> None:
         if not (math.isfinite(dt_s) and dt_s > 0.0):
-            raise ValueError(f"dt_s must be > 0, got {dt_s}")
+            raise PlantSetupError(f"dt_s must be > 0, got {dt_s}")
         self.model = model
         self.dt_s = float(dt_s)
         self.disturbance = disturbance
@@ -87,9 +88,9 @@ class ArmPlant:
         q0 = np.asarray(q0, dtype=float)
         dq0 = np.asarray(dq0, dtype=float)
         if q0.shape != (self.model.nv,) or dq0.shape != (self.model.nv,):
-            raise ValueError(f"state must have {self.model.nv} joints")
+            raise PlantSetupError(f"state must have {self.model.nv} joints")
         if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(dq0))):
-            raise ValueError("initial state must be finite")
+            raise PlantSetupError("initial state must be finite")
         self.q = q0.copy()
         self.dq = dq0.copy()
         self._t0_s = float(t0_s)

@@ -43,7 +43,8 @@ from ptc_msgs_util.parameters import defaults, load_parameter_file
 from ptc_msgs_util.recording_sources import format_losses
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.status import LoopSummary
-from ptc_trajectory.waypoints import WaypointFileError, load_waypoints
+from ptc_trajectory.errors import WaypointFileError
+from ptc_trajectory.waypoints import load_waypoints
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

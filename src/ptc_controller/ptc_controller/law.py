@@ -37,6 +37,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from ptc_controller.errors import LawParameterError, PrescribedTimeExpired
 from ptc_msgs_util.arm_model import ArmModel
 
 
@@ -46,10 +47,6 @@ class GainSchedule(enum.Enum):
     CLIPPED = "clipped"  #: eq. (46), the paper's practical law (default)
     UNCLIPPED = "unclipped"  #: eq. (9); grows without bound, refused at t >= T
     FIXED = "fixed"  #: mu1 = 1 for all t: a fixed-gain PD baseline, not the paper's law
-
-
-class PrescribedTimeExpired(RuntimeError):
-    """The unclipped law was asked for a torque at or after the terminal time T."""
 
 
 @dataclass(frozen=True)
@@ -77,14 +74,14 @@ class PrescribedTimeParams:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, numbers.Real) \
                     or not math.isfinite(value):
-                raise ValueError(f"{name} must be a finite number, got {value!r}")
+                raise LawParameterError(f"{name} must be a finite number, got {value!r}")
         for name in ("terminal_time_s", "k_plus_theta", "eta", "alpha"):
             if getattr(self, name) <= 0.0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+                raise LawParameterError(f"{name} must be > 0, got {getattr(self, name)}")
         if not 0.0 < self.zeta < 1.0:
-            raise ValueError(f"zeta must be in (0, 1), got {self.zeta}")
+            raise LawParameterError(f"zeta must be in (0, 1), got {self.zeta}")
         if not isinstance(self.schedule, GainSchedule):
-            raise ValueError(f"schedule must be a GainSchedule, got {self.schedule!r}")
+            raise LawParameterError(f"schedule must be a GainSchedule, got {self.schedule!r}")
 
     @property
     def mu1_max(self) -> float:

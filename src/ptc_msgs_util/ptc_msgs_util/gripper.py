@@ -24,6 +24,8 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from ptc_msgs_util.errors import MsgsUtilError
+
 TOPIC_GRIPPER_COMMAND = "/robot/end_effector/right_gripper/command"
 TOPIC_GRIPPER_STATE = "/robot/end_effector/right_gripper/state"
 #: The task's gripper events (trajectory_msgs/JointTrajectory, latched): joint
@@ -44,7 +46,7 @@ HOLD_FORCE_PERCENT = 30.0
 STATE_RATE_HZ = 100.0
 
 
-class GripperCommandError(ValueError):
+class GripperCommandError(MsgsUtilError, ValueError):
     """A gripper command the robot does not carry out; the message says why."""
 
 

@@ -13,9 +13,10 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from ptc_msgs_util.baxter import BAXTER_JOINT_STATE_ORDER, RIGHT_ARM_JOINTS
+from ptc_msgs_util.errors import MsgsUtilError
 
 
-class JointMapError(ValueError):
+class JointMapError(MsgsUtilError, ValueError):
     """A name/value list that cannot be mapped onto the arm's joints."""
 
 

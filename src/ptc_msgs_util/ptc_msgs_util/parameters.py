@@ -19,6 +19,8 @@ from typing import Any
 
 import yaml
 
+from ptc_msgs_util.errors import ParameterError
+
 
 @dataclass(frozen=True)
 class ParameterSpec:
@@ -99,7 +101,7 @@ def load_parameter_file(path: str | Path) -> dict[str, dict[str, Any]]:
     try:
         document = yaml.safe_load(path.read_text(encoding="utf-8"))
     except (OSError, yaml.YAMLError) as error:
-        raise ValueError(f"{path}: not a readable parameter file ({error})") from None
+        raise ParameterError(f"{path}: not a readable parameter file ({error})") from None
     found: dict[str, dict[str, Any]] = {}
 
     def visit(entry: Any, key: str) -> None:
@@ -113,6 +115,6 @@ def load_parameter_file(path: str | Path) -> dict[str, dict[str, Any]]:
 
     visit(document, "")
     if not found:
-        raise ValueError(f"{path}: no ros__parameters in it (a ROS 2 parameter file has "
+        raise ParameterError(f"{path}: no ros__parameters in it (a ROS 2 parameter file has "
                          "<node>: {ros__parameters: {name: value}})")
     return found

@@ -29,13 +29,10 @@ from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.baxter import RIGHT_ARM_JOINTS
 from ptc_msgs_util.gripper import EVENT_ACTIONS, GRIP, RELEASE, GripperEvent
 from ptc_msgs_util.spline import PiecewiseQuintic
+from ptc_trajectory.errors import WaypointFileError
 
 #: Peak speed of a rest-to-rest minimum-jerk segment is this times |dq| / duration.
 MIN_JERK_PEAK_SPEED_FACTOR = 1.875
-
-
-class WaypointFileError(ValueError):
-    """A waypoint file that cannot be turned into a reference; the message names the line."""
 
 
 @dataclass(frozen=True)

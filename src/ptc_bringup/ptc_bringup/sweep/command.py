@@ -16,8 +16,9 @@ import shutil
 import sys
 from pathlib import Path
 
+from ptc_bringup.errors import SpecError
 from ptc_bringup.sweep.engine import SWEEP_SETTLING_BAND_DEG, Progress, collect, run_sweep
-from ptc_bringup.sweep.spec import SpecError, load_spec
+from ptc_bringup.sweep.spec import load_spec
 
 #: Runs per vectorised loop: from ~64 runs on numpy's per-call cost is ~10 % of the C++
 #: calls' (measured: 21 us per run-tick at 16 runs, 13-14 at 64 and 128); 128 runs of the

@@ -40,6 +40,7 @@ import numpy as np
 import yaml
 
 from ptc_baxter_sim.plant import Disturbance
+from ptc_bringup.errors import SpecError
 from ptc_bringup.offline_loop import Scenario
 from ptc_controller.law import GainSchedule, PrescribedTimeParams
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
@@ -71,10 +72,6 @@ TOP_LEVEL = ("seed", "samples", "fixed", "grid", "random", *FIELDS)
 DISTRIBUTIONS = ("uniform", "log_uniform", "normal", "integers", "choice")
 #: Redraws of a random start before the spec is called unsatisfiable.
 MAX_REDRAWS = 1000
-
-
-class SpecError(ValueError):
-    """A spec that does not describe runs; the message names the field."""
 
 
 @dataclass(frozen=True)

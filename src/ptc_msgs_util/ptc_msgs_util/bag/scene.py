@@ -24,8 +24,9 @@ from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.serde import SerdeError
 
 from ptc_msgs_util.bag.layout import LATCHED_TOPICS, SCENE_TOPIC_TYPES, TF_MESSAGE_TYPE
+from ptc_msgs_util.bag.message_builders import duration, header
 from ptc_msgs_util.bag.source import BagReadError
-from ptc_msgs_util.bag.writer import TYPESTORE, BagWriter, duration, header
+from ptc_msgs_util.bag.writer import TYPESTORE, BagWriter
 from ptc_msgs_util.baxter import (
     TOPIC_JOINT_STATES,
     TOPIC_REFERENCE_PATH,

@@ -26,12 +26,13 @@ from rosbags.typesys import Stores, get_typestore
 
 from ptc_msgs_util.bag.layout import ACCEPTED_TYPES
 from ptc_msgs_util.bag.metadata import METADATA_FILE
+from ptc_msgs_util.errors import MsgsUtilError
 
 #: The advice given whenever a rosbag2 bag needs repairing first.
 REPAIR_HINT = "`ptc bag check --repair {bag}` recovers what was written"
 
 
-class BagReadError(ValueError):
+class BagReadError(MsgsUtilError, ValueError):
     """A bag that cannot be analysed; the message names the bag and what is missing."""
 
 

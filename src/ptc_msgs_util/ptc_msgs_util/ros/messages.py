@@ -8,6 +8,7 @@ from __future__ import annotations
 from builtin_interfaces.msg import Duration, Time
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from ptc_msgs_util.gripper import EVENT_JOINT
 from ptc_msgs_util.spline import PiecewiseQuintic
 
 NANOSECONDS = 1_000_000_000
@@ -47,8 +48,6 @@ def gripper_events_message(events) -> JointTrajectory:
 
     One point per event: position 0 (grip) or 100 (release), at its ``time_from_start``.
     """
-    from ptc_msgs_util.gripper import EVENT_JOINT
-
     message = JointTrajectory()
     message.joint_names = [EVENT_JOINT]
     message.points = [JointTrajectoryPoint(positions=[event.target_position],

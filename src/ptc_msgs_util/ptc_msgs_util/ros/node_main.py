@@ -6,14 +6,19 @@ profile file (:mod:`ptc_msgs_util.ros.dds_profile`).
 SIGINT and SIGTERM do not tear the ROS context down mid-loop (rclpy's default); they ask the
 node to stop, so its loop ends, it publishes what it must (final statistics, a closed bag)
 and only then shuts down.  Once the node is built, its parameters go on
-``/ptc/parameters`` (:mod:`ptc_msgs_util.ros.parameter_record`).  A bad parameter or file
-at start-up is one line on stderr and exit code 2, not a traceback.
+``/ptc/parameters`` (:mod:`ptc_msgs_util.ros.parameter_record`).
+
+Exit codes: 0 after a stop; 2 when the node cannot be built (a bad parameter or file,
+a missing message package: :data:`CONSTRUCTION_ERRORS`), as one line on stderr; 1 when the
+running node fails, with the traceback: a bug, never dressed up as bad input.  A failed
+loop publishes nothing more, so a robot it commanded holds (its command timeout).
 """
 
 from __future__ import annotations
 
 import signal
 import sys
+import traceback
 from collections.abc import Callable
 
 import rclpy
@@ -21,8 +26,12 @@ from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from ptc_msgs_util.errors import PtcError
 from ptc_msgs_util.ros.dds_profile import use_suite_dds_profile
 from ptc_msgs_util.ros.parameter_record import ParameterRecord
+
+#: What building a node may raise for bad input: exit code 2 and one line, no traceback.
+CONSTRUCTION_ERRORS = (PtcError, ValueError, ImportError, FileNotFoundError)
 
 
 class StoppableNode(Node):
@@ -61,19 +70,24 @@ def node_main(factory: Callable[[], StoppableNode], name: str,
     signal.signal(signal.SIGTERM, stop)
     code = 0
     try:
-        node = factory()
+        try:
+            node = factory()
+        except CONSTRUCTION_ERRORS as error:
+            print(f"{name}: error: {error}", file=sys.stderr)
+            return 2
         ParameterRecord(node)  # every recording of the run gets this node's parameters
         node.run()
         if rclpy.ok():
             node.finish()
-    except (ValueError, ImportError, FileNotFoundError) as error:
-        print(f"{name}: error: {error}", file=sys.stderr)
-        code = 2
     except KeyboardInterrupt:
         pass
     except RCLError:
         if rclpy.ok():
             raise
+    except Exception:  # the running node failed: a bug, shown whole
+        print(f"{name}: the running node failed; it publishes nothing more:", file=sys.stderr)
+        traceback.print_exc(file=sys.stderr)
+        code = 1
     finally:
         if node is not None:
             node.close()

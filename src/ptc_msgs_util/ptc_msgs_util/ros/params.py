@@ -20,6 +20,7 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from ptc_msgs_util.errors import ParameterError
 from ptc_msgs_util.parameters import ParameterSpec
 
 
@@ -59,10 +60,10 @@ def declare(node: Node, specs: Sequence[ParameterSpec]) -> dict[str, Any]:
         try:
             parameter = node.declare_parameter(spec.name, spec.default, descriptor(spec))
         except Exception as error:  # rclpy raises several exception types here
-            raise ValueError(f"parameter '{spec.name}': {error}") from None
+            raise ParameterError(f"parameter '{spec.name}': {error}") from None
         values[spec.name] = parameter.value
         if spec.choices and parameter.value not in spec.choices:
-            raise ValueError(f"parameter '{spec.name}' must be one of {list(spec.choices)}, "
+            raise ParameterError(f"parameter '{spec.name}' must be one of {list(spec.choices)}, "
                              f"got {parameter.value!r}")
     return values
 

@@ -41,6 +41,7 @@ from ptc_msgs_util.bag.layout import (
 from ptc_msgs_util.bag.scene import SceneWriter
 from ptc_msgs_util.bag.writer import BagWriter
 from ptc_msgs_util.cdr import CdrError, JointStateReader, header_stamp_ns
+from ptc_msgs_util.errors import ParameterError
 from ptc_msgs_util.joint_map import arm_command_map
 from ptc_msgs_util.parameter_record import PARAMETER_RECORD_DEPTH, TOPIC_PARAMETERS
 from ptc_msgs_util.parameters import ParameterSpec
@@ -108,14 +109,14 @@ class RecorderNode(StoppableNode):
         values = declare(self, PARAMETERS)
         output = Path(values["output_dir"] or f"bags/run-{time.strftime('%Y%m%d-%H%M%S')}")
         if output.exists():
-            raise ValueError(f"{output} exists; a recording never overwrites one")
+            raise ParameterError(f"{output} exists; a recording never overwrites one")
         output.parent.mkdir(parents=True, exist_ok=True)
         types = dict(RECORDED_TOPIC_TYPES)
         if values["command_type"] == "baxter_core_msgs":
             types.update(BAXTER_TOPIC_TYPES)
         unknown = [topic for topic in values["topics"] if topic not in types]
         if unknown:
-            raise ValueError(f"no known type for topics {unknown}; known: {sorted(types)}")
+            raise ParameterError(f"no known type for topics {unknown}; known: {sorted(types)}")
         self.bag = BagWriter(output, values["chunk_kib"] * 1024, values["compression"])
         self._recorded: dict[str, Subscription] = {}
         self.sources = RecordingSources()

@@ -1,0 +1,17 @@
+"""``ptc_controller``'s errors, under :class:`ptc_msgs_util.errors.PtcError`."""
+
+from __future__ import annotations
+
+from ptc_msgs_util.errors import PtcError
+
+
+class ControllerError(PtcError):
+    """Base of ``ptc_controller``'s errors."""
+
+
+class LawParameterError(ControllerError, ValueError):
+    """Parameters the prescribed-time law is not defined for (Sec. 3, eq. 46)."""
+
+
+class PrescribedTimeExpired(ControllerError, RuntimeError):
+    """The unclipped law (eq. 9) was asked for a torque at or after the terminal time T."""
