@@ -45,7 +45,7 @@ ROSDEP_KEYS = {"rclpy": "rclpy", "ament_index_python": "ament_index_python",
                "numpy": "python3-numpy", "yaml": "python3-yaml",
                "matplotlib": "python3-matplotlib", "pinocchio": "pinocchio",
                "launch": "launch", "launch_ros": "launch_ros"}
-#: Imported, but with no rosdep key: pip only (the README's "On a full ROS 2 install" says so).
+#: Imported, but with no rosdep key: pip only (docs/ros-nodes.md, "On a full ROS 2 install").
 PIP_ONLY = {"rosbags", "mcap", "ray", "pyarrow"}
 #: Declared, but used without an import statement (data files, dynamic imports).
 RUNTIME_ONLY = {GROUND: {"example-robot-data",  # the URDF, found from its distribution
@@ -230,10 +230,11 @@ def test_package_xml_declares_what_the_modules_import(package):
     assert not unknown, f"no rosdep key known for {sorted(unknown)}"
 
 
-def test_pip_only_dependencies_are_named_in_the_readme():
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+def test_pip_only_dependencies_are_named_where_a_full_install_is_described():
+    guide = (ROOT / "docs" / "ros-nodes.md").read_text(encoding="utf-8")
+    assert "On a full ROS 2 Jazzy install" in guide
     for name in PIP_ONLY:
-        assert re.search(rf"\b{name}\b.*pip|pip.*\b{name}\b", readme), name
+        assert re.search(rf"\b{name}\b.*pip|pip.*\b{name}\b", guide), name
 
 
 def test_ruff_finds_nothing():

@@ -6,6 +6,7 @@ every node it started by PID (``ros`` fixture in conftest.py).
 
 from __future__ import annotations
 
+import importlib
 import math
 import time
 
@@ -18,6 +19,7 @@ from ros_streams import ArmStates, Commands, FakeRobotTalker, Statuses
 from std_srvs.srv import Trigger
 
 from ptc_msgs_util import baxter
+from ptc_msgs_util.interfaces import PUBLISHES, SUBSCRIBES, TopicSpec
 from ptc_trajectory.pick_and_place import pick_and_place_reference
 
 pytestmark = pytest.mark.ros
@@ -36,43 +38,43 @@ def _subscribers(probe, topic):
             probe.node.get_subscriptions_info_by_topic(topic)}
 
 
-def test_nodes_talk_on_the_documented_topics_with_the_documented_types(ros):
+def _documented(node_name: str, tables_module: str) -> list[TopicSpec]:
+    """A node's topics and services its table says it always has (docs/nodes/ is made of it)."""
+    tables = importlib.import_module(tables_module)
+    return [topic for topic in tables.TOPICS if not topic.condition]
+
+
+def test_nodes_talk_on_the_documented_topics_with_the_documented_types(ros, tmp_path):
+    """Every topic and service of the nodes' TOPICS tables is on the graph, typed as written."""
     probe = ros.probe
     states = ArmStates(probe)
     ros.nodes.start("pick_and_place", "pick_and_place")
     ros.nodes.start("pt_controller", "pt_controller")
-    ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(wait_for_subscribers=2))
-    expected_publishers = {
-        baxter.TOPIC_JOINT_STATES: ("baxter_sim", "sensor_msgs/msg/JointState"),
-        baxter.TOPIC_JOINT_COMMAND: ("pt_controller", "sensor_msgs/msg/JointState"),
-        baxter.TOPIC_REFERENCE_SAMPLE: ("pt_controller", "trajectory_msgs/msg/JointTrajectory"),
-        baxter.TOPIC_CONTROLLER_DIAGNOSTICS: ("pt_controller",
-                                              "trajectory_msgs/msg/JointTrajectory"),
-        baxter.TOPIC_SUPPRESS_GRAVITY: ("pt_controller", "std_msgs/msg/Empty"),
-        baxter.TOPIC_REFERENCE_TRAJECTORY: ("pick_and_place",
-                                            "trajectory_msgs/msg/JointTrajectory"),
-        baxter.TOPIC_GRAVITY_TORQUES: ("baxter_sim", "sensor_msgs/msg/JointState"),
-        baxter.TOPIC_DIAGNOSTICS: ("baxter_sim", "diagnostic_msgs/msg/DiagnosticArray"),
-    }
-    expected_subscribers = {
-        baxter.TOPIC_JOINT_STATES: ("pt_controller", "sensor_msgs/msg/JointState"),
-        baxter.TOPIC_JOINT_COMMAND: ("baxter_sim", "sensor_msgs/msg/JointState"),
-        baxter.TOPIC_REFERENCE_TRAJECTORY: ("pt_controller",
-                                            "trajectory_msgs/msg/JointTrajectory"),
-        baxter.TOPIC_SUPPRESS_GRAVITY: ("baxter_sim", "std_msgs/msg/Empty"),
-        baxter.TOPIC_COMMAND_TIMEOUT: ("baxter_sim", "std_msgs/msg/Float64"),
-        baxter.TOPIC_SUPER_ENABLE: ("baxter_sim", "std_msgs/msg/Bool"),
-        baxter.TOPIC_JOINT_STATE_PUBLISH_RATE: ("baxter_sim", "std_msgs/msg/UInt16"),
-    }
-    for topic, entry in expected_publishers.items():
-        probe.wait_for(lambda entry=entry, topic=topic: entry in _publishers(probe, topic),
-                       what=f"publisher {entry}")
-    for topic, entry in expected_subscribers.items():
-        probe.wait_for(lambda entry=entry, topic=topic: entry in _subscribers(probe, topic),
-                       what=f"subscriber {entry}")
-    services = dict(probe.node.get_service_names_and_types())
-    for name in ("start", "stop", "rearm"):
-        assert services[f"/pt_controller/{name}"] == ["std_srvs/srv/Trigger"]
+    ros.nodes.start("recorder", "recorder", *ros_args(output_dir=str(tmp_path / "bag")))
+    ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(wait_for_subscribers=3))
+    documented = {"baxter_sim": "ptc_baxter_sim.parameters",
+                  "recorder": "ptc_msgs_util.ros.recorder",
+                  "pt_controller": "ptc_controller.parameters",
+                  "pick_and_place": "ptc_trajectory.node"}
+    checked = 0
+    for node, tables in documented.items():
+        for topic in _documented(node, tables):
+            entry = (node, topic.type)
+            if topic.role == PUBLISHES:
+                probe.wait_for(lambda entry=entry, name=topic.name:
+                               entry in _publishers(probe, name),
+                               what=f"{node} publishing {topic.name} as {topic.type}")
+            elif topic.role == SUBSCRIBES:
+                probe.wait_for(lambda entry=entry, name=topic.name:
+                               entry in _subscribers(probe, name),
+                               what=f"{node} subscribed to {topic.name} as {topic.type}")
+            else:
+                service = topic.name.replace("~", f"/{node}", 1)
+                probe.wait_for(lambda service=service, kind=topic.type: dict(
+                    probe.node.get_service_names_and_types()).get(service) == [kind],
+                    what=f"{node} serving {service} as {topic.type}")
+            checked += 1
+    assert checked >= 40, checked  # the tables are not empty
     probe.wait_for(lambda: len(states.stamps) > 10, what="joint states")
     assert states.names == baxter.BAXTER_JOINT_STATE_ORDER  # every joint, the robot's order
 

@@ -10,7 +10,10 @@ from typing import Any
 from ptc_baxter_sim.plant import Disturbance
 from ptc_msgs_util import baxter, realtime
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
+from ptc_msgs_util.gripper import TOPIC_GRIPPER_COMMAND, TOPIC_GRIPPER_STATE
+from ptc_msgs_util.interfaces import PUBLISHES, SUBSCRIBES, TopicSpec, status_topics
 from ptc_msgs_util.parameters import ParameterSpec
+from ptc_msgs_util.status import ROBOT_STATUS
 
 #: ``wait_for_subscribers`` default: the readers already on the graph.
 AUTO_SUBSCRIBERS = -1
@@ -69,6 +72,45 @@ PARAMETERS = realtime.PARAMETERS + (
     ParameterSpec("startup_timeout_s", 60.0, "longest wait for wait_for_subscribers readers, "
                   "s (past it the loop starts anyway, with a warning naming who is missing)",
                   0.0, 3600.0, read_only=True),
+)
+
+
+_JOINT_STATE, _STRING = "sensor_msgs/msg/JointState", "std_msgs/msg/String"
+_BAXTER = "baxter_core_msgs/msg/"
+#: The robot's topics (Baxter's names and behaviours).
+TOPICS = (
+    TopicSpec(baxter.TOPIC_JOINT_STATES, PUBLISHES, _JOINT_STATE,
+              "all 17 joints in Baxter's alphabetical order, position/velocity/effort, stamped "
+              "with the sample time; 1 kHz (100-1000 Hz)"),
+    TopicSpec(baxter.TOPIC_GRAVITY_TORQUES, PUBLISHES, _JOINT_STATE,
+              "100 Hz: the gravity torque the robot adds itself (zeros while suppressed)",
+              baxter_type=_BAXTER + "SEAJointState"),
+    TopicSpec(TOPIC_GRIPPER_STATE, PUBLISHES, _STRING,
+              "100 Hz: calibrated, gripping, position 0-100, force, the last command (JSON)",
+              baxter_type=_BAXTER + "EndEffectorState"),
+    TopicSpec(baxter.TOPIC_ROBOT_STATE, PUBLISHES, _BAXTER + "AssemblyState",
+              "100 Hz: ready, enabled, stopped, error, E-stop",
+              condition="`command_type:=baxter_core_msgs`"),
+    TopicSpec("/clock", PUBLISHES, "rosgraph_msgs/msg/Clock",
+              "the simulated time, stepped once each state is answered",
+              condition="`clock_mode:=lockstep`"),
+    *status_topics(ROBOT_STATUS),
+    TopicSpec(baxter.TOPIC_JOINT_COMMAND, SUBSCRIBES, _JOINT_STATE,
+              "torques (name + effort, by joint name), stamped with the state they answer; "
+              "one commander holds the arm (the `commander` parameter)",
+              baxter_type=_BAXTER + "JointCommand"),
+    TopicSpec(baxter.TOPIC_SUPPRESS_GRAVITY, SUBSCRIBES, "std_msgs/msg/Empty",
+              "each message suppresses the robot's own gravity compensation for 0.2 s"),
+    TopicSpec(TOPIC_GRIPPER_COMMAND, SUBSCRIBES, _STRING,
+              "grip, release, calibrate (JSON; id 65538)",
+              baxter_type=_BAXTER + "EndEffectorCommand"),
+    TopicSpec(baxter.TOPIC_COMMAND_TIMEOUT, SUBSCRIBES, "std_msgs/msg/Float64",
+              "command timeout, s (default 0.2): past it the arm holds"),
+    TopicSpec(baxter.TOPIC_SUPER_ENABLE, SUBSCRIBES, "std_msgs/msg/Bool", "motors on or off"),
+    TopicSpec(baxter.TOPIC_SUPER_STOP, SUBSCRIBES, "std_msgs/msg/Empty", "the software E-stop"),
+    TopicSpec(baxter.TOPIC_SUPER_RESET, SUBSCRIBES, "std_msgs/msg/Empty", "clears the E-stop"),
+    TopicSpec(baxter.TOPIC_JOINT_STATE_PUBLISH_RATE, SUBSCRIBES, "std_msgs/msg/UInt16",
+              "joint-state rate, 100-1000 Hz"),
 )
 
 

@@ -9,7 +9,10 @@ from typing import Any
 
 from ptc_controller.law import GainSchedule, PrescribedTimeParams
 from ptc_msgs_util import baxter, realtime
+from ptc_msgs_util.gripper import TOPIC_GRIPPER_COMMAND, TOPIC_GRIPPER_EVENTS
+from ptc_msgs_util.interfaces import PUBLISHES, SERVES, SUBSCRIBES, TopicSpec, status_topics
 from ptc_msgs_util.parameters import ParameterSpec
+from ptc_msgs_util.status import CONTROLLER_STATUS
 
 _PAPER = PrescribedTimeParams()
 #: The law's parameters (9)-(22), (46).
@@ -60,3 +63,35 @@ def law_values(params: PrescribedTimeParams) -> dict[str, Any]:
     return {"terminal_time_s": params.terminal_time_s, "k_plus_theta": params.k_plus_theta,
             "eta": params.eta, "alpha": params.alpha, "zeta": params.zeta,
             "gain_schedule": params.schedule.value}
+
+
+_TRAJECTORY, _TRIGGER = "trajectory_msgs/msg/JointTrajectory", "std_srvs/srv/Trigger"
+#: The controller's topics and services.
+TOPICS = (
+    TopicSpec(baxter.TOPIC_JOINT_COMMAND, PUBLISHES, "sensor_msgs/msg/JointState",
+              "the law's torques, Nm (name + effort), stamped with the state they answer",
+              baxter_type="baxter_core_msgs/msg/JointCommand"),
+    TopicSpec(baxter.TOPIC_SUPPRESS_GRAVITY, PUBLISHES, "std_msgs/msg/Empty",
+              "10 Hz while commanding (the law carries G_hat)"),
+    TopicSpec(TOPIC_GRIPPER_COMMAND, PUBLISHES, "std_msgs/msg/String",
+              "the task's grip and release, at their times",
+              baxter_type="baxter_core_msgs/msg/EndEffectorCommand"),
+    TopicSpec(baxter.TOPIC_REFERENCE_SAMPLE, PUBLISHES, _TRAJECTORY,
+              "the reference used for each state (q_r, dq_r, ddq_r; time_from_start its task "
+              "time), `sample_batch` states a message"),
+    TopicSpec(baxter.TOPIC_CONTROLLER_DIAGNOSTICS, PUBLISHES, _TRAJECTORY,
+              "per answered state, batched as the reference: task_time_s, mu1, z_norm, "
+              "w_norm, psi, compute_time_s, error_<joint> in each point's positions"),
+    *status_topics(CONTROLLER_STATUS),
+    TopicSpec(baxter.TOPIC_JOINT_STATES, SUBSCRIBES, "sensor_msgs/msg/JointState",
+              "the robot's states, by joint name; each answered once"),
+    TopicSpec(baxter.TOPIC_REFERENCE_TRAJECTORY, SUBSCRIBES, _TRAJECTORY,
+              "latched: the reference's knots (C2 quintics)"),
+    TopicSpec(TOPIC_GRIPPER_EVENTS, SUBSCRIBES, _TRAJECTORY,
+              "latched: the task's grip and release times"),
+    TopicSpec("~/start", SERVES, _TRIGGER, "start the task (with `auto_start` false)"),
+    TopicSpec("~/stop", SERVES, _TRIGGER,
+              "stop commanding: the robot holds after its command timeout"),
+    TopicSpec("~/rearm", SERVES, _TRIGGER,
+              "the task restarts at t = 0, at the next state (or on ~/start)"),
+)

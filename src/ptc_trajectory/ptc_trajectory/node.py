@@ -22,6 +22,8 @@ from trajectory_msgs.msg import JointTrajectory
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.gripper import TOPIC_GRIPPER_EVENTS
+from ptc_msgs_util.interfaces import PUBLISHES, TopicSpec
+from ptc_msgs_util.parameter_record import TOPIC_PARAMETERS
 from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.messages import gripper_events_message, trajectory_from_spline
@@ -35,6 +37,19 @@ PARAMETERS = (
     ParameterSpec("waypoints_file", "", "waypoint YAML file (empty: the built-in pick-and-place)"),
     ParameterSpec("torque_margin", 0.8, "warn when the reference needs more than this fraction "
                   "of a joint's torque limit", 0.0, 1.0),
+)
+
+_TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
+#: The reference node's topics.
+TOPICS = (
+    TopicSpec(baxter.TOPIC_REFERENCE_TRAJECTORY, PUBLISHES, _TRAJECTORY,
+              "latched: the reference's knots (positions, velocities, accelerations, "
+              "time_from_start), again after each accepted parameter change"),
+    TopicSpec(TOPIC_GRIPPER_EVENTS, PUBLISHES, _TRAJECTORY,
+              "latched: joint right_gripper, one point per event: 0 grip, 100 release"),
+    TopicSpec(TOPIC_PARAMETERS, PUBLISHES, "rcl_interfaces/msg/ParameterEvent",
+              "latched (TRANSIENT_LOCAL, 1000 deep): the node's parameters at start-up, then "
+              "each accepted set"),
 )
 
 

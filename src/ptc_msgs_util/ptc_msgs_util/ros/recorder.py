@@ -42,6 +42,7 @@ from ptc_msgs_util.bag.scene import SceneWriter
 from ptc_msgs_util.bag.writer import BagWriter
 from ptc_msgs_util.cdr import CdrError, JointStateReader, header_stamp_ns
 from ptc_msgs_util.errors import ParameterError
+from ptc_msgs_util.interfaces import SUBSCRIBES, TopicSpec, status_topics
 from ptc_msgs_util.joint_map import arm_command_map
 from ptc_msgs_util.parameter_record import PARAMETER_RECORD_DEPTH, TOPIC_PARAMETERS
 from ptc_msgs_util.parameters import ParameterSpec
@@ -75,6 +76,13 @@ PARAMETERS = (
                   "(0: one per state)", 0.0, 1e6, read_only=True),
     ParameterSpec("urdf_path", "", "URDF of the scene (empty: example-robot-data's Baxter, "
                   "the models' default)", read_only=True),
+)
+#: The recorder's topics: every topic of ``topics`` (all the suite's by default).
+TOPICS = (
+    *(TopicSpec(topic, SUBSCRIBES, msgtype, "recorded as received, with its publisher",
+                baxter_type=BAXTER_TOPIC_TYPES.get(topic, ""))
+      for topic, msgtype in RECORDED_TOPIC_TYPES.items()),
+    *status_topics(RECORDER_STATUS),
 )
 #: On a stop, the recorder takes what its readers still hold for up to this long (until
 #: 20 ms bring nothing): a recorder that fell behind catches up instead of losing its backlog.

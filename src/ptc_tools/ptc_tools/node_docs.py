@@ -1,0 +1,152 @@
+"""``docs/nodes/<node>.md``: each node's page, generated from its parameter and topic tables.
+
+A page's head (how to run it, its parameters, its topics and services) is generated from
+the node's ``PARAMETERS`` (:class:`~ptc_msgs_util.parameters.ParameterSpec`) and ``TOPICS``
+(:class:`~ptc_msgs_util.interfaces.TopicSpec`); what follows the marker line is written by
+hand (the node's behaviours) and kept as it is.  ``python -m ptc_tools.node_docs`` rewrites
+the heads; ``--check`` says which pages differ from the code (the test suite runs it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from ptc_msgs_util.interfaces import PUBLISHES, SERVES, SUBSCRIBES, TopicSpec
+from ptc_msgs_util.parameters import ParameterSpec
+
+#: Where the generated head of a page ends; below it, the page is written by hand.
+HAND_WRITTEN_MARKER = "<!-- Generated above from the code (python -m ptc_tools.node_docs); " \
+    "written by hand below. -->"
+DOCS_NODES = Path(__file__).resolve().parents[3] / "docs" / "nodes"
+
+
+@dataclass(frozen=True)
+class NodeDoc:
+    """A node the suite ships: where its tables and its source are."""
+
+    name: str
+    package: str
+    executable: str
+    tables: str  # module holding PARAMETERS and TOPICS
+    source: str  # the node's module, relative to the repository
+    summary: str
+
+
+NODES = (
+    NodeDoc("baxter_sim", "ptc_baxter_sim", "baxter_sim", "ptc_baxter_sim.parameters",
+            "src/ptc_baxter_sim/ptc_baxter_sim/node.py",
+            "The simulated right arm of Baxter at 1 kHz, on the real robot's topics: eq. (1) "
+            "integrated by RK4 with the paper's disturbance, Baxter's command timeout, "
+            "gravity compensation and its suppression, enable, E-stop, the electric gripper."),
+    NodeDoc("pt_controller", "ptc_controller", "pt_controller", "ptc_controller.parameters",
+            "src/ptc_controller/ptc_controller/node.py",
+            "The clipped prescribed-time law (eq. 46) with Pinocchio dynamics: answers each "
+            "joint state with a torque command, by joint name."),
+    NodeDoc("pick_and_place", "ptc_trajectory", "pick_and_place", "ptc_trajectory.node",
+            "src/ptc_trajectory/ptc_trajectory/node.py",
+            "The pick-and-place reference as C2 quintic knots, and the task's gripper events."),
+    NodeDoc("recorder", "ptc_msgs_util", "recorder", "ptc_msgs_util.ros.recorder",
+            "src/ptc_msgs_util/ptc_msgs_util/ros/recorder.py",
+            "Every suite topic into a rosbag2 MCAP bag, crash-safe, with each message's "
+            "publisher counted."),
+)
+
+
+def _cell(text: object) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _default(value: object) -> str:
+    return "`\"\"`" if value == "" else f"`{value}`"
+
+
+def _limits(spec: ParameterSpec) -> str:
+    if spec.choices:
+        return ", ".join(f"`{choice}`" for choice in spec.choices)
+    if spec.minimum is None and spec.maximum is None:
+        return ""
+    low = "-inf" if spec.minimum is None else f"{spec.minimum:g}"
+    high = "inf" if spec.maximum is None else f"{spec.maximum:g}"
+    return f"[{low}, {high}]"
+
+
+def _topic_rows(topics: tuple[TopicSpec, ...], role: str) -> list[str]:
+    rows = []
+    for topic in topics:
+        if topic.role != role:
+            continue
+        kind = f"`{topic.type}`" + (f" (Baxter's types: `{topic.baxter_type}`)"
+                                    if topic.baxter_type else "")
+        when = f" Only with {topic.condition}." if topic.condition else ""
+        rows.append(f"| `{topic.name}` | {kind} | {_cell(topic.description)}.{when} |")
+    return rows
+
+
+def generated_head(node: NodeDoc) -> str:
+    """The generated part of a node's page, from its tables."""
+    tables = importlib.import_module(node.tables)
+    parameters: tuple[ParameterSpec, ...] = tables.PARAMETERS
+    topics: tuple[TopicSpec, ...] = tables.TOPICS
+    lines = [f"# `{node.name}`", "", node.summary, "",
+             "```bash", f"ros2 run {node.package} {node.executable} --ros-args -p name:=value",
+             "```", "", f"Source: [`{node.source}`](../../{node.source}); tables: "
+             f"`{node.tables}` (`PARAMETERS`, `TOPICS`).", "", "## Parameters", "",
+             "| name | default | range | set | meaning |", "|---|---|---|---|---|"]
+    for spec in parameters:
+        lines.append(f"| `{spec.name}` | {_cell(_default(spec.default))} | {_limits(spec)} | "
+                     f"{'start-up' if spec.read_only else 'any time'} | "
+                     f"{_cell(spec.description)} |")
+    for role, title in ((PUBLISHES, "Publishes"), (SUBSCRIBES, "Subscribes to"),
+                        (SERVES, "Services")):
+        rows = _topic_rows(topics, role)
+        if rows:
+            lines += ["", f"## {title}", "", "| name | type | what |", "|---|---|---|", *rows]
+    return "\n".join(lines) + "\n"
+
+
+def page(node: NodeDoc, existing: str | None) -> str:
+    """The page: the generated head, the marker, and the hand-written part kept."""
+    hand = ""
+    if existing is not None and HAND_WRITTEN_MARKER in existing:
+        hand = existing.split(HAND_WRITTEN_MARKER, 1)[1]
+    return f"{generated_head(node)}\n{HAND_WRITTEN_MARKER}{hand or chr(10)}"
+
+
+def stale_pages(directory: Path = DOCS_NODES) -> list[str]:
+    """The pages whose generated part differs from the code (or that are missing)."""
+    stale = []
+    for node in NODES:
+        path = directory / f"{node.name}.md"
+        existing = path.read_text(encoding="utf-8") if path.exists() else None
+        if existing != page(node, existing):
+            stale.append(str(path))
+    return stale
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m ptc_tools.node_docs",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true",
+                        help="only say which pages differ from the code (exit 1 if any)")
+    parser.add_argument("--directory", type=Path, default=DOCS_NODES)
+    args = parser.parse_args(argv)
+    if args.check:
+        stale = stale_pages(args.directory)
+        for path in stale:
+            print(f"{path}: differs from the code; run python -m ptc_tools.node_docs")
+        return 1 if stale else 0
+    args.directory.mkdir(parents=True, exist_ok=True)
+    for node in NODES:
+        path = args.directory / f"{node.name}.md"
+        existing = path.read_text(encoding="utf-8") if path.exists() else None
+        path.write_text(page(node, existing), encoding="utf-8")
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
