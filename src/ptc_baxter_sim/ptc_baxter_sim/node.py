@@ -5,7 +5,7 @@ behaves like the robot: ``/robot/joint_states`` with all 17 joints in the robot'
 effort commands on ``/robot/limb/right/joint_command`` (``sensor_msgs/JointState`` or
 ``baxter_core_msgs/JointCommand`` in TORQUE_MODE) applied with a zero-order hold, the command
 timeout, its own gravity compensation unless suppressed, enable/disable, limits; the right
-electric gripper on its topics (:mod:`ptc_baxter_sim.gripper`: commands on
+electric gripper on its topics (:mod:`ptc_baxter_sim.simulated_gripper`: commands on
 ``/robot/end_effector/right_gripper/command``, state at 100 Hz; the plant carries
 ``payload_mass_kg`` while it holds the object) and, with Baxter's types, ``/robot/state``
 (AssemblyState) at 100 Hz and SEAJointState on the gravity topic.  One
@@ -33,12 +33,12 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Empty, Float64, UInt16
 
 from ptc_baxter_sim.commander_lease import CommanderLease
-from ptc_baxter_sim.gripper import SimulatedGripper
 from ptc_baxter_sim.loop_stats import LoopStatistics
-from ptc_baxter_sim.parameters import PARAMETERS, arm_model, disturbance
+from ptc_baxter_sim.parameters import PARAMETERS, disturbance, plant_model
 from ptc_baxter_sim.plant import ArmPlant
 from ptc_baxter_sim.robot import ArmMode, RobotConfig, SimulatedRightArm
 from ptc_baxter_sim.ros.readers_handshake import wait_for_state_readers
+from ptc_baxter_sim.simulated_gripper import SimulatedGripper
 from ptc_msgs_util import baxter
 from ptc_msgs_util.cdr import (
     JointStateCdrError,
@@ -125,7 +125,7 @@ class BaxterSimNode(StoppableNode):
         initial = np.array(values["initial_positions"], dtype=float)
         if initial.shape != (baxter.NUM_ARM_JOINTS,) or not np.all(np.isfinite(initial)):
             raise ParameterError("initial_positions must be 7 finite numbers (rad)")
-        model = arm_model(values)
+        model = plant_model(values)
         if not model.within_position_limits(initial):
             raise ParameterError("initial_positions are outside the joint ranges")
         plant = ArmPlant(model, STEP_PERIOD_NS * 1e-9, disturbance(values), initial,

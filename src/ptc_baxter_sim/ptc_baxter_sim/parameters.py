@@ -120,7 +120,7 @@ def disturbance(values: dict[str, Any]) -> Disturbance:
                        values["disturbance_bias_nm"])
 
 
-def arm_model(values: dict[str, Any]) -> ArmModel:
+def plant_model(values: dict[str, Any]) -> ArmModel:
     """The plant's model: the URDF with the parameters' mismatch."""
     mismatch = ModelMismatch(values["mass_scale"], values["rotor_inertia_kg_m2"],
                              values["coulomb_friction_nm"])

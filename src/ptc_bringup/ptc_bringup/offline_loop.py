@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ptc_baxter_sim.gripper import SimulatedGripper
 from ptc_baxter_sim.plant import ArmPlant, Disturbance
 from ptc_baxter_sim.robot import SimulatedRightArm
+from ptc_baxter_sim.simulated_gripper import SimulatedGripper
 from ptc_controller.law import PrescribedTimeLaw, PrescribedTimeParams
 from ptc_controller.parameters import law_values
 from ptc_controller.tracking import Command, TrackingController

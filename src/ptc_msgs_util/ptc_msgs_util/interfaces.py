@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ptc_msgs_util.baxter import TOPIC_DIAGNOSTICS
-from ptc_msgs_util.parameter_record import TOPIC_PARAMETERS
+from ptc_msgs_util.parameter_history import TOPIC_PARAMETERS
 
 PUBLISHES, SUBSCRIBES, SERVES = "publishes", "subscribes", "serves"
 

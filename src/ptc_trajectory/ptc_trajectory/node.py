@@ -23,7 +23,7 @@ from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.gripper import TOPIC_GRIPPER_EVENTS
 from ptc_msgs_util.interfaces import PUBLISHES, TopicSpec
-from ptc_msgs_util.parameter_record import TOPIC_PARAMETERS
+from ptc_msgs_util.parameter_history import TOPIC_PARAMETERS
 from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.messages import gripper_events_message, trajectory_from_spline

@@ -34,9 +34,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ptc_baxter_sim.gripper import SimulatedGripper
 from ptc_baxter_sim.plant import ArmPlant
 from ptc_baxter_sim.robot import RobotConfig, hold_servo_torque
+from ptc_baxter_sim.simulated_gripper import SimulatedGripper
 from ptc_bringup.offline_loop import (
     NS_PER_S,
     Scenario,

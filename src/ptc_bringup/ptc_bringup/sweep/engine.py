@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ptc_bringup.sweep.batch import BatchRun, run_batch
-from ptc_bringup.sweep.spec import RunInputs, arm_model, batch_groups, load_task_cached
+from ptc_bringup.sweep.spec import RunInputs, batch_groups, default_arm, load_task_cached
 from ptc_msgs_util.metrics import law_times, settling_times, summarize
 
 PARTS_DIR = "parts"
@@ -116,7 +116,7 @@ def simulate_batch(runs: list[RunInputs], band_deg: float = SWEEP_SETTLING_BAND_
     scenarios = [dataclasses.replace(r.scenario(), gripper_events=task.gripper_events)
                  for r in runs]
     start = task.reference.sample(0.0).position
-    result = run_batch(scenarios, task.reference, arm_model(),
+    result = run_batch(scenarios, task.reference, default_arm(),
                        q0=np.array([start + r.offset_rad for r in runs]))
     rows = [run_row(inputs, run, band_deg) for inputs, run in zip(runs, result.runs, strict=True)]
     return rows, result.simulated_s, result.wall_time_s

@@ -232,7 +232,7 @@ def load_spec(path: str | Path, model: ArmModel | None = None,
 
 
 @functools.cache
-def arm_model() -> ArmModel:
+def default_arm() -> ArmModel:
     """The default URDF's arm, once per process (a Ray worker runs many batches)."""
     return ArmModel()
 
@@ -240,7 +240,7 @@ def arm_model() -> ArmModel:
 @functools.lru_cache(maxsize=16)
 def load_task_cached(waypoints: str | None) -> Task:
     """The task of a waypoint file (None: the built-in pick-and-place), once per process."""
-    return load_task(waypoints, arm_model()) if waypoints else pick_and_place_task()
+    return load_task(waypoints, default_arm()) if waypoints else pick_and_place_task()
 
 
 def _start_of(waypoints: str | None) -> np.ndarray:
@@ -255,7 +255,7 @@ def expand_spec(document: Any, base: Path, model: ArmModel | None = None, start_
     unknown = [key for key in document if key not in TOP_LEVEL]
     if unknown:
         raise SpecError(f"{name}: unknown field(s) {unknown}; known: {list(TOP_LEVEL)}")
-    model = model or arm_model()
+    model = model or default_arm()
     start_of = start_of or _start_of
     seed = document.get("seed", 0)
     samples = document.get("samples", 1)

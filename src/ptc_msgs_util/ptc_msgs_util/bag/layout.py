@@ -61,7 +61,7 @@ from ptc_msgs_util.baxter import (
     TOPIC_TF_STATIC,
 )
 from ptc_msgs_util.gripper import TOPIC_GRIPPER_COMMAND, TOPIC_GRIPPER_EVENTS, TOPIC_GRIPPER_STATE
-from ptc_msgs_util.parameter_record import (
+from ptc_msgs_util.parameter_history import (
     PARAMETER_EVENT_TYPE,
     TOPIC_PARAMETER_EVENTS,
     TOPIC_PARAMETERS,
@@ -98,7 +98,7 @@ BAXTER_TOPIC_TYPES: dict[str, str] = {
     TOPIC_GRIPPER_STATE: BAXTER_GRIPPER_STATE_TYPE,
 }
 
-#: The nodes' parameters (:mod:`ptc_msgs_util.parameter_record`), recorded from the graph.
+#: The nodes' parameters (:mod:`ptc_msgs_util.parameter_history`), recorded from the graph.
 PARAMETER_TOPIC_TYPES: dict[str, str] = {
     TOPIC_PARAMETERS: PARAMETER_EVENT_TYPE,
     TOPIC_PARAMETER_EVENTS: PARAMETER_EVENT_TYPE,

@@ -30,11 +30,12 @@ from ptc_msgs_util.recording_sources import RecordingSources
 from ptc_msgs_util.status import PUBLISHED_COUNTS
 
 
-def lost_messages(stamps_ns: np.ndarray) -> int:
+def stamp_gaps(stamps_ns: np.ndarray) -> int:
     """Messages missing from a periodic stamp sequence.
 
-    The period is the median step between distinct stamps; a step of n periods means
-    n - 1 messages were lost.
+    Losses where a bag has no accounts, and the states a controller left unanswered.  The
+    period is the median step between distinct stamps; a step of n periods means n - 1
+    messages were lost.
 
     Args:
         stamps_ns: the stamps (or log times) of one topic, ns, in any order.
@@ -148,7 +149,7 @@ def recording_losses(bag: RawBag, stamped: Mapping[str, np.ndarray], loop: dict,
                              f"by {reporter.split(':')[0]}: the bag holds other publishers' "
                              "messages too (or the count is older than the recording's end)")
         else:
-            lost[topic] = lost_messages(stamps)
+            lost[topic] = stamp_gaps(stamps)
     source = ("the recorder's per-publisher accounts" if sources is not None else
               "published counts and stamp gaps (no per-publisher accounts in the bag)")
     return Losses(lost, foreign, source)

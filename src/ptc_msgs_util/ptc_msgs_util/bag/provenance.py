@@ -20,7 +20,7 @@ from ptc_msgs_util.bag.decode import Skipped
 from ptc_msgs_util.bag.samples import NS_PER_S
 from ptc_msgs_util.bag.source import RawBag
 from ptc_msgs_util.baxter import TOPIC_DIAGNOSTICS, TOPIC_RUN_INFO
-from ptc_msgs_util.parameter_record import (
+from ptc_msgs_util.parameter_history import (
     TOPIC_PARAMETER_EVENTS,
     TOPIC_PARAMETERS,
     ParameterHistory,

@@ -41,7 +41,7 @@ from rosbags.serde import SerdeError
 
 from ptc_msgs_util.bag.decode import Skipped
 from ptc_msgs_util.bag.layout import STRING_TYPE
-from ptc_msgs_util.bag.losses import lost_messages, recording_losses
+from ptc_msgs_util.bag.losses import recording_losses, stamp_gaps
 from ptc_msgs_util.bag.provenance import (
     law_params,
     loop_statistics,
@@ -333,7 +333,7 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
             "lost_messages": losses.lost,
             "foreign_messages": losses.foreign,
             "losses_source": losses.source,
-            "unanswered_states": lost_messages(command_stamps),
+            "unanswered_states": stamp_gaps(command_stamps),
             "states_without_reference": dropped,
             "reference_source": reference.source,
             "task_start_source": task_start_source,

@@ -1,6 +1,6 @@
 """Publishing a node's effective parameters on ``/ptc/parameters``.
 
-Once at start-up, again after every accepted set; see :mod:`ptc_msgs_util.parameter_record`.
+Once at start-up, again after every accepted set; see :mod:`ptc_msgs_util.parameter_history`.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from ptc_msgs_util.parameter_record import PARAMETER_RECORD_DEPTH, TOPIC_PARAMETERS
+from ptc_msgs_util.parameter_history import PARAMETER_RECORD_DEPTH, TOPIC_PARAMETERS
 
 #: Latched with history: a late joiner gets the start-up event and every change since.
 PARAMETER_RECORD = QoSProfile(

@@ -44,7 +44,7 @@ from ptc_msgs_util.cdr import CdrError, JointStateReader, header_stamp_ns
 from ptc_msgs_util.errors import ParameterError
 from ptc_msgs_util.interfaces import SUBSCRIBES, TopicSpec, status_topics
 from ptc_msgs_util.joint_map import arm_command_map
-from ptc_msgs_util.parameter_record import PARAMETER_RECORD_DEPTH, TOPIC_PARAMETERS
+from ptc_msgs_util.parameter_history import PARAMETER_RECORD_DEPTH, TOPIC_PARAMETERS
 from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.recording_sources import RecordingSources
 from ptc_msgs_util.robot_scene import RobotScene

@@ -14,7 +14,7 @@ import pytest
 
 from ptc_tools import node_docs
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
 #: A markdown link's target: [text](target).
 LINK = re.compile(r"\[[^\]]*\]\(([^)\s]+)\)")

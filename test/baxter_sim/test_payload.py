@@ -15,8 +15,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ptc_baxter_sim.gripper import SimulatedGripper
 from ptc_baxter_sim.plant import NO_DISTURBANCE, ArmPlant
+from ptc_baxter_sim.simulated_gripper import SimulatedGripper
 from ptc_bringup.offline_loop import Scenario, run_offline
 from ptc_controller.law import GainSchedule, PrescribedTimeLaw, PrescribedTimeParams
 from ptc_controller.tracking import Command, TrackingController

@@ -58,7 +58,7 @@ ROUND_TRIP = textwrap.dedent("""
 def test_fixture_is_hidden_from_the_product_workspace():
     """A bare `colcon build` in the repository root must not build the fixture."""
     assert (FIXTURE_DIR.parent / "COLCON_IGNORE").is_file()
-    assert Path(__file__).resolve().parents[1] / "src" not in FIXTURE_DIR.parents
+    assert Path(__file__).resolve().parents[2] / "src" not in FIXTURE_DIR.parents
 
 
 def test_environment_points_at_the_built_package(baxter_msgs_env):

@@ -38,7 +38,7 @@ from ptc_controller.parameters import LAW_PARAMETERS
 from ptc_msgs_util import baxter
 from ptc_msgs_util.bag import read_run
 from ptc_msgs_util.metrics import law_times
-from ptc_msgs_util.parameter_record import (
+from ptc_msgs_util.parameter_history import (
     TOPIC_PARAMETER_EVENTS,
     TOPIC_PARAMETERS,
     ParameterChange,

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("ptc_msgs_util", "ptc_controller", "ptc_baxter_sim", "ptc_trajectory", "ptc_bringup",
             "ptc_tools")
 #: Executables each package installs under install/<pkg>/lib/<pkg>/ (what `ros2 run` finds).

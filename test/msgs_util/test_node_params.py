@@ -26,7 +26,7 @@ from ptc_controller.parameters import LAW_PARAMETERS, PARAMETERS, law_params
 from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.ros.params import declare, descriptor, validating_callback
 
-CONFIG = Path(__file__).resolve().parents[1] / "src/ptc_controller/config/pt_controller.yaml"
+CONFIG = Path(__file__).resolve().parents[2] / "src/ptc_controller/config/pt_controller.yaml"
 PAPER = PrescribedTimeParams()
 
 

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 GROUND = "ptc_msgs_util"
 ROLES = ("ptc_controller", "ptc_baxter_sim", "ptc_trajectory")
 TOP = "ptc_bringup"
@@ -235,6 +235,24 @@ def test_pip_only_dependencies_are_named_where_a_full_install_is_described():
     assert "On a full ROS 2 Jazzy install" in guide
     for name in PIP_ONLY:
         assert re.search(rf"\b{name}\b.*pip|pip.*\b{name}\b", guide), name
+
+
+#: Where the tests of each package live (not named as the packages: on sys.path, a folder
+#: named ptc_msgs_util would shadow the package); test/suite/ holds what spans packages.
+TEST_FOLDERS = {GROUND: "msgs_util", "ptc_controller": "controller",
+                "ptc_baxter_sim": "baxter_sim", "ptc_trajectory": "trajectory",
+                TOP: "bringup", TOOLS: "suite"}
+
+
+def test_tests_mirror_the_packages():
+    tests = ROOT / "test"
+    assert not sorted(tests.glob("test_*.py")), "a test outside the package folders"
+    folders = {path.parent.name for path in tests.rglob("test_*.py")}
+    assert folders <= set(TEST_FOLDERS.values()), folders - set(TEST_FOLDERS.values())
+    for package, folder in TEST_FOLDERS.items():
+        assert not (tests / package).exists(), f"test/{package}/ would shadow the package"
+        if package != TOOLS:
+            assert sorted((tests / folder).glob("test_*.py")), f"no tests in test/{folder}/"
 
 
 def test_ruff_finds_nothing():

@@ -22,7 +22,7 @@ from ros_streams import Statuses
 
 pytestmark = pytest.mark.ros
 
-CLIENT = Path(__file__).resolve().parent / "gripper_client.py"
+CLIENT = Path(__file__).resolve().parents[1] / "gripper_client.py"
 PTC = str(Path(sys.executable).parent / "ptc")
 
 

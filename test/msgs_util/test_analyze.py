@@ -17,7 +17,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from ptc_bringup.cli import main
 from ptc_controller.parameters import LAW_PARAMETERS
-from ptc_msgs_util.bag import BagReadError, lost_messages, read_run
+from ptc_msgs_util.bag import BagReadError, read_run, stamp_gaps
 from ptc_msgs_util.bag.decode import decode_topic
 from ptc_msgs_util.bag.layout import (
     BAXTER_JOINT_COMMAND_MSG,
@@ -250,12 +250,12 @@ def test_analyze_reads_the_baxter_bag(baxter_bag, waypoints_file, tmp_path, caps
     assert "note: the bag does not record the law's terminal_time_s" in capsys.readouterr().out
 
 
-def test_lost_messages_counts_gaps_in_periods():
+def test_stamp_gaps_counts_gaps_in_periods():
     stamps = np.arange(0, 100) * 1_000_000
-    assert lost_messages(stamps) == 0
-    assert lost_messages(np.delete(stamps, [10, 11, 50])) == 3
-    assert lost_messages(stamps[::-1]) == 0  # order does not matter
-    assert lost_messages(stamps[:2]) == 0
+    assert stamp_gaps(stamps) == 0
+    assert stamp_gaps(np.delete(stamps, [10, 11, 50])) == 3
+    assert stamp_gaps(stamps[::-1]) == 0  # order does not matter
+    assert stamp_gaps(stamps[:2]) == 0
 
 
 # --- bags that cannot be analysed ------------------------------------------------------------

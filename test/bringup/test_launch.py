@@ -33,7 +33,7 @@ import yaml
 from ptc_bringup import demo
 from ptc_bringup.scenario_args import prepare_run
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SOURCE = ROOT / "src" / "ptc_bringup" / "launch" / "pick_and_place.launch.py"
 INSTALLED = ROOT / "install" / "ptc_bringup" / "share" / "ptc_bringup" / "launch" / SOURCE.name
 LAUNCH_MODULES = ("launch", "launch_ros")

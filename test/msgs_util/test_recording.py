@@ -28,7 +28,7 @@ from ptc_trajectory.pick_and_place import pick_and_place_reference
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PTC = str(Path(sys.executable).parent / "ptc")
 NAMES = list(baxter.BAXTER_JOINT_STATE_ORDER)
 
