@@ -5,7 +5,9 @@ services included) and go through a task for each callback on every ``spin_once`
 share of a 1 kHz budget (the README has the figure).  :class:`HotSubscriptions` keeps one rcl
 wait set for the loop's own subscriptions and calls their callbacks directly; everything
 else of the node (services, parameters, timers, low-rate topics) still goes through a
-normal executor, spun when the loop has slack (:meth:`HotSubscriptions.service_others`).
+normal executor, spun when the loop has slack (:meth:`HotSubscriptions.service_others`);
+its service responses go only to clients the graph knows, so that none can stop the loop
+(:mod:`~ptc_msgs_util.ros.known_clients`).
 The hot subscriptions move to a callback group no executor may run, so that only this loop
 ever takes their messages.
 
@@ -29,6 +31,8 @@ from rclpy.executors import Executor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.subscription import Subscription
+
+from ptc_msgs_util.ros.known_clients import ResponsesToKnownClients
 
 #: A wait that returns more than this before its timeout and dispatched nothing woke for
 #: nothing (an rcl wait may return a few microseconds early on its own).
@@ -58,12 +62,16 @@ class HotSubscriptions:
         takers: per subscription, a function that takes its next message (None: none left)
             in place of rclpy's take; the callback gets what it returns
             (:class:`~ptc_msgs_util.ros.publisher_take.PublisherTake`).
+
+    Build it after the node's services: their responses are taken over
+    (:attr:`responses`).
     """
 
     def __init__(self, node: Node, subscriptions: Sequence[Subscription], executor: Executor,
                  service_period_s: float = 0.01,
                  takers: Mapping[Subscription, Callable[[], Any]] | None = None) -> None:
         self._context = node.context
+        self.responses = ResponsesToKnownClients.of(node)
         self._takers = dict(takers or {})
         self._subscriptions = list(subscriptions)
         loop_only = _LoopOnly()
@@ -188,6 +196,8 @@ class HotSubscriptions:
             return False
         self._next_service_ns = now_ns + self._service_period_ns
         self._executor.spin_once(timeout_sec=0.0)
+        if self.responses.pending:
+            self.responses.flush()
         return True
 
 
