@@ -181,3 +181,12 @@ def test_a_private_service_name_is_looked_up_under_the_node(clock):
     ResponsesToKnownClients(node, clock=lambda: clock[0])
     node.services[0].send_response("stopped", GID)
     assert asked == ["rr/pt_controller/stopReply"] and node.services[0].sent == ["stopped"]
+
+
+def test_held_and_dropped_responses_travel_on_diagnostics():
+    from ptc_msgs_util.status import ControllerStatus, RobotLoopStatus
+
+    robot = RobotLoopStatus(responses_held=3, responses_dropped=1)
+    assert RobotLoopStatus.parse(robot.key_values()).responses_dropped == 1
+    controller = ControllerStatus(counts={"responses_held": 3, "responses_dropped": 2})
+    assert ControllerStatus.parse(controller.key_values()).counts["responses_dropped"] == 2

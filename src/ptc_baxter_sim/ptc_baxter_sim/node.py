@@ -452,6 +452,8 @@ class BaxterSimNode(StoppableNode):
             if self.arm.gravity_compensation_suppressed(self.plant_time_s) else "active",
             plant_time_s=self.plant_time_s, limit_hits=self.arm.plant.limit_hits,
             missed_wakeups=self._hot.missed_wakeups, empty_wakeups=self._hot.empty_wakeups,
+            responses_held=self._hot.responses.held,
+            responses_dropped=self._hot.responses.dropped,
             scheduling=self.scheduling.description, realtime_threads=self._realtime_threads,
             cpu_share=self._cpu.cores,
             commander=("off" if not self.lease.enabled else

@@ -343,6 +343,8 @@ class PrescribedTimeControllerNode(StoppableNode):
         self._warn_if_silent()
         answered = self.counts["answered"]
         self.counts["missed_wakeups"] = self._hot.missed_wakeups
+        self.counts["responses_held"] = self._hot.responses.held
+        self.counts["responses_dropped"] = self._hot.responses.dropped
         values = ControllerStatus(
             state=self.controller.state.value, counts=dict(self.counts),
             task_start_stamp_ns=self.controller.task_start_ns,

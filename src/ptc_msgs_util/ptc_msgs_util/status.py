@@ -86,6 +86,9 @@ class RobotLoopStatus:
             real time the robot takes what arrived at every tick and waits for nothing).
         empty_wakeups: waits that returned early with nothing to take (each then blocks a
             little: a real-time loop never spins).
+        responses_held, responses_dropped: service responses that waited for the graph to
+            list their client's reader, and those dropped because it never did (sending
+            would have stopped the loop 100 ms: :mod:`ptc_msgs_util.ros.known_clients`).
         scheduling: what the loop thread runs with (``SCHED_FIFO 50, cpus [1]``).
         realtime_threads: threads of the process at the loop's real-time priority (the
             loop's and its data receiver; the middleware's other threads one below).
@@ -120,6 +123,8 @@ class RobotLoopStatus:
     limit_hits: int | None = None
     missed_wakeups: int | None = None
     empty_wakeups: int | None = None
+    responses_held: int | None = None
+    responses_dropped: int | None = None
     scheduling: str | None = None
     realtime_threads: int | None = None
     cpu_share: float | None = None
@@ -160,7 +165,8 @@ class ControllerStatus:
         state: waiting, commanding or stopped.
         counts: answered, rejected_states, stale_states, rejected_references,
             non_finite_torques, expired, missed_wakeups (states a wait did not report and a
-            poll found: :meth:`HotSubscriptions.poll`).
+            poll found: :meth:`HotSubscriptions.poll`), responses_held, responses_dropped
+            (as the robot's).
         task_start_stamp_ns: stamp of the state at t = 0 (None before the task started).
         compute_mean_ms, compute_max_ms: state in to command out.
         tracking: the live per-joint figures (:meth:`metrics.RunningSummary.snapshot`).
@@ -187,7 +193,8 @@ class ControllerStatus:
     cpu_share: float | None = None
 
     COUNTS = ("answered", "rejected_states", "stale_states", "rejected_references",
-              "non_finite_torques", "expired", "missed_wakeups")
+              "non_finite_torques", "expired", "missed_wakeups", "responses_held",
+              "responses_dropped")
 
     def key_values(self) -> dict[str, str]:
         """The status's values, key -> string."""
