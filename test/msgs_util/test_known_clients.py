@@ -34,6 +34,9 @@ class _FakeNode:
         self.readers = readers
         self.warnings: list[str] = []
 
+    def resolve_service_name(self, name: str) -> str:
+        return name.replace("~", "/robot")
+
     def get_subscriptions_info_by_topic(self, topic: str, no_mangle: bool = False):
         assert topic == "rr/robot/get_parametersReply" and no_mangle
         return self.readers

@@ -20,6 +20,7 @@ from std_srvs.srv import Trigger
 
 from ptc_msgs_util import baxter
 from ptc_msgs_util.interfaces import PUBLISHES, SUBSCRIBES, TopicSpec
+from ptc_tools import node_docs
 from ptc_trajectory.pick_and_place import pick_and_place_reference
 
 pytestmark = pytest.mark.ros
@@ -38,7 +39,7 @@ def _subscribers(probe, topic):
             probe.node.get_subscriptions_info_by_topic(topic)}
 
 
-def _documented(node_name: str, tables_module: str) -> list[TopicSpec]:
+def _documented(tables_module: str) -> list[TopicSpec]:
     """A node's topics and services its table says it always has (docs/nodes/ is made of it)."""
     tables = importlib.import_module(tables_module)
     return [topic for topic in tables.TOPICS if not topic.condition]
@@ -52,13 +53,9 @@ def test_nodes_talk_on_the_documented_topics_with_the_documented_types(ros, tmp_
     ros.nodes.start("pt_controller", "pt_controller")
     ros.nodes.start("recorder", "recorder", *ros_args(output_dir=str(tmp_path / "bag")))
     ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(wait_for_subscribers=3))
-    documented = {"baxter_sim": "ptc_baxter_sim.parameters",
-                  "recorder": "ptc_msgs_util.ros.recorder",
-                  "pt_controller": "ptc_controller.parameters",
-                  "pick_and_place": "ptc_trajectory.node"}
     checked = 0
-    for node, tables in documented.items():
-        for topic in _documented(node, tables):
+    for node, tables in ((doc.name, doc.tables) for doc in node_docs.NODES):
+        for topic in _documented(tables):
             entry = (node, topic.type)
             if topic.role == PUBLISHES:
                 probe.wait_for(lambda entry=entry, name=topic.name:

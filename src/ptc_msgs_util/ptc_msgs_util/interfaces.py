@@ -38,13 +38,18 @@ class TopicSpec:
     condition: str = ""
 
 
+#: What every suite node publishes (:class:`~ptc_msgs_util.ros.parameter_record.ParameterRecord`).
+PARAMETERS_TOPIC = TopicSpec(
+    TOPIC_PARAMETERS, PUBLISHES, "rcl_interfaces/msg/ParameterEvent",
+    "latched (TRANSIENT_LOCAL, 1000 deep): the node's parameters at start-up, then each "
+    "accepted set")
+
+
 def status_topics(status_name: str) -> tuple[TopicSpec, ...]:
     """What every suite node publishes: its /diagnostics status and its parameters."""
     return (
         TopicSpec(TOPIC_DIAGNOSTICS, PUBLISHES, "diagnostic_msgs/msg/DiagnosticArray",
                   f"1 Hz: the status `{status_name}` (names and keys in "
                   "`ptc_msgs_util/status.py`)"),
-        TopicSpec(TOPIC_PARAMETERS, PUBLISHES, "rcl_interfaces/msg/ParameterEvent",
-                  "latched (TRANSIENT_LOCAL, 1000 deep): the node's parameters at start-up, "
-                  "then each accepted set"),
+        PARAMETERS_TOPIC,
     )

@@ -22,8 +22,7 @@ from trajectory_msgs.msg import JointTrajectory
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
 from ptc_msgs_util.gripper import TOPIC_GRIPPER_EVENTS
-from ptc_msgs_util.interfaces import PUBLISHES, TopicSpec
-from ptc_msgs_util.parameter_history import TOPIC_PARAMETERS
+from ptc_msgs_util.interfaces import PARAMETERS_TOPIC, PUBLISHES, TopicSpec
 from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.messages import gripper_events_message, trajectory_from_spline
@@ -47,9 +46,7 @@ TOPICS = (
               "time_from_start), again after each accepted parameter change"),
     TopicSpec(TOPIC_GRIPPER_EVENTS, PUBLISHES, _TRAJECTORY,
               "latched: joint right_gripper, one point per event: 0 grip, 100 release"),
-    TopicSpec(TOPIC_PARAMETERS, PUBLISHES, "rcl_interfaces/msg/ParameterEvent",
-              "latched (TRANSIENT_LOCAL, 1000 deep): the node's parameters at start-up, then "
-              "each accepted set"),
+    PARAMETERS_TOPIC,
 )
 
 

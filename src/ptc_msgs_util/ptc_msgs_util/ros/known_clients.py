@@ -100,7 +100,7 @@ class ResponsesToKnownClients:
 
     def _take_over(self, service) -> None:
         send = service.send_response
-        topic = f"rr{self._resolved(service.srv_name)}Reply"
+        topic = f"rr{self._node.resolve_service_name(service.srv_name)}Reply"
 
         def send_to_known_client(response, header) -> None:
             gid = client_reader_gid(header)
@@ -114,13 +114,6 @@ class ResponsesToKnownClients:
                 self._pending.append((send, response, header, gid, topic, self._clock()))
 
         service.send_response = send_to_known_client
-
-    def _resolved(self, name: str) -> str:
-        """The service's full name (``~/stop`` -> ``/pt_controller/stop``)."""
-        try:
-            return self._node.resolve_service_name(name)
-        except (AttributeError, TypeError, ValueError):
-            return "/" + name.lstrip("/")
 
     def _known(self, topic: str, gid: bytes) -> bool:
         readers = self._node.get_subscriptions_info_by_topic(topic, no_mangle=True)
