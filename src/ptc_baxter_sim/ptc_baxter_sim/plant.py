@@ -41,6 +41,67 @@ class Disturbance:
 NO_DISTURBANCE = Disturbance(0.0, 0.0, 0.0)
 
 
+class DisturbanceColumns:
+    """The disturbances of B arms, D_b(t) as a (B, 1) column (broadcast over their joints)."""
+
+    def __init__(self, disturbances: list[Disturbance]) -> None:
+        def column(name):
+            return np.array([getattr(d, name) for d in disturbances], dtype=float)[:, None]
+
+        self.amplitude_nm = column("amplitude_nm")
+        self.frequency_rad_s = column("frequency_rad_s")
+        self.bias_nm = column("bias_nm")
+
+    def at(self, t_s: float) -> np.ndarray:
+        """D_b(t) of :meth:`Disturbance.at` for every arm (numpy's sin equals math.sin)."""
+        return self.amplitude_nm * np.sin(self.frequency_rad_s * t_s) + self.bias_nm
+
+
+def rk4_step(stages, q: np.ndarray, v: np.ndarray, dt: float, drives, a1=None):
+    """One classical RK4 step of x = (q, dq), f(x) = (dq, ddq(q, dq, drive)).
+
+    ``stages`` are four functions (q, dq, drive) -> ddq, one per RK4 stage (ABA returns a
+    view into its workspace: a stage's result must outlive the next stage's call);
+    ``drives`` the torque at the start, middle and end of the step (a zero-order hold of the
+    motors' torque minus D(t)); ``a1`` the first stage's result if already known.
+    Elementwise: one arm (7-vectors) or B arms ((B, 7), each stage answering for all).
+    Returns (q, dq) at the end of the step, before the joint stops.
+    """
+    drive_start, drive_mid, drive_end = drives
+    stage1, stage2, stage3, stage4 = stages
+    half = 0.5 * dt
+    if a1 is None:
+        a1 = stage1(q, v, drive_start)
+    v2 = v + half * a1
+    a2 = stage2(q + half * v, v2, drive_mid)
+    v3 = v + half * a2
+    a3 = stage3(q + half * v2, v3, drive_mid)
+    v4 = v + dt * a3
+    a4 = stage4(q + dt * v3, v4, drive_end)
+    sixth = dt / 6.0
+    return q + sixth * (v + 2.0 * (v2 + v3) + v4), v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+
+
+def apply_stops(q_next: np.ndarray, v_next: np.ndarray, lower: np.ndarray, upper: np.ndarray):
+    """The position limits as inelastic stops: q clamped, a clamped joint's outward speed lost.
+
+    Returns (q, dq, hit): ``hit`` whether the arm (a bool) or each of B arms ((B,) bools)
+    ended the step on a stop.
+    """
+    clamped = np.minimum(np.maximum(q_next, lower), upper)
+    if q_next.ndim == 1:
+        # Byte comparison: exact, and far cheaper than a numpy reduction on seven values.
+        hit = clamped.tobytes() != q_next.tobytes()
+        if not hit:
+            return q_next, v_next, False
+    else:
+        hit = (clamped != q_next).any(axis=1)
+        if not hit.any():
+            return q_next, v_next, hit
+    pushing_out = ((clamped > q_next) & (v_next < 0.0)) | ((clamped < q_next) & (v_next > 0.0))
+    return clamped, np.where(pushing_out, 0.0, v_next), hit
+
+
 class ArmPlant:
     """The right arm integrated at ``dt_s`` with RK4 (four ABA calls per step).
 
@@ -71,6 +132,7 @@ class ArmPlant:
         #: The point mass carried at the gripper frame now, kg (see :meth:`set_payload`).
         self.payload_mass_kg = 0.0
         self._stage_data = [model.new_data() for _ in range(4)]  # ABA returns views into these
+        self._aba_stages = self._stages_on(self._pin_model)
         self._lower = model.position_lower
         self._upper = model.position_upper
         self.q = np.zeros(model.nv)
@@ -101,8 +163,8 @@ class ArmPlant:
     def restore(self, q: np.ndarray, dq: np.ndarray, steps: int, on_stop: bool) -> None:
         """Put the plant in a state it had: ``steps`` steps after t0, resting on a stop or not.
 
-        For a batched loop that steps a run here only while it rests on a stop
-        (:mod:`ptc_bringup.sweep.batch`); unlike :meth:`reset` it keeps the counters.
+        For a loop that keeps the state of many arms itself and steps one here only while
+        it rests on a stop; unlike :meth:`reset` it keeps the counters.
         """
         self.q, self.dq = np.array(q, dtype=float), np.array(dq, dtype=float)
         self.steps = int(steps)
@@ -126,12 +188,22 @@ class ArmPlant:
             self._payload_models[mass_kg] = self.model.with_payload(
                 self.model.payload_mass_kg + mass_kg).pin_model
         self._pin_model = self._payload_models[mass_kg]
+        self._aba_stages = self._stages_on(self._pin_model)
         self.payload_mass_kg = mass_kg
 
     @property
     def time_s(self) -> float:
         """Current plant time, s."""
         return self._t0_s + self.steps * self.dt_s
+
+    def _stages_on(self, pin_model):
+        """The four RK4 stages' ddq = ABA(q, dq, drive - F(dq)), each on its own workspace."""
+        friction, aba = self.model.friction, pin.aba
+
+        def stage_on(data):
+            return lambda q, v, drive: aba(pin_model, data, q, v, drive - friction(v))
+
+        return tuple(stage_on(data) for data in self._stage_data)
 
     def _stopped_acceleration(self, locked: np.ndarray):
         """f(q, dq, drive) with the ``locked`` joints held by their stops (ddq = 0 there).
@@ -155,55 +227,25 @@ class ArmPlant:
     def step(self, torque: np.ndarray) -> np.ndarray:
         """Advance one step with ``torque`` held; returns the torque actually applied, Nm.
 
-        RK4 on x = (q, dq) with f(x) = (dq, ABA(q, dq, sat(tau) - D(t) - F(dq))); written out
-        by hand because numpy's per-call overhead, not arithmetic, is the cost here.  A joint
-        resting on a stop and driven into it is held there for the step (inelastic stop).
+        :func:`rk4_step` on x = (q, dq) with f(x) = (dq, ABA(q, dq, sat(tau) - D(t) - F(dq))),
+        then :func:`apply_stops`.  A joint resting on a stop and driven into it is held there
+        for the step (inelastic stop).
         """
         applied = self.model.saturate(torque)
         dt = self.dt_s
-        half = 0.5 * dt
         t = self.time_s
         disturbance = self.disturbance.at
-        drive_start = applied - disturbance(t)
-        drive_mid = applied - disturbance(t + half)
-        drive_end = applied - disturbance(t + dt)
-        friction = self.model.friction
-        model = self._pin_model
-        data1, data2, data3, data4 = self._stage_data
-        aba = pin.aba
+        drives = (applied - disturbance(t), applied - disturbance(t + 0.5 * dt),
+                  applied - disturbance(t + dt))
         q, v = self.q, self.dq
-        a1 = aba(model, data1, q, v, drive_start - friction(v))
+        stages = self._aba_stages
+        a1 = stages[0](q, v, drives[0])
+        held = False
         if self._on_stop:
             locked = ((q <= self._lower) & (a1 < 0.0)) | ((q >= self._upper) & (a1 > 0.0))
             if locked.any():
-                return self._step_with(self._stopped_acceleration(locked), applied,
-                                       (drive_start, drive_mid, drive_end))
-        v2 = v + half * a1
-        a2 = aba(model, data2, q + half * v, v2, drive_mid - friction(v2))
-        v3 = v + half * a2
-        a3 = aba(model, data3, q + half * v2, v3, drive_mid - friction(v3))
-        v4 = v + dt * a3
-        a4 = aba(model, data4, q + dt * v3, v4, drive_end - friction(v4))
-        sixth = dt / 6.0
-        self._finish(q + sixth * (v + 2.0 * (v2 + v3) + v4),
-                     v + sixth * (a1 + 2.0 * (a2 + a3) + a4), held=False)
-        return applied
-
-    def _step_with(self, acceleration, applied, drives) -> np.ndarray:
-        """The same RK4 step with another acceleration function (a stop engaged)."""
-        dt, half = self.dt_s, 0.5 * self.dt_s
-        drive_start, drive_mid, drive_end = drives
-        q, v = self.q, self.dq
-        a1 = acceleration(q, v, drive_start)
-        v2 = v + half * a1
-        a2 = acceleration(q + half * v, v2, drive_mid)
-        v3 = v + half * a2
-        a3 = acceleration(q + half * v2, v3, drive_mid)
-        v4 = v + dt * a3
-        a4 = acceleration(q + dt * v3, v4, drive_end)
-        sixth = dt / 6.0
-        self._finish(q + sixth * (v + 2.0 * (v2 + v3) + v4),
-                     v + sixth * (a1 + 2.0 * (a2 + a3) + a4), held=True)
+                stages, a1, held = (self._stopped_acceleration(locked),) * 4, None, True
+        self._finish(*rk4_step(stages, q, v, dt, drives, a1), held=held)
         return applied
 
     def _finish(self, q_next: np.ndarray, v_next: np.ndarray, held: bool) -> None:
@@ -211,16 +253,10 @@ class ArmPlant:
 
         ``held``: a stop held a joint during this step; it is checked again next step.
         """
-        clamped = np.minimum(np.maximum(q_next, self._lower), self._upper)
-        # Byte comparison: exact, and far cheaper than a numpy reduction on seven values.
-        hit = clamped.tobytes() != q_next.tobytes()
+        q_next, v_next, hit = apply_stops(q_next, v_next, self._lower, self._upper)
         self._on_stop = hit or held
         if hit:
             self.limit_hits += 1
-            pushing_out = ((clamped > q_next) & (v_next < 0.0)) | (
-                (clamped < q_next) & (v_next > 0.0))
-            v_next = np.where(pushing_out, 0.0, v_next)
-            q_next = clamped
         self.q = q_next
         self.dq = v_next
         self.steps += 1

@@ -64,8 +64,7 @@ def hold_servo_torque(inertia: np.ndarray, omega: float, hold_position: np.ndarr
                       q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     """The hold servo's PD part, m_i (w^2 (q_hold - q) - 2 w dq), Nm, elementwise.
 
-    ``inertia`` is each joint's M_ii at the hold position; one arm (7-vectors) or a batch of
-    arms ((B, 7), :mod:`ptc_bringup.sweep.batch`).
+    ``inertia`` is each joint's M_ii at the hold position.
     """
     return inertia * (omega * omega * (hold_position - q) - 2.0 * omega * dq)
 
@@ -115,6 +114,8 @@ class SimulatedRightArm:
         self.timeouts = 0
         #: The software E-stop is asserted (``stop``), until ``reset``.
         self.stopped = False
+        #: The last :meth:`begin_step` ended torque mode (a command timeout).
+        self.timed_out = False
 
     # --- inputs ------------------------------------------------------------------------
     def command_torque(self, t_s: float, torque: np.ndarray) -> None:
@@ -154,44 +155,59 @@ class SimulatedRightArm:
         return t_s < self._suppressed_until_s
 
     # --- one step ------------------------------------------------------------------------
-    def _enter_hold(self) -> None:
+    def _enter_hold(self, q: np.ndarray | None = None) -> None:
         self.mode = ArmMode.HOLD
-        self._hold_position = self.plant.q.copy()
+        self._hold_position = (self.plant.q if q is None else q).copy()
         self._hold_inertia = np.diag(self.model.mass_matrix(self._hold_position))
 
-    def _hold_torque(self) -> np.ndarray:
-        """PD + gravity servo to the hold position, Nm.
+    def begin_step(self, t_s: float, q: np.ndarray) -> bool:
+        """The mode for the step at ``t_s``; whether its motor torque includes G(q).
 
-        tau = G(q) + F(dq) + m_i (w^2 e - 2 w dq) per joint, m_i the joint's own inertia M_ii
-        at the hold position.  Unlike computed torque it stays stable when the motors
-        saturate (PD + G is passive).
+        A torque command older than the timeout ends torque mode: the arm holds ``q``
+        (counted in :attr:`timeouts`, :attr:`timed_out`).  G(q) is part of the hold servo's
+        torque and, unless suppressed, of torque mode's.
         """
-        q, dq = self.plant.q, self.plant.dq
-        servo = hold_servo_torque(self._hold_inertia, self.config.hold_frequency_rad_s,
-                                  self._hold_position, q, dq)
-        return self.model.gravity(q) + self.model.friction(dq) + servo
+        mode = self.mode
+        self.timed_out = False
+        if mode is ArmMode.TORQUE:
+            if t_s - self._command_time_s > self.command_timeout_s:
+                self.timeouts += 1
+                self.timed_out = True
+                self._enter_hold(q)
+                return True
+            return not t_s < self._suppressed_until_s
+        return mode is ArmMode.HOLD
+
+    def motor_torque(self, t_s: float, q: np.ndarray, dq: np.ndarray,
+                     gravity: np.ndarray) -> np.ndarray:
+        """The motors' torque for the step at ``t_s`` in the current mode, Nm.
+
+        TORQUE: the newest command, plus ``gravity`` = G(q) unless suppressed.  HOLD: the PD +
+        gravity servo to the hold position, tau = G(q) + F(dq) + m_i (w^2 e - 2 w dq) per
+        joint, m_i the joint's own inertia M_ii at the hold position (unlike computed torque
+        it stays stable when the motors saturate: PD + G is passive).  DISABLED: zero.
+        ``gravity`` is read only where :meth:`begin_step` says so.
+        """
+        if self.mode is ArmMode.TORQUE:
+            if self.gravity_compensation_suppressed(t_s):
+                return self._command
+            return self._command + gravity
+        if self.mode is ArmMode.HOLD:
+            servo = hold_servo_torque(self._hold_inertia, self.config.hold_frequency_rad_s,
+                                      self._hold_position, q, dq)
+            return gravity + self.model.friction(dq) + servo
+        return self._zero
 
     def decide(self, t_s: float) -> TickResult:
         """The motor torque for the step starting at ``t_s``, before the plant moves.
 
         Mode logic, timeout and gravity compensation: what the robot reports as its effort.
         """
-        timed_out = False
-        gravity = self._zero
-        if self.mode is ArmMode.TORQUE and t_s - self._command_time_s > self.command_timeout_s:
-            self.timeouts += 1
-            timed_out = True
-            self._enter_hold()
-        if self.mode is ArmMode.TORQUE:
-            motor = self._command
-            if not self.gravity_compensation_suppressed(t_s):
-                gravity = self.model.gravity(self.plant.q)
-                motor = motor + gravity
-        elif self.mode is ArmMode.HOLD:
-            motor = self._hold_torque()
-        else:
-            motor = self._zero
-        return TickResult(motor, self.model.saturate(motor), gravity, self.mode, timed_out)
+        q = self.plant.q
+        gravity = self.model.gravity(q) if self.begin_step(t_s, q) else self._zero
+        motor = self.motor_torque(t_s, q, self.plant.dq, gravity)
+        added = gravity if self.mode is ArmMode.TORQUE else self._zero
+        return TickResult(motor, self.model.saturate(motor), added, self.mode, self.timed_out)
 
     def step(self, t_s: float) -> TickResult:
         """Decide the motor torque for the step starting at ``t_s`` and advance the plant."""

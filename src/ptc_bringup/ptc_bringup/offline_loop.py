@@ -165,6 +165,25 @@ def offline_run_data(scenario: Scenario, estimate: ArmModel, ticks: TickGrid,
     )
 
 
+def deliver(command: Command, t_s: float, arm: SimulatedRightArm, gripper: SimulatedGripper,
+            q: np.ndarray, sequence: int) -> int:
+    """What the robot does with a command arriving at ``t_s`` with the arm at ``q``.
+
+    Its gripper events first (the node sends them before the torque; a grip or release
+    changes what the plant carries), then the suppression request, then the torque.
+    Returns the sequence number of the last gripper command.
+    """
+    for event in command.gripper:
+        sequence += 1
+        if gripper.apply(GripperCommand(event.action, None, "offline", sequence),
+                         arm.model.end_effector_position(q)):
+            arm.plant.set_payload(gripper.carried_mass_kg)
+    if command.suppress_gravity:
+        arm.suppress_gravity_compensation(t_s)
+    arm.command_torque(t_s, command.torque)
+    return sequence
+
+
 def run_offline(
     scenario: Scenario,
     reference: PiecewiseQuintic | None = None,
@@ -230,15 +249,8 @@ def run_offline(
             w_norm[k] = answer.law.w @ answer.law.w
         in_flight.append(answer)
         delivered = in_flight.popleft()
-        if isinstance(delivered, Command):  # what the robot does with an arriving command
-            for event in delivered.gripper:  # sent before the torque, as the node does
-                sequence += 1
-                if gripper.apply(GripperCommand(event.action, None, "offline", sequence),
-                                 model.end_effector_position(plant.q)):
-                    plant.set_payload(gripper.carried_mass_kg)
-            if delivered.suppress_gravity:
-                arm.suppress_gravity_compensation(t)
-            arm.command_torque(t, delivered.torque)
+        if isinstance(delivered, Command):
+            sequence = deliver(delivered, t, arm, gripper, plant.q, sequence)
         carrying[k] = gripper.holding
         applied[k] = arm.step(t).applied_torque
     wall_time = time.perf_counter() - started

@@ -115,13 +115,29 @@ def scaling_gain_mu1(t_s: float, params: PrescribedTimeParams) -> float:
     return period / (period - t_s)
 
 
-def scaled_terms(mu1, alpha, terminal_time_s, k_plus_theta, eta, error, velocity_error, speed,
-                 ddq_r):
+class GainColumns(NamedTuple):
+    """The gains of several runs' laws as (B, 1) columns (broadcast over (B, 7) states).
+
+    Has the attributes :func:`scaled_terms` reads, as :class:`PrescribedTimeParams` does.
+    """
+
+    terminal_time_s: np.ndarray
+    k_plus_theta: np.ndarray
+    eta: np.ndarray
+    alpha: np.ndarray
+
+    @classmethod
+    def of(cls, params: list[PrescribedTimeParams]) -> GainColumns:
+        return cls(*(np.array([getattr(p, name) for p in params], dtype=float)[:, None]
+                     for name in cls._fields))
+
+
+def scaled_terms(mu1, gains, error, velocity_error, speed, ddq_r):
     """The law's w (11), z (14), psi (22) and commanded acceleration of (21*), elementwise.
 
-    The same arithmetic for one state (floats and 7-vectors, :meth:`PrescribedTimeLaw.compute`)
-    and for a batch of runs ((B, 1) parameter columns and (B, 7) states,
-    :mod:`ptc_bringup.sweep.batch`).  ``speed`` is |dq|.
+    One state (floats, 7-vectors; ``gains`` a :class:`PrescribedTimeParams`) or B states
+    ((B, 1) ``mu1`` and ``speed``, (B, 7) errors; ``gains`` a :class:`GainColumns`): the same
+    arithmetic.  ``error`` = eps = q - q_r (8), ``velocity_error`` = dq - dq_r, ``speed`` = |dq|.
 
     Returns:
         w = mu1^2 eps, z = mu1^2 [(alpha + 2 mu1 / T) eps + deps], psi = |dq|^2 + |dq| + 1,
@@ -129,9 +145,9 @@ def scaled_terms(mu1, alpha, terminal_time_s, k_plus_theta, eta, error, velocity
     """
     mu = mu1 * mu1  # (13)
     w = mu * error  # (11)
-    z = mu * ((alpha + 2.0 * mu1 / terminal_time_s) * error + velocity_error)  # (14)
+    z = mu * ((gains.alpha + 2.0 * mu1 / gains.terminal_time_s) * error + velocity_error)  # (14)
     psi = speed * speed + speed + 1.0  # (22)
-    gain = k_plus_theta + eta * psi * psi
+    gain = gains.k_plus_theta + gains.eta * psi * psi
     return w, z, psi, ddq_r - gain * z
 
 
@@ -178,12 +194,43 @@ class PrescribedTimeLaw:
         ddq_r: np.ndarray,
     ) -> LawOutput:
         """One evaluation of (21*) at task time ``t_s`` (seconds since the task started)."""
-        params = self.params
-        mu1 = scaling_gain_mu1(t_s, params)
+        mu1 = scaling_gain_mu1(t_s, self.params)
+        return self.evaluate(mu1, q, dq, q_r, dq_r, ddq_r)
+
+    def evaluate(self, mu1: float, q: np.ndarray, dq: np.ndarray, q_r: np.ndarray,
+                 dq_r: np.ndarray, ddq_r: np.ndarray) -> LawOutput:
+        """(21*) with the scaling gain ``mu1`` already known (:func:`scaling_gain_mu1`)."""
         w, z, psi, commanded_acceleration = scaled_terms(
-            mu1, params.alpha, params.terminal_time_s, params.k_plus_theta, params.eta,
-            q - q_r, dq - dq_r, math.sqrt(float(dq @ dq)), ddq_r)  # (8), (11)-(14), (22)
+            mu1, self.params, q - q_r, dq - dq_r, math.sqrt(float(dq @ dq)),
+            ddq_r)  # (8), (11)-(14), (22)
         # RNEA with zero velocity: M_hat(q) a + G_hat(q) in one pass; F_hat added after.
         torque = pin.rnea(self._model, self._data, q, self._zero_velocity, commanded_acceleration)
         torque = torque + self.estimate.friction(dq)
         return LawOutput(torque, mu1, w, z, psi)
+
+
+class BatchLawOutput(NamedTuple):
+    """:class:`LawOutput` of B states: torque, w, z (B, 7); mu1, psi (B, 1)."""
+
+    torque: np.ndarray
+    mu1: np.ndarray
+    w: np.ndarray
+    z: np.ndarray
+    psi: np.ndarray
+
+
+def evaluate_batch(gains: GainColumns, mu1: np.ndarray, estimate: ArmModel,
+                   estimate_pool: pin.ModelPool, threads: int, q: np.ndarray, dq: np.ndarray,
+                   q_r: np.ndarray, dq_r: np.ndarray, ddq_r: np.ndarray) -> BatchLawOutput:
+    """:meth:`PrescribedTimeLaw.evaluate` for B states at once ((B, 7) arrays, (B, 1) mu1).
+
+    The same (8)-(22) (:func:`scaled_terms`), then (21*) for all rows in one
+    ``rneaInParallel`` on ``estimate_pool`` (bit-equal to ``pin.rnea`` row by row).
+    """
+    speed = np.sqrt(np.vecdot(dq, dq))[:, None]  # |dq|, as dq @ dq to the last bit
+    w, z, psi, commanded_acceleration = scaled_terms(mu1, gains, q - q_r, dq - dq_r, speed,
+                                                     ddq_r)
+    zero = np.zeros_like(q.T, order="F")
+    torque = pin.rneaInParallel(threads, estimate_pool, q.T, zero, commanded_acceleration.T)
+    torque = torque.T if torque.ndim == 2 else torque[None, :]  # B = 1: Pinocchio gives (7,)
+    return BatchLawOutput(torque + estimate.friction(dq), mu1, w, z, psi)

@@ -30,6 +30,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -68,8 +69,7 @@ class ControllerState(enum.Enum):
     STOPPED = "stopped"  #: stopped (``~/stop``, or the unclipped law expired)
 
 
-@dataclass(frozen=True)
-class Command:
+class Command(NamedTuple):
     """The answer to one state.
 
     Attributes:
@@ -89,6 +89,18 @@ class Command:
     reference: ReferenceSample
     suppress_gravity: bool
     gripper: tuple[GripperEvent, ...] = ()
+
+
+class TaskStep(NamedTuple):
+    """A state the law is to answer.
+
+    Its stamp, its task time t, the reference at t, and the gripper events due with it.
+    """
+
+    stamp_ns: int
+    task_time_s: float
+    reference: ReferenceSample
+    gripper: tuple[GripperEvent, ...]
 
 
 @dataclass(frozen=True)
@@ -210,9 +222,28 @@ class TrackingController:
                ) -> Command | Rejection | None:
         """The answer to the state (q rad, dq rad/s) stamped ``stamp_ns``, seen at ``now_ns``.
 
+        :meth:`begin`, the law (21*) at the state, :meth:`finish`.
+
         Returns:
             A :class:`Command` to send, a :class:`Rejection` (count it), or None when the
             controller has nothing to do (no reference, stopped, not started, t < 0).
+        """
+        step = self.begin(stamp_ns, now_ns)
+        if type(step) is not TaskStep:
+            return step
+        sample = step.reference
+        try:
+            out = self.law.compute(step.task_time_s, q, dq, sample.position, sample.velocity,
+                                   sample.acceleration)
+        except PrescribedTimeExpired as error:
+            return self.expire(error)
+        return self.finish(step, out)
+
+    def begin(self, stamp_ns: int, now_ns: int) -> TaskStep | Rejection | None:
+        """Steps 1-3 and 7 for the state stamped ``stamp_ns``: whether the law is to answer it.
+
+        Returns the :class:`TaskStep` to evaluate the law at, or what :meth:`answer` returns
+        without it.  Consumes the gripper events due (they go with the answer).
         """
         if not self.commanding or self.reference is None:
             return None
@@ -224,18 +255,29 @@ class TrackingController:
         if t is None or t < 0.0:
             return None
         gripper = self._due_events(t) if self.gripper_events else ()
-        sample = self.reference.sample(t)
-        try:
-            out = self.law.compute(t, q, dq, sample.position, sample.velocity,
-                                   sample.acceleration)
-        except PrescribedTimeExpired as error:
-            self.commanding = False
-            return Rejection("expired", f"{error}; stopped commanding")
-        torque = self.law.estimate.saturate(out.torque)
-        if not math.isfinite(torque.sum()):  # saturated: only NaN is left to catch
+        return TaskStep(stamp_ns, t, self.reference.sample(t), gripper)
+
+    def expire(self, error: PrescribedTimeExpired) -> Rejection:
+        """The unclipped law reached T: stop commanding (step 5)."""
+        self.commanding = False
+        return Rejection("expired", f"{error}; stopped commanding")
+
+    def finish(self, step: TaskStep, out: LawOutput, torque: np.ndarray | None = None
+               ) -> Command | Rejection:
+        """Steps 4-6 with the law's output: saturate, refuse NaN, ask for suppression.
+
+        ``torque``: ``out.torque`` already saturated at the estimate's limits, if known.
+        """
+        if torque is None:
+            torque = self.law.estimate.saturate(out.torque)
+        # Saturated, so only NaN is left to catch (a NaN makes the sum NaN); summed in Python
+        # because a numpy reduction on seven values costs three times as much.
+        if not math.isfinite(sum(torque.tolist())):
             return Rejection("non_finite_torques", f"law gave {torque}; not sent")
+        stamp_ns = step.stamp_ns
         last = self._last_suppression_ns
         suppress = last is None or stamp_ns - last >= self.policy.suppression_period_ns
         if suppress:
             self._last_suppression_ns = stamp_ns
-        return Command(stamp_ns, t, torque, out, sample, suppress, gripper)
+        return Command(stamp_ns, step.task_time_s, torque, out, step.reference, suppress,
+                       step.gripper)

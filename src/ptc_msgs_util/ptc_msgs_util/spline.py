@@ -14,6 +14,7 @@ the last (velocity and acceleration zero).  Times in seconds, angles in radians.
 from __future__ import annotations
 
 import bisect
+import math
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -182,13 +183,19 @@ class GridSampledReference:
         self.times_s = np.asarray(times_s, dtype=float)
         self.dt_s = float(self.times_s[1] - self.times_s[0]) if self.times_s.size > 1 else 1.0
         self.position, self.velocity, self.acceleration = reference.sample_many(self.times_s)
+        self._last_time_s, self._last_sample = math.nan, None
 
     def sample(self, t_s: float) -> ReferenceSample:
-        """q_r, dq_r, ddq_r at ``t_s``."""
+        """q_r, dq_r, ddq_r at ``t_s`` (the last answer again for the same ``t_s``)."""
+        if t_s == self._last_time_s:
+            return self._last_sample
         k = int(round(t_s / self.dt_s))
         if 0 <= k < self.times_s.size and t_s == self.times_s[k]:
-            return ReferenceSample(self.position[k], self.velocity[k], self.acceleration[k])
-        return self.reference.sample(t_s)
+            sample = ReferenceSample(self.position[k], self.velocity[k], self.acceleration[k])
+        else:
+            sample = self.reference.sample(t_s)
+        self._last_time_s, self._last_sample = t_s, sample
+        return sample
 
 
 def spline_from_trajectory(message: Any, mapping: JointMap) -> PiecewiseQuintic:

@@ -1,57 +1,60 @@
-"""Many offline runs at once: ``ptc simulate``'s closed loop, vectorised across runs.
+"""Many offline runs at once: :func:`~ptc_bringup.offline_loop.run_offline`, B runs a tick.
 
 The runs of a batch share what fixes the shape of a run and the plant's rigid bodies: the
 reference (waypoint file), the length, the step dt, the command delay and the plant's
 mismatch (one Pinocchio model: ``pin.ModelPool`` holds one model per thread, not per run).
 Each run has its own law (T, k + theta, eta, alpha, zeta, schedule), disturbance and initial
-state.  Per tick k, for all runs together (arrays (B, 7)):
+state.
 
-- the controller (:class:`~ptc_controller.tracking.TrackingController`): mu1 of (9)/(46)
-  or 1 (fixed), w (11), z (14), psi (22), then (21*) tau = M_hat (ddq_r - (k + theta +
-  eta psi^2) z) + G_hat as one ``rneaInParallel`` with zero velocity, plus F_hat(dq);
-  saturated; the unclipped law stops commanding at t >= T; a non-finite torque is not
-  sent; gravity-compensation suppression every 100 ms;
-- the robot (:class:`~ptc_baxter_sim.robot.SimulatedRightArm`): the command that answered
-  the state ``delay_ticks`` earlier, its own gravity compensation unless suppressed, the
-  0.2 s command timeout and the position-hold servo (before the first command too);
-- the plant (:class:`~ptc_baxter_sim.plant.ArmPlant`): RK4 of (1) with four
-  ``abaInParallel`` calls, torque saturation and the joint stops.  A run resting on a stop
-  takes its step through its own :class:`ArmPlant` (the stop's reaction is per run).
+Every run has its own controller and robot, the very objects the nodes and ``ptc simulate``
+run (:class:`~ptc_controller.tracking.TrackingController`,
+:class:`~ptc_baxter_sim.robot.SimulatedRightArm`): they decide (task time, expiry, the NaN
+guard, suppression, gripper events; deliveries, timeouts, modes).  What is arithmetic on
+(B, 7) arrays is done for all runs at once, by the functions the single run uses on
+7-vectors: the law's (8)-(22) (:func:`~ptc_controller.law.scaled_terms`) and (21*) as one
+``rneaInParallel``; the robot's G(q) as one ``rneaInParallel``; the plant's RK4 of (1)
+(:func:`~ptc_baxter_sim.plant.rk4_step`) with one ``abaInParallel`` a stage, and its stops
+(:func:`~ptc_baxter_sim.plant.apply_stops`).  A run resting on a stop takes its step
+through its own :class:`~ptc_baxter_sim.plant.ArmPlant` (the stop's reaction is per run).
 
-Same operations in the same order as the single run, so a run of a batch equals
-``run_offline`` of its scenario to ~1e-12 rad (the batched ABA differs from ``pin.aba`` in
-the last bits); ``test_sweep.py`` holds it to 1e-9 rad.  No ROS, no clock but the wall time
-of the whole batch.
+So a run of a batch equals ``run_offline`` of its scenario but for ``abaInParallel``, which
+computes ABA in the world frame (``pin.aba``: the local frame), ~1e-12 rad apart;
+``test_sweep.py`` holds it to 1e-9 rad.  No ROS, no clock but the wall time of the batch.
 """
 
 from __future__ import annotations
 
 import collections
-import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from ptc_baxter_sim.plant import ArmPlant
-from ptc_baxter_sim.robot import RobotConfig, hold_servo_torque
+from ptc_baxter_sim.plant import ArmPlant, DisturbanceColumns, apply_stops, rk4_step
+from ptc_baxter_sim.robot import SimulatedRightArm
 from ptc_baxter_sim.simulated_gripper import SimulatedGripper
 from ptc_bringup.offline_loop import (
     NS_PER_S,
     Scenario,
     TickGrid,
+    deliver,
     offline_run_data,
     plant_model,
 )
-from ptc_controller.law import GainSchedule, scaled_terms
-from ptc_controller.tracking import TrackingPolicy
+from ptc_controller.law import (
+    GainColumns,
+    GainSchedule,
+    LawOutput,
+    PrescribedTimeExpired,
+    PrescribedTimeLaw,
+    evaluate_batch,
+    scaling_gain_mu1,
+)
+from ptc_controller.tracking import Command, TaskStep, TrackingController
 from ptc_msgs_util.arm_model import ArmModel
-from ptc_msgs_util.gripper import GripperCommand
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.spline import PiecewiseQuintic
-
-_TORQUE, _HOLD = 1, 0
 
 
 @dataclass
@@ -90,8 +93,9 @@ def batch_key(scenario: Scenario) -> tuple:
     return (scenario.mismatch, scenario.dt_s, scenario.delay_ticks, scenario.duration_s)
 
 
-def _column(values) -> np.ndarray:
-    return np.asarray(values, dtype=float)[:, None]
+def as_rows(columns: np.ndarray) -> np.ndarray:
+    """A ``*InParallel`` result (7, B) as B rows (B, 7); for B = 1 Pinocchio gives (7,)."""
+    return columns.T if columns.ndim == 2 else columns[None, :]
 
 
 def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: ArmModel,
@@ -130,49 +134,31 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
     if not np.isfinite(q0).all():
         raise ValueError("initial configurations must be finite")
 
-    # --- per-run parameters, (B, 1) columns -------------------------------------------------
-    laws = [s.law for s in scenarios]
-    period = _column([law.terminal_time_s for law in laws])
-    clip_at = _column([law.zeta * law.terminal_time_s for law in laws])
-    k_theta = _column([law.k_plus_theta for law in laws])
-    eta = _column([law.eta for law in laws])
-    alpha = _column([law.alpha for law in laws])
-    clipped = np.array([law.schedule is GainSchedule.CLIPPED for law in laws])[:, None]
-    fixed = np.array([law.schedule is GainSchedule.FIXED for law in laws])[:, None]
-    unclipped = ~(clipped | fixed)
-    amplitude = _column([s.disturbance.amplitude_nm for s in scenarios])
-    frequency = _column([s.disturbance.frequency_rad_s for s in scenarios])
-    bias = _column([s.disturbance.bias_nm for s in scenarios])
-
+    # --- each run's controller, robot and gripper: the objects run_offline drives ----------
+    controllers = [TrackingController(PrescribedTimeLaw(s.law, estimate)) for s in scenarios]
+    for controller, scenario in zip(controllers, scenarios, strict=True):
+        controller.set_reference(grid)
+        if scenario.gripper_events:
+            controller.set_gripper_events(scenario.gripper_events)
+    arms = [SimulatedRightArm(ArmPlant(model, dt, s.disturbance, q0[i], np.zeros(nv)))
+            for i, s in enumerate(scenarios)]
+    grippers = [SimulatedGripper(s.payload_mass_kg) for s in scenarios]
+    sequences = [0] * size
+    # --- what is arithmetic, for all runs at once -------------------------------------------
+    gains = GainColumns.of([s.law for s in scenarios])
+    disturbance = DisturbanceColumns([s.disturbance for s in scenarios])
     estimate_pool = pin.ModelPool(estimate.pin_model, threads)
     plant_pool = pin.ModelPool(model.pin_model, threads)
-    robot = RobotConfig()
-    policy = TrackingPolicy()
-    omega = robot.hold_frequency_rad_s
-    lower, upper = model.position_lower, model.position_upper
-    friction = model.friction
+    friction, zero = model.friction, np.zeros((nv, size), order="F")
 
-    # --- state --------------------------------------------------------------------------------
+    def forward_dynamics(q, v, drive):  # ddq of (1) for every arm: one abaInParallel
+        return as_rows(pin.abaInParallel(threads, plant_pool, q.T, v.T, (drive - friction(v)).T))
+
+    stages = (forward_dynamics,) * 4
+
     q, v = q0.copy(), np.zeros((size, nv))
-    commanding = np.ones(size, dtype=bool)
-    last_suppression = np.full(size, -1, dtype=np.int64)  # -1: none yet
-    mode = np.full(size, _HOLD)
-    hold_position = q.copy()
-    hold_inertia = np.array([np.diag(model.mass_matrix(row)) for row in q])
-    command_hold = np.zeros((size, nv))
-    command_time = np.full(size, -math.inf)
-    suppressed_until = np.full(size, -math.inf)
-    timeouts = np.zeros(size, dtype=np.int64)
+    on_stop = np.array([arm.plant.on_stop for arm in arms])
     limit_hits = np.zeros(size, dtype=np.int64)
-    on_stop = np.array([bool(np.any(row <= lower) or np.any(row >= upper)) for row in q])
-    stop_plants: dict[int, ArmPlant] = {}
-    grippers = [SimulatedGripper(0.0) for _ in scenarios]
-    events = [s.gripper_events for s in scenarios]
-    next_event = [0] * size
-    next_event_time = np.array([e[0].time_s if e else math.inf for e in events])
-    sequence = [0] * size
-    zero = np.zeros((nv, size), order="F")
-
     position = np.empty((num_ticks, size, nv))
     velocity = np.empty((num_ticks, size, nv))
     command = np.full((num_ticks, size, nv), np.nan)
@@ -180,111 +166,76 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
     mu1_series, z_series, w_series, psi_series = (np.full((num_ticks, size), np.nan)
                                                   for _ in range(4))
     carrying = np.zeros((num_ticks, size), dtype=bool)
-    holding_now = np.zeros(size, dtype=bool)
     in_flight: collections.deque = collections.deque([None] * first.delay_ticks)
 
     started = time.perf_counter()
     for k in range(num_ticks):
         t, stamp = times[k], int(stamps[k])
         position[k], velocity[k] = q, v
-        # --- the controller: TrackingController.answer, for every run ---------------------
-        asked = commanding.copy()
-        expired_now = commanding & unclipped[:, 0] & (t >= period[:, 0])
-        commanding &= ~expired_now
-        # (9) / (46): T / (T - min(t, zeta T)) clipped, T / (T - t) unclipped before T
-        remaining = np.where(clipped, period - np.minimum(t, clip_at),
-                             np.where(unclipped & commanding[:, None], period - t, period))
-        mu1 = np.where(fixed, 1.0, period / remaining)
-        w, z, psi, acceleration = scaled_terms(
-            mu1, alpha, period, k_theta, eta, q - grid.position[k], v - grid.velocity[k],
-            np.sqrt(np.einsum("ij,ij->i", v, v))[:, None], grid.acceleration[k])  # (8)-(22)
-        torque = pin.rneaInParallel(threads, estimate_pool, q.T, zero, acceleration.T).T
-        torque = estimate.saturate(torque + estimate.friction(v))  # (21*), saturated
-        answered = commanding & np.isfinite(torque.sum(axis=1))
-        suppress = answered & ((last_suppression < 0)
-                               | (stamp - last_suppression >= policy.suppression_period_ns))
-        last_suppression[suppress] = stamp
-        every = answered.all()
-        rows = slice(None) if every else answered  # (a mask costs copies; all answer, mostly)
-        command[k, rows] = torque if every else torque[answered]
-        mu1_series[k, rows] = mu1[rows, 0]
-        psi_series[k, rows] = psi[rows, 0]
-        z_series[k, rows] = np.sqrt(np.einsum("ij,ij->i", z, z))[rows]
-        w_series[k, rows] = np.sqrt(np.einsum("ij,ij->i", w, w))[rows]
-        due = []  # the task's gripper events, consumed as the controller does, sent if answered
-        for i in np.flatnonzero(asked & (next_event_time <= t)):
-            run_events, sent = events[i], []
-            while next_event[i] < len(run_events) and run_events[next_event[i]].time_s <= t:
-                sent.append(run_events[next_event[i]])
-                next_event[i] += 1
-            next_event_time[i] = run_events[next_event[i]].time_s \
-                if next_event[i] < len(run_events) else math.inf
-            if sent and answered[i]:
-                due.append((i, sent))
-        in_flight.append((torque, answered, suppress, due))
+        # --- the controllers: each decides, the law (21*) answers all at once -------------
+        answers: list = [None] * size
+        rows, steps, mu1 = [], [], []
+        for i, controller in enumerate(controllers):
+            step = controller.begin(stamp, stamp)
+            if type(step) is not TaskStep:
+                answers[i] = step
+                continue
+            try:
+                mu1.append(scaling_gain_mu1(step.task_time_s, controller.law.params))
+            except PrescribedTimeExpired as error:
+                answers[i] = controller.expire(error)
+                continue
+            rows.append(i)
+            steps.append(step)
+        if rows:
+            every = len(rows) == size
+            picked = slice(None) if every else rows
+            out = evaluate_batch(
+                gains if every else GainColumns(*(column[rows] for column in gains)),
+                np.array(mu1)[:, None], estimate, estimate_pool, threads, q[picked], v[picked],
+                *(np.array([getattr(s.reference, field) for s in steps])
+                  for field in ("position", "velocity", "acceleration")))
+            saturated = estimate.saturate(out.torque)
+            sent = []
+            outputs = map(LawOutput, out.torque, mu1, out.w, out.z, out.psi[:, 0].tolist())
+            for j, (i, step, output, torque) in enumerate(zip(rows, steps, outputs, saturated,
+                                                              strict=True)):
+                answer = answers[i] = controllers[i].finish(step, output, torque)
+                if type(answer) is Command:
+                    sent.append(j)
+            if sent:
+                runs = [rows[j] for j in sent]
+                command[k, runs] = saturated[sent]
+                mu1_series[k, runs] = out.mu1[sent, 0]
+                psi_series[k, runs] = out.psi[sent, 0]
+                z_series[k, runs] = np.sqrt(np.vecdot(out.z[sent], out.z[sent]))
+                w_series[k, runs] = np.sqrt(np.vecdot(out.w[sent], out.w[sent]))
+        in_flight.append(answers)
         delivered = in_flight.popleft()
-        # --- the robot: SimulatedRightArm, what it does with an arriving command ----------
+        # --- the robots: each takes its command and decides its mode ----------------------
         if delivered is not None:
-            sent_torque, sent, sent_suppress, sent_events = delivered
-            for i, run_events in sent_events:
-                for event in run_events:
-                    sequence[i] += 1
-                    grippers[i].apply(GripperCommand(event.action, None, "offline", sequence[i]),
-                                      model.end_effector_position(q[i]))
-                holding_now[i] = grippers[i].holding
-            suppressed_until[sent_suppress] = t + robot.gravity_suppression_window_s
-            command_hold[sent] = sent_torque[sent]
-            command_time[sent] = t
-            mode[sent] = _TORQUE
-        carrying[k] = holding_now
-        timed_out = (mode == _TORQUE) & (t - command_time > robot.command_timeout_s)
-        for i in np.flatnonzero(timed_out):
-            timeouts[i] += 1
-            mode[i] = _HOLD
-            hold_position[i] = q[i]
-            hold_inertia[i] = np.diag(model.mass_matrix(q[i]))
-        holding = mode == _HOLD  # else TORQUE: a batch's arm is never disabled
-        compensating = holding | ~(t < suppressed_until)
-        motor = command_hold  # every run in torque mode, suppressed: the usual tick
-        if compensating.any():
-            gravity = pin.rneaInParallel(threads, plant_pool, q.T, zero, zero).T
-            motor = command_hold + np.where(compensating[:, None], gravity, 0.0)
-            if holding.any():
-                servo = hold_servo_torque(hold_inertia, omega, hold_position, q, v)
-                motor = np.where(holding[:, None], gravity + friction(v) + servo, motor)
-        torque_applied = model.saturate(motor)
-        applied[k] = torque_applied
-        # --- the plant: ArmPlant.step ---------------------------------------------------------
+            for i, answer in enumerate(delivered):
+                if type(answer) is Command:
+                    sequences[i] = deliver(answer, t, arms[i], grippers[i], q[i], sequences[i])
+        carrying[k] = [gripper.holding for gripper in grippers]
+        needs_gravity = False
+        for arm, q_arm in zip(arms, q, strict=True):
+            needs_gravity = arm.begin_step(t, q_arm) or needs_gravity
+        gravity = as_rows(pin.rneaInParallel(threads, plant_pool, q.T, zero, zero)) \
+            if needs_gravity else zero.T
+        motor = np.array([arm.motor_torque(t, *state)
+                          for arm, *state in zip(arms, q, v, gravity, strict=True)])
+        applied[k] = model.saturate(motor)
+        # --- the plants: ArmPlant.step for all at once --------------------------------------
         t_plant = k * dt
-        half = 0.5 * dt
-        drive_start = torque_applied - (amplitude * np.sin(frequency * t_plant) + bias)
-        drive_mid = torque_applied - (amplitude * np.sin(frequency * (t_plant + half)) + bias)
-        drive_end = torque_applied - (amplitude * np.sin(frequency * (t_plant + dt)) + bias)
-        a1 = pin.abaInParallel(threads, plant_pool, q.T, v.T, (drive_start - friction(v)).T).T
-        v2 = v + half * a1
-        a2 = pin.abaInParallel(threads, plant_pool, (q + half * v).T, v2.T,
-                               (drive_mid - friction(v2)).T).T
-        v3 = v + half * a2
-        a3 = pin.abaInParallel(threads, plant_pool, (q + half * v2).T, v3.T,
-                               (drive_mid - friction(v3)).T).T
-        v4 = v + dt * a3
-        a4 = pin.abaInParallel(threads, plant_pool, (q + dt * v3).T, v4.T,
-                               (drive_end - friction(v4)).T).T
-        sixth = dt / 6.0
-        q_next = q + sixth * (v + 2.0 * (v2 + v3) + v4)
-        v_next = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
-        clamped = np.minimum(np.maximum(q_next, lower), upper)
-        hit = (clamped != q_next).any(axis=1)
-        pushing_out = ((clamped > q_next) & (v_next < 0.0)) | ((clamped < q_next) & (v_next > 0.0))
-        v_next = np.where(hit[:, None] & pushing_out, 0.0, v_next)
-        q_next = np.where(hit[:, None], clamped, q_next)
+        drives = tuple(applied[k] - disturbance.at(t_plant + offset)
+                       for offset in (0.0, 0.5 * dt, dt))
+        q_next, v_next, hit = apply_stops(*rk4_step(stages, q, v, dt, drives),
+                                          model.position_lower, model.position_upper)
         limit_hits += hit & ~on_stop
-        next_on_stop = hit
+        next_on_stop = hit.copy()
         for i in np.flatnonzero(on_stop):  # resting on a stop: the run's own plant steps it
-            plant = stop_plants.get(i)
-            if plant is None:
-                plant = stop_plants[i] = ArmPlant(model, dt, scenarios[i].disturbance,
-                                                  q[i], v[i])
+            plant = arms[i].plant
             plant.restore(q[i], v[i], k, True)
             hits_before = plant.limit_hits
             plant.step(motor[i])
@@ -302,8 +253,7 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
             {"mu1": mu1_series[:, i].copy(), "z_norm": z_series[:, i].copy(),
              "w_norm": w_series[:, i].copy(), "psi": psi_series[:, i].copy()},
             carrying[:, i].copy())
-        runs.append(BatchRun(run, int(limit_hits[i]), int(timeouts[i]),
+        runs.append(BatchRun(run, int(limit_hits[i]), int(arms[i].timeouts),
                              bool(scenario.law.schedule is GainSchedule.UNCLIPPED
-                                  and not commanding[i])))
+                                  and not controllers[i].commanding)))
     return BatchResult(runs, wall_time)
-
