@@ -267,3 +267,23 @@ def test_docstrings_cite_nothing_outside_the_repository(package):
     for path in _sources(package):
         text = path.read_text(encoding="utf-8")
         assert "DESIGN.md" not in text and "../shared" not in text, path
+
+
+#: What recording and analysis need and a robot's nodes must not load.
+RECORDING_AND_ANALYSIS = {"rosbags", "mcap", "matplotlib", "pyarrow", "ray"}
+
+
+@pytest.mark.parametrize("node", [f"{role}.node" for role in ROLES])
+def test_the_nodes_a_robot_runs_load_no_recording_or_analysis_library(node):
+    """A robot's nodes import no rosbags, mcap, matplotlib, pyarrow or ray.
+
+    The controller pointed at a real Baxter, the simulated robot and the reference, though
+    ``ptc_msgs_util`` also holds the recorder and the analysis (docs/architecture.md).
+    """
+    probe = (f"import sys, {node}\n"
+             "print(' '.join(sorted({m.split('.')[0] for m in sys.modules})))")
+    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                            timeout=120, check=True)
+    loaded = set(result.stdout.split())
+    assert f"{node.split('.')[0]}" in loaded  # the probe did import the node
+    assert not loaded & RECORDING_AND_ANALYSIS, sorted(loaded & RECORDING_AND_ANALYSIS)
