@@ -129,6 +129,7 @@ class TrackingController:
         self._last_suppression_ns: int | None = None
         self.gripper_events: tuple[GripperEvent, ...] = ()
         self._next_event = 0
+        self._next_event_time_s = self._first_event_time_s()
         self.holding = False
         self._estimate = law.estimate
         self._estimate_holding: ArmModel | None = None
@@ -158,6 +159,10 @@ class TrackingController:
         check_event_order(list(events))
         self.gripper_events = events
         self._next_event = 0
+        self._next_event_time_s = self._first_event_time_s()
+
+    def _first_event_time_s(self) -> float:
+        return self.gripper_events[0].time_s if self.gripper_events else math.inf
 
     def _due_events(self, t: float) -> tuple[GripperEvent, ...]:
         due = []
@@ -165,6 +170,8 @@ class TrackingController:
                 self.gripper_events[self._next_event].time_s <= t:
             due.append(self.gripper_events[self._next_event])
             self._next_event += 1
+        self._next_event_time_s = self.gripper_events[self._next_event].time_s \
+            if self._next_event < len(self.gripper_events) else math.inf
         if due:
             self.holding = due[-1].action == GRIP
             self._use_estimate()
@@ -207,6 +214,7 @@ class TrackingController:
         self.commanding = True
         self._start_requested = self.policy.auto_start
         self._next_event = 0
+        self._next_event_time_s = self._first_event_time_s()
 
     # --- one state -----------------------------------------------------------------------
     def _task_time_s(self, stamp_ns: int) -> float | None:
@@ -251,10 +259,11 @@ class TrackingController:
         age = now_ns - stamp_ns
         if stale is not None and age > stale:
             return Rejection("stale_states", f"state is {age * 1e-6:.1f} ms old; not answered")
-        t = self._task_time_s(stamp_ns)
+        start = self.task_start_ns
+        t = (stamp_ns - start) * 1e-9 if start is not None else self._task_time_s(stamp_ns)
         if t is None or t < 0.0:
             return None
-        gripper = self._due_events(t) if self.gripper_events else ()
+        gripper = self._due_events(t) if t >= self._next_event_time_s else ()
         return TaskStep(stamp_ns, t, self.reference.sample(t), gripper)
 
     def expire(self, error: PrescribedTimeExpired) -> Rejection:
