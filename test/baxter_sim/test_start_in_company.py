@@ -22,7 +22,8 @@ import numpy as np
 import pytest
 from ros_harness import isolated_env
 
-from ptc_bringup.demo import COMMANDER, refused_commands
+from ptc_bringup.demo.nodes import COMMANDER
+from ptc_bringup.demo.report import refused_commands
 from ptc_bringup.launcher import DemoProcess
 from ptc_tools.visitors import final_report, start_visitor, stop_visitor
 

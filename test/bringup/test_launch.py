@@ -30,7 +30,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from ptc_bringup import demo
+from ptc_bringup.demo import command as demo_command
+from ptc_bringup.demo.nodes import NodeSpec, demo_nodes
 from ptc_bringup.scenario_args import prepare_run
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -219,15 +220,15 @@ def _stand_in_actions(module, tmp_path: Path, **overrides: str) -> list:
     return opaque[0]["function"](context)
 
 
-def _demo_specs(bag_dir: Path) -> tuple[list[demo.NodeSpec], dict]:
-    """``demo_nodes()`` for ``ptc demo``'s defaults, as ``demo.run`` calls it; its scenario."""
+def _demo_specs(bag_dir: Path) -> tuple[list[NodeSpec], dict]:
+    """``demo_nodes()`` for ``ptc demo``'s defaults, as ``ptc demo`` calls it; its scenario."""
     parser = argparse.ArgumentParser()
-    demo.add_arguments(parser)
+    demo_command.add_arguments(parser)
     args = parser.parse_args([])
     scenario, _model, reference = prepare_run(args, "demo")
     duration = scenario.duration_s or reference.end_time_s
     q0 = reference.sample(0.0).position + math.radians(scenario.initial_offset_deg)
-    specs = demo.demo_nodes(args, scenario, q0, bag_dir.resolve(), duration, True, "RUN_INFO")
+    specs = demo_nodes(args, scenario, q0, bag_dir.resolve(), duration, True, "RUN_INFO")
     return specs, {"scenario": scenario.describe(), "lockstep": False, "duration_s": duration}
 
 

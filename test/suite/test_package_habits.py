@@ -6,9 +6,10 @@
   product imports them.
 - No import circles between modules, function-level imports included (a circle hidden in a
   function is still a circle: the two modules cannot be understood, or moved, apart).
+- One concept per module: no Python file under ``src/`` is over 400 lines.
 - Errors: every exception class of a product package derives from that package's base in its
   ``errors.py``, and every base from ``ptc_msgs_util.errors.PtcError``.
-- Pure modules: outside a package's ``node.py`` and ``ptc_msgs_util/ros/`` nothing imports
+- Pure modules: outside a package's ``node.py`` and its ``ros/`` folder nothing imports
   rclpy or a ROS interface package, and nothing calls a clock (the cores take time as an
   argument; a module may accept a clock, never read one itself).
 - ``package.xml`` names, with rosdep keys, exactly the packages the modules import (a
@@ -176,6 +177,19 @@ def test_no_module_imports_itself_back():
     graph = {name: _module_imports(name, path, modules) for name, path in modules.items()}
     assert sum(map(len, graph.values())) > 100, "the import graph is nearly empty"
     assert _import_circles(graph) == []
+
+
+#: The longest a module may be, lines (``find src -name '*.py' | xargs wc -l``).
+MODULE_MAX_LINES = 400
+
+
+def test_no_module_is_over_400_lines():
+    sources = sorted((ROOT / "src").rglob("*.py"))
+    assert len(sources) > 50, sources
+    lengths = {str(path.relative_to(ROOT)): len(path.read_text(encoding="utf-8").splitlines())
+               for path in sources}
+    long = {path: lines for path, lines in lengths.items() if lines > MODULE_MAX_LINES}
+    assert not long, f"over {MODULE_MAX_LINES} lines (cut it along its seams): {long}"
 
 
 #: The error base of each product package (its ``errors.py``).

@@ -10,6 +10,7 @@ from typing import Any
 from ptc_baxter_sim.plant import Disturbance
 from ptc_msgs_util import baxter, realtime
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
+from ptc_msgs_util.errors import ParameterError
 from ptc_msgs_util.gripper import TOPIC_GRIPPER_COMMAND, TOPIC_GRIPPER_STATE
 from ptc_msgs_util.interfaces import PUBLISHES, SUBSCRIBES, TopicSpec, status_topics
 from ptc_msgs_util.parameters import ParameterSpec
@@ -135,3 +136,10 @@ def plant_values(applied: Disturbance, mismatch: ModelMismatch) -> dict[str, Any
             "mass_scale": mismatch.mass_scale,
             "rotor_inertia_kg_m2": mismatch.rotor_inertia_kg_m2,
             "coulomb_friction_nm": mismatch.coulomb_friction_nm}
+
+
+def ticks_per_state(rate_hz: float) -> int:
+    """Plant steps per joint state at ``rate_hz`` (the start value, or the rate topic's)."""
+    if not (100.0 <= rate_hz <= 1000.0):
+        raise ParameterError(f"joint state rate must be within [100, 1000] Hz, got {rate_hz}")
+    return max(1, int(round(1000.0 / rate_hz)))

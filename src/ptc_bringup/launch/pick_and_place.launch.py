@@ -2,7 +2,7 @@
 
 For users on a full ROS 2 install: the recorder, ``pick_and_place``, ``pt_controller`` and,
 last, ``baxter_sim``, with the parameters ``ptc demo`` gives them.  Both build the list with
-``ptc_bringup.demo.demo_nodes`` from ``ptc demo``'s own flags and defaults, and each node
+``ptc_bringup.demo.nodes.demo_nodes`` from ``ptc demo``'s own flags and defaults, and each node
 gets the same ``--ros-args`` (``NodeSpec.ros_arguments``: checked against the node's table,
 values in the YAML form ROS reads), so the two cannot drift apart.
 
@@ -54,7 +54,8 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from ptc_baxter_sim.parameters import PARAMETERS as ROBOT_PARAMETERS
-from ptc_bringup import demo
+from ptc_bringup.demo import command as demo_command
+from ptc_bringup.demo.nodes import NodeSpec, demo_nodes, run_plan
 from ptc_bringup.scenario_args import prepare_run
 from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE
 
@@ -70,7 +71,7 @@ _TRUE, _FALSE = ("true", "1", "yes", "on"), ("false", "0", "no", "off")
 def demo_parser() -> argparse.ArgumentParser:
     """``ptc demo``'s flags (raising, not exiting, on a bad value)."""
     parser = argparse.ArgumentParser(prog=LAUNCH_FILE, exit_on_error=False)
-    demo.add_arguments(parser)
+    demo_command.add_arguments(parser)
     return parser
 
 
@@ -142,7 +143,7 @@ def demo_arguments(config: Mapping[str, str]) -> argparse.Namespace:
         raise ValueError(f"{LAUNCH_FILE}: {error}") from None
 
 
-def node_specs(config: Mapping[str, str]) -> list[demo.NodeSpec]:
+def node_specs(config: Mapping[str, str]) -> list[NodeSpec]:
     """The nodes and their parameters, in start order (the robot last), as ``ptc demo``'s.
 
     Raises:
@@ -157,13 +158,13 @@ def node_specs(config: Mapping[str, str]) -> list[demo.NodeSpec]:
     bag_dir = Path(config["output_dir"]).resolve()
     if record and bag_dir.exists():
         raise ValueError(f"{LAUNCH_FILE}: {bag_dir} exists; a recording never overwrites one")
-    duration, q0 = demo.run_plan(scenario, reference)
+    duration, q0 = run_plan(scenario, reference)
     run_info = json.dumps({"source": SOURCE, "scenario": scenario.describe(),
                            "lockstep": args.lockstep, "duration_s": duration})
-    return demo.demo_nodes(args, scenario, q0, bag_dir, duration, record, run_info)
+    return demo_nodes(args, scenario, q0, bag_dir, duration, record, run_info)
 
 
-def node_action(spec: demo.NodeSpec, env: dict[str, str]) -> Node:
+def node_action(spec: NodeSpec, env: dict[str, str]) -> Node:
     """The launch_ros Node of a spec, with the spec's own ``--ros-args``."""
     ros_arguments = spec.ros_arguments()
     if ros_arguments[:1] != ["--ros-args"]:

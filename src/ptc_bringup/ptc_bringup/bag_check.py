@@ -21,11 +21,10 @@ from ptc_msgs_util.bag.check import (
     TRUNCATED,
     UNREADABLE,
     check_bag,
-    check_with_rosbags,
     format_report,
-    format_rosbags_report,
     repair_bag,
 )
+from ptc_msgs_util.bag.rosbags_check import check_with_rosbags, format_rosbags_report
 from ptc_msgs_util.bag.scene import add_scene
 from ptc_msgs_util.recording_sources import format_accounts
 from ptc_msgs_util.robot_scene import RobotScene

@@ -18,7 +18,8 @@ import argparse
 import sys
 from importlib.metadata import entry_points
 
-from ptc_bringup import analyze, bag_check, check_gains, check_rate, demo, simulate
+from ptc_bringup import analyze, bag_check, check_gains, check_rate, simulate
+from ptc_bringup.demo import command as demo
 from ptc_bringup.sweep import command as sweep
 
 COMMANDS = {

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import gc
 import importlib
-import math
 import sys
 import time
 
@@ -41,26 +40,18 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ptc_controller.law import GainSchedule, PrescribedTimeLaw
 from ptc_controller.parameters import PARAMETERS, law_params
+from ptc_controller.ros.answer_samples import AnswerSamples
+from ptc_controller.ros.gripper_commands import GripperCommands
 from ptc_controller.sampled_data import zeta_limit
 from ptc_controller.tracking import Command, Rejection, TrackingController, TrackingPolicy
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
-from ptc_msgs_util.cdr import (
-    JointStateCdrError,
-    JointStateReader,
-    JointStateWriter,
-    SampleBatchWriter,
-)
-from ptc_msgs_util.gripper import (
-    TOPIC_GRIPPER_COMMAND,
-    TOPIC_GRIPPER_EVENTS,
-    events_from_trajectory,
-)
+from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWriter
+from ptc_msgs_util.gripper import TOPIC_GRIPPER_EVENTS, events_from_trajectory
 from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_state_map
 from ptc_msgs_util.metrics import RunningSummary
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.cpu_share import CpuShare
-from ptc_msgs_util.ros.gripper_messages import GripperMessages
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare, validating_callback
 from ptc_msgs_util.ros.publisher_take import publisher_gid
@@ -115,26 +106,13 @@ class PrescribedTimeControllerNode(StoppableNode):
         if baxter_command:
             self._joint_command = command_type(mode=baxter.TORQUE_MODE, names=self._arm_names)
         self._command_writer = JointStateWriter(self._arm_names, effort_size=len(self._arm_names))
-        self._gripper_messages = GripperMessages(baxter_command)
-        self._gripper_publisher = self.create_publisher(
-            self._gripper_messages.command_type, TOPIC_GRIPPER_COMMAND, qos.CONTROL)
-        self._gripper_sequence = 0
+        self._gripper = GripperCommands(self, baxter_command)
         self._baxter_command = baxter_command
         self._suppress_publisher = self.create_publisher(Empty, baxter.TOPIC_SUPPRESS_GRAVITY,
                                                          qos.CONTROL)
-        self._reference_publisher = self.create_publisher(
-            JointTrajectory, baxter.TOPIC_REFERENCE_SAMPLE, qos.STREAM_PUBLISHER)
-        self._diagnostics_publisher = self.create_publisher(
-            JointTrajectory, baxter.TOPIC_CONTROLLER_DIAGNOSTICS, qos.STREAM_PUBLISHER)
+        self._samples = AnswerSamples(self, self.values["sample_batch"])
         self._status_publisher = self.create_publisher(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS,
                                                        qos.CONTROL)
-        batch = self.values["sample_batch"]
-        self._reference_batch = SampleBatchWriter(
-            self._arm_names, ("positions", "velocities", "accelerations"), batch)
-        self._diagnostics_batch = SampleBatchWriter(
-            baxter.CONTROLLER_DIAGNOSTIC_CHANNELS, ("positions",), batch)
-        self._batch_task_start_ns: int | None = None
-        self._channels = np.zeros(len(baxter.CONTROLLER_DIAGNOSTIC_CHANNELS))
         self._state_reader = JointStateReader()
         self._state_subscription = self.create_subscription(
             JointState, baxter.TOPIC_JOINT_STATES, self._on_state, qos.LOOP_READER, raw=True)
@@ -221,7 +199,7 @@ class PrescribedTimeControllerNode(StoppableNode):
 
     def _on_stop(self, _request, response):
         self.controller.stop()
-        self._flush_batches()
+        self._samples.flush()
         response.success, response.message = True, "stopped commanding; the robot times out"
         self.get_logger().info(response.message)
         return response
@@ -259,13 +237,6 @@ class PrescribedTimeControllerNode(StoppableNode):
         self.get_logger().info("gripper events: " + (", ".join(
             f"{event.action} at {event.time_s:g} s" for event in events) or "none"))
 
-    def _send_gripper(self, events) -> None:
-        for event in events:
-            self._gripper_sequence += 1
-            self._gripper_publisher.publish(self._gripper_messages.command(
-                event.action, "", self.get_fully_qualified_name(), self._gripper_sequence))
-            self.get_logger().info(f"gripper: {event.action} at t = {event.time_s:g} s")
-
     def _on_state(self, data: bytes) -> None:
         """Read and validate one joint state (raw CDR bytes); the newest valid is answered."""
         started = time.perf_counter_ns()
@@ -293,7 +264,7 @@ class PrescribedTimeControllerNode(StoppableNode):
         if starting:
             self.get_logger().info("task started (t = 0)")
         if answer.gripper:
-            self._send_gripper(answer.gripper)
+            self._gripper.send(answer.gripper)
         if answer.suppress_gravity:
             self._suppress_publisher.publish(Empty())
         if self._baxter_command:
@@ -306,37 +277,13 @@ class PrescribedTimeControllerNode(StoppableNode):
         self._publish_diagnostics(q, answer, time.perf_counter_ns() - started)
 
     def _publish_diagnostics(self, q: np.ndarray, answer: Command, compute_ns: int) -> None:
-        """The answer's reference sample and channels into their batches (sent when full)."""
-        sample, out, t = answer.reference, answer.law, answer.task_time_s
-        task_start_ns = self.controller.task_start_ns
-        if task_start_ns != self._batch_task_start_ns:  # a new task: its own batches
-            self._flush_batches()
-            self._batch_task_start_ns = task_start_ns
-        task_ns = answer.stamp_ns - task_start_ns
+        """The answer in the status's counts and tracking; its sample and channels sent."""
         self.counts["answered"] += 1
         self._compute_ns_sum += compute_ns
         self._compute_ns_max = max(self._compute_ns_max, compute_ns)
-        error = q - sample.position
-        self.tracking.update(t, error, answer.torque)
-        channels, scalars = self._channels, len(baxter.CONTROLLER_SCALAR_CHANNELS)
-        channels[:scalars] = (t, out.mu1, math.sqrt(out.z @ out.z), math.sqrt(out.w @ out.w),
-                              out.psi, compute_ns * 1e-9)
-        channels[scalars:] = error
-        reference = self._reference_batch.add(answer.stamp_ns, task_ns, sample.position,
-                                              sample.velocity, sample.acceleration)
-        diagnostics = self._diagnostics_batch.add(answer.stamp_ns, task_ns, channels)
-        if reference is not None:
-            self._reference_publisher.publish(reference)
-        if diagnostics is not None:
-            self._diagnostics_publisher.publish(diagnostics)
-
-    def _flush_batches(self) -> None:
-        """Send the reference samples and channels not sent yet (a part batch)."""
-        for batch, publisher in ((self._reference_batch, self._reference_publisher),
-                                 (self._diagnostics_batch, self._diagnostics_publisher)):
-            data = batch.flush()
-            if data is not None:
-                publisher.publish(data)
+        error = q - answer.reference.position
+        self.tracking.update(answer.task_time_s, error, answer.torque)
+        self._samples.add(answer, self.controller.task_start_ns, error, compute_ns)
 
     def _publish_status(self) -> None:
         self._realtime_threads = self.scheduling.realtime_threads()
@@ -388,10 +335,10 @@ class PrescribedTimeControllerNode(StoppableNode):
 
     def finish(self) -> None:
         """The last samples and final counts, so a recording holds the run's every number."""
-        self._flush_batches()
+        self._samples.flush()
         self._publish_status()
         for publisher in (self._status_publisher, self._command_publisher,
-                          self._reference_publisher, self._diagnostics_publisher):
+                          self._samples.reference_publisher, self._samples.diagnostics_publisher):
             publisher.wait_for_all_acked(Duration(seconds=2))
 
     def close(self) -> None:

@@ -6,7 +6,9 @@ ping-pong (what bounds lock-step), ``ptc demo`` with and without the recorder, i
 (the visitors of :mod:`ptc_tools.visitors`: a slow reliable reader joining twice, a
 best-effort reader, a participant joining every second), under a flood of malformed
 messages, the four nodes started as ``ros2 run`` starts them (their own real-time defaults),
-and lock-step.  Each prints its loop figures and CPU per tick per process.
+and lock-step.  Each prints its loop figures and CPU per tick per process.  The cases run in
+:mod:`ptc_tools.loop_echo_cases` (the echoes), :mod:`ptc_tools.loop_demo_cases` (``ptc demo``)
+and :mod:`ptc_tools.loop_ros2_run_case`; this module holds the table of cases and prints.
 """
 
 from __future__ import annotations
@@ -14,325 +16,15 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import random
 import subprocess
 import sys
-import tempfile
-import time
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 
-from ptc_bringup import launcher
-from ptc_msgs_util.status import LoopSummary
-from ptc_tools import visitors
-from ptc_tools.process_cpu import cores_used, process_name
-
-#: CPU is sampled from this long after the loop runs, for the run's length less this much.
-CPU_WARMUP_S = 2.0
-CPU_MARGIN_S = 4.0
-
-
-def _cpu_window(seconds: float) -> float:
-    return max(1.0, seconds - CPU_MARGIN_S)
-
-
-def _echo_pair(prefix: str, seconds: float, env: dict[str, str] | None = None,
-               port_from_echo: bool = False) -> dict:
-    """Run ``naive_echo.py <prefix>echo`` and ``<prefix>robot``: the robot's loop, both CPUs.
-
-    ``port_from_echo``: the echo prints the port it answers on, passed to the robot.
-    """
-    command = [sys.executable, "-m", "ptc_tools.naive_echo"]
-    echo = subprocess.Popen([*command, f"{prefix}echo", str(seconds + 15)], env=env,
-                            stdout=subprocess.PIPE if port_from_echo else subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, text=True)
-    try:
-        port = [echo.stdout.readline().strip()] if port_from_echo else []
-        robot = subprocess.Popen([*command, f"{prefix}robot", str(seconds), *port], env=env,
-                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        time.sleep(CPU_WARMUP_S + 1.0)  # its own start-up and the subscriber's match
-        cores = cores_used([robot.pid, echo.pid], _cpu_window(seconds))
-        output, errors = robot.communicate(timeout=seconds + 60)
-        if robot.returncode:
-            raise subprocess.CalledProcessError(robot.returncode, robot.args, output, errors)
-    finally:
-        echo.kill()
-        echo.wait()
-    return {"loop": json.loads(output),
-            "cpu": {"echo publisher": cores.get(robot.pid), "echo answerer": cores.get(echo.pid)}}
-
-
-def _naive_loop(seconds: float, lean: bool = False) -> dict:
-    """The naive echo (or, ``lean``, the floor of the suite's own path): its loop and CPU."""
-    env = launcher.ros_environment(random.randint(1, 101), localhost_only=True)
-    return _echo_pair("lean-" if lean else "", seconds, env)
-
-
-def _kernel_loop(seconds: float) -> dict:
-    """The same two-process 1 kHz echo over a bare UDP socket: the kernel's floor, its CPU."""
-    return _echo_pair("udp-", seconds, port_from_echo=True)
-
-
-def _pingpong(seconds: float) -> dict:
-    """Cycles a second of a bare two-process ping-pong through the suite's path.
-
-    What bounds lock-step (a state out, its answer back, nothing computed): the suite's
-    lean wait and raw publications, at normal priority as lock-step runs.
-    """
-    env = launcher.ros_environment(random.randint(1, 101), localhost_only=True)
-    command = [sys.executable, "-m", "ptc_tools.naive_echo"]
-    pong = subprocess.Popen([*command, "lean-pong", str(seconds + 15)], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        result = subprocess.run([*command, "lean-ping", str(seconds)], env=env,
-                                capture_output=True, text=True, timeout=seconds + 60,
-                                check=True)
-    finally:
-        pong.kill()
-        pong.wait()
-    return {"pingpong": json.loads(result.stdout)}
-
-
-def _cores_of(pids: list[int], seconds: float) -> dict[str, float]:
-    """Cores used per process (by executable name) over the steady part of a run."""
-    names = {pid: process_name(pid) for pid in pids}
-    return {names[pid]: share for pid, share in cores_used(pids, _cpu_window(seconds)).items()}
-
-
-#: Wall-clock allowance of one suite run beyond its duration (start-up, analysis).
-RUN_ALLOWANCE_S = 180.0
-
-
-def _lost(lost_messages: dict | None) -> int | None:
-    """The suite's publishers' messages lost over every topic (None: not recorded)."""
-    return None if not lost_messages else int(sum(lost_messages.values()))
-
-
-def _suite_loop(seconds: float, record: bool, company: bool = False,
-                flood: bool = False, lockstep: bool = False) -> dict:
-    """One ``ptc demo`` run, with the visitors of "in company" or the malformed flood.
-
-    Company: a best-effort reader of states and commands and a graph visitor (a new
-    participant a second) from start-up, and a slow reliable reader (10 ms per message)
-    joining twice once the loop runs.  Flood: ~4000 malformed messages a second from the
-    moment the loop runs to the end.  A demo that fails (its analysis included) still gives
-    the loop statistics its bag recorded, with the reason in ``failed``.
-    """
-    with tempfile.TemporaryDirectory() as directory:
-        domain = random.randint(1, 101)
-        env = launcher.ros_environment(domain, localhost_only=True)
-        logs = Path(directory) / "visitors"
-        summary = Path(directory) / "summary.json"
-        command = [sys.executable, "-m", "ptc_bringup.cli", "demo", "--duration", str(seconds),
-                   "--no-plots", "--output", str(Path(directory) / "run"), "--json",
-                   str(summary), "--domain-id", str(domain)]
-        if not record:
-            command.append("--no-record")
-        if lockstep:
-            command.append("--lockstep")
-        lifetime = seconds + RUN_ALLOWANCE_S  # stopped when the demo is done
-        started: dict[str, subprocess.Popen] = {}
-        demo = None
-        try:
-            if company:
-                for kind in ("best-effort-reader", "graph-visitor"):
-                    started[kind] = visitors.start_visitor(kind, env, logs / f"{kind}.log",
-                                                           duration=lifetime)
-            demo = launcher.DemoProcess(command)
-            running = demo.wait_running(RUN_ALLOWANCE_S)
-            if (company or flood) and running:
-                if company:
-                    visit = max(1.0, (seconds - 4.0) / 2)
-                    started["slow-reader"] = visitors.start_visitor(
-                        "slow-reader", env, logs / "slow-reader.log", callback_s=0.010,
-                        join_after=1.0, duration=visit, repeat=2, gap=1.0)
-                if flood:
-                    started["malformed-flood"] = visitors.start_visitor(
-                        "malformed-flood", env, logs / "malformed-flood.log",
-                        duration=lifetime, rate=FLOOD_RATE)
-            cpu = {}
-            if running:
-                time.sleep(CPU_WARMUP_S)
-                cpu = _cores_of(launcher.child_pids(demo.process.pid), seconds)
-            code = demo.finish(lifetime)
-        finally:
-            for process in started.values():
-                visitors.stop_visitor(process)
-            if demo is not None:
-                demo.stop()
-        reports = {kind: visitors.final_report(logs / f"{kind}.log") for kind in started}
-        if code == 0 and summary.is_file():
-            result = json.loads(summary.read_text())
-            return {"loop": result["loop"], "lost": _lost(result.get("lost_messages")),
-                    "visitors": reports, "scheduling": _scheduling(result.get("statuses")),
-                    "cpu": cpu}
-        failure = {"failed": f"ptc demo exited with {code}: {demo.tail()}", "visitors": reports}
-        robot_log = Path(directory) / "run" / "logs" / "baxter_sim.log"
-        if robot_log.is_file():
-            failure["failed"] += f" | baxter_sim: {_last_line(robot_log)}"
-        statuses = _recorded_statuses(Path(directory) / "run" / "bag") if record else {}
-        if statuses:
-            failure["loop"] = LoopSummary.from_statuses(statuses).to_dict()
-            failure["scheduling"] = _scheduling(statuses)
-        return failure
-
-
-def _last_line(path: Path) -> str:
-    lines = path.read_text(errors="replace").strip().splitlines()
-    return lines[-1][:300] if lines else "(empty log)"
-
-
-def _recorded_statuses(bag: Path) -> dict[str, dict[str, str]]:
-    """The last /diagnostics status of each reporter in a bag ({} if there is none)."""
-    from ptc_msgs_util import baxter
-    from ptc_msgs_util.bag import BagReadError
-    from ptc_msgs_util.bag.source import open_bag
-
-    try:
-        opened = open_bag(bag)
-    except (BagReadError, OSError):
-        return {}
-    recorded = opened.messages(baxter.TOPIC_DIAGNOSTICS)
-    if recorded is None:
-        return {}
-    latest: dict[str, dict[str, str]] = {}
-    for raw in recorded.raw:
-        for status in opened.deserialize(raw, recorded.msgtype).status:
-            latest[status.name] = {pair.key: pair.value for pair in status.values}
-    return latest
-
-
-def _scheduling(statuses: dict | None) -> str:
-    """What the loop processes ran with, as their statuses say ('' if they do not)."""
-    found = [f"{name.split(':')[0]} {values['scheduling']}"
-             for name, values in (statuses or {}).items()
-             if isinstance(values, dict) and values.get("scheduling")]
-    return ", ".join(found)
-
-
-#: Malformed messages a second of the flood case.
-FLOOD_RATE = 4000.0
-
-
-def _wait_for_recorder(env: dict[str, str], timeout_s: float) -> None:
-    """Until the recorder reports the publishers of what it must record from the start.
-
-    What a user does between typing the commands (``ros2 topic echo /diagnostics``); the
-    demo waits the same way before it starts the robot.
-    """
-    import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-
-    from ptc_msgs_util import baxter
-    from ptc_msgs_util.ros import qos
-    from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, use_suite_dds_profile
-    from ptc_msgs_util.status import RECORDER_STATUS, RecorderStatus
-
-    wanted = (baxter.TOPIC_JOINT_COMMAND, baxter.TOPIC_REFERENCE_SAMPLE,
-              baxter.TOPIC_CONTROLLER_DIAGNOSTICS, baxter.TOPIC_REFERENCE_TRAJECTORY)
-    if DISCOVERY_RANGE_VARIABLE in env:
-        os.environ[DISCOVERY_RANGE_VARIABLE] = env[DISCOVERY_RANGE_VARIABLE]
-    use_suite_dds_profile()
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]),
-               signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node("ptc_bench", context=context)
-    matched: dict[str, int] = {}
-
-    def on_status(message) -> None:
-        for status in message.status:
-            if status.name == RECORDER_STATUS:
-                values = {kv.key: kv.value for kv in status.values}
-                matched.update(RecorderStatus.parse(values).publishers)
-
-    node.create_subscription(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS, on_status, qos.CONTROL)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    try:
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline and any(matched.get(t, 0) < 1 for t in wanted):
-            executor.spin_once(timeout_sec=0.1)
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=context)
-
-
-def _ros2_run_loop(seconds: float) -> dict:
-    """The four nodes started as the README's ``ros2 run`` lines start them.
-
-    The executables ``ros2 run`` finds, only the parameters typed there (the controller's
-    installed parameter file, the disturbance, the recorder's output), no chrt and no
-    taskset: the loop nodes apply their own real-time defaults.  The robot last, with
-    ``wait_for_subscribers:=2``, and ``duration_s`` so that it ends the run by itself.  The
-    loop statistics are read from the recording, as ``ptc demo`` reads them.
-    """
-    from ptc_bringup.launcher import Launch, NodeProcess, find_executable
-    from ptc_controller import default_config_path
-    from ptc_controller.parameters import LAW_PARAMETERS
-    from ptc_msgs_util.bag import BagReadError, read_run
-    from ptc_msgs_util.parameters import defaults
-
-    with tempfile.TemporaryDirectory() as directory:
-        run_dir = Path(directory)
-        env = launcher.ros_environment(random.randint(1, 101), localhost_only=True)
-        bag = run_dir / "bag"
-        launch = Launch(env)
-        nodes = [
-            NodeProcess("recorder", [find_executable("ptc_msgs_util", "recorder"), "--ros-args",
-                                     "-p", f"output_dir:={bag}"], run_dir / "recorder.log"),
-            NodeProcess("pick_and_place", [find_executable("ptc_trajectory", "pick_and_place")],
-                        run_dir / "pick_and_place.log"),
-            NodeProcess("pt_controller", [find_executable("ptc_controller", "pt_controller"),
-                                          "--ros-args", "--params-file",
-                                          str(default_config_path())],
-                        run_dir / "pt_controller.log"),
-            NodeProcess("baxter_sim", [find_executable("ptc_baxter_sim", "baxter_sim"),
-                                       "--ros-args", "-p", "disturbance_amplitude_nm:=0.1",
-                                       "-p", "wait_for_subscribers:=2",
-                                       "-p", f"duration_s:={seconds}"],
-                        run_dir / "baxter_sim.log"),
-        ]
-        try:
-            for node in nodes[:-1]:
-                launch.start(node)
-            _wait_for_recorder(env, 60.0)
-            robot = launch.start(nodes[-1])
-            cpu = _ros2_run_cpu(launch, env, seconds)
-            deadline = time.monotonic() + seconds + RUN_ALLOWANCE_S
-            while robot.returncode() is None and not launch.dead() and \
-                    time.monotonic() < deadline:
-                time.sleep(0.2)
-            code = robot.returncode()
-        finally:
-            launch.stop(["pt_controller", "pick_and_place", "baxter_sim", "recorder"])
-            launch.kill_all()
-        if code != 0:
-            return {"failed": f"baxter_sim ended with {code}"}
-        try:
-            run = read_run(bag, label="ros2 run", law_defaults=defaults(LAW_PARAMETERS))
-        except BagReadError as error:
-            return {"failed": str(error)}
-        return {"loop": LoopSummary.from_statuses(run.extra["loop"]).to_dict(),
-                "lost": _lost(run.extra["lost_messages"]),
-                "scheduling": _scheduling(run.extra["loop"]), "cpu": cpu}
-
-
-def _ros2_run_cpu(launch, env: dict[str, str], seconds: float) -> dict[str, float]:
-    """The ros2-run nodes' cores, once the robot's loop runs (its status says so)."""
-    deadline = time.monotonic() + RUN_ALLOWANCE_S
-    while time.monotonic() < deadline and not launch.dead():
-        log = next(n for n in launch.nodes if n.name == "baxter_sim").log_path
-        if log.is_file() and "scheduling: loop thread" in log.read_text(errors="replace"):
-            time.sleep(CPU_WARMUP_S + 1.0)
-            return _cores_of([node.pid for node in launch.nodes], seconds)
-        time.sleep(0.2)
-    return {}
-
+from ptc_tools.loop_demo_cases import FLOOD_RATE, suite_loop
+from ptc_tools.loop_echo_cases import kernel_loop, naive_loop, pingpong
+from ptc_tools.loop_ros2_run_case import ros2_run_loop
 
 #: The suite's own message path with no work: what bounds its loop's CPU from below.
 FLOOR = "floor"
@@ -342,17 +34,17 @@ KERNEL = "kernel"
 PINGPONG = "pingpong"
 #: ``ptc bench loop`` cases: key (for ``--cases``) -> (row title, run of ``seconds``).
 LOOP_CASES: dict[str, tuple[str, Callable[[float], dict]]] = {
-    "naive": ("naive rclpy echo (baseline)", _naive_loop),
-    FLOOR: ("the suite's path, no work", lambda s: _naive_loop(s, lean=True)),
-    KERNEL: ("bare UDP echo, no middleware", _kernel_loop),
-    PINGPONG: ("lock-step floor: ping-pong", lambda s: _pingpong(s)),
-    "alone": ("suite, no recorder", lambda s: _suite_loop(s, record=False)),
-    "recorded": ("suite + recorder", lambda s: _suite_loop(s, record=True)),
-    "company": ("suite in company", lambda s: _suite_loop(s, record=True, company=True)),
-    "ros2-run": ("ros2 run defaults", _ros2_run_loop),
+    "naive": ("naive rclpy echo (baseline)", naive_loop),
+    FLOOR: ("the suite's path, no work", lambda s: naive_loop(s, lean=True)),
+    KERNEL: ("bare UDP echo, no middleware", kernel_loop),
+    PINGPONG: ("lock-step floor: ping-pong", lambda s: pingpong(s)),
+    "alone": ("suite, no recorder", lambda s: suite_loop(s, record=False)),
+    "recorded": ("suite + recorder", lambda s: suite_loop(s, record=True)),
+    "company": ("suite in company", lambda s: suite_loop(s, record=True, company=True)),
+    "ros2-run": ("ros2 run defaults", ros2_run_loop),
     "flood": (f"under ~{FLOOD_RATE:.0f} malformed msg/s",
-              lambda s: _suite_loop(s, record=True, flood=True)),
-    "lockstep": ("lock-step, recorded", lambda s: _suite_loop(s, record=True, lockstep=True)),
+              lambda s: suite_loop(s, record=True, flood=True)),
+    "lockstep": ("lock-step, recorded", lambda s: suite_loop(s, record=True, lockstep=True)),
 }
 BASELINE = "naive"
 #: The targets the table is read against.

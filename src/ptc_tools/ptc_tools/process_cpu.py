@@ -46,3 +46,19 @@ def cores_used(pids: Sequence[int], window_s: float) -> dict[int, float]:
     elapsed = time.monotonic() - started
     return {pid: (after[pid] - before[pid]) / elapsed for pid in pids
             if before[pid] is not None and after[pid] is not None}
+
+
+#: CPU is sampled from this long after the loop runs, for the run's length less this much.
+CPU_WARMUP_S = 2.0
+CPU_MARGIN_S = 4.0
+
+
+def cpu_window(seconds: float) -> float:
+    """The window CPU is sampled over in a run of ``seconds``, s (its steady part)."""
+    return max(1.0, seconds - CPU_MARGIN_S)
+
+
+def cores_of(pids: list[int], seconds: float) -> dict[str, float]:
+    """Cores used per process (by executable name) over the steady part of a run."""
+    names = {pid: process_name(pid) for pid in pids}
+    return {names[pid]: share for pid, share in cores_used(pids, cpu_window(seconds)).items()}

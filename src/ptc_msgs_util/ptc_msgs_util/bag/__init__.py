@@ -12,6 +12,8 @@
 * :mod:`~ptc_msgs_util.bag.losses`: losses per publisher, foreign messages;
 * :mod:`~ptc_msgs_util.bag.run`: :func:`read_run`, the topics aligned into a ``RunData``;
 * :mod:`~ptc_msgs_util.bag.check`: ``ptc bag check``: complete, truncated, repaired;
+* :mod:`~ptc_msgs_util.bag.mcap_records`: an .mcap read record by record, scanned or copied;
+* :mod:`~ptc_msgs_util.bag.rosbags_check`: ``ptc bag check`` of ROS 1 and sqlite3 bags;
 * :mod:`~ptc_msgs_util.bag.scene`: ``/robot_description``, ``/tf_static``, ``/tf`` of a bag;
 * :mod:`~ptc_msgs_util.bag.offline`: :func:`write_offline_bag`, the offline run's bag.
 """

@@ -15,25 +15,20 @@ per topic and in all).  The verdict:
 :func:`repair_bag` rewrites every truncated or unindexed .mcap into a complete one holding
 every readable message, then rebuilds metadata.yaml from the files
 (:mod:`ptc_msgs_util.bag.metadata`); originals are renamed to ``<name>.orig``, never deleted.
-ROS 1 and sqlite3 bags are only opened with rosbags and counted (:func:`check_with_rosbags`).
-:func:`format_report` and :func:`format_rosbags_report` give a report as text.
+The files are read by :mod:`ptc_msgs_util.bag.mcap_records`; ROS 1 and sqlite3 bags are
+only opened with rosbags and counted (:mod:`ptc_msgs_util.bag.rosbags_check`).
+:func:`format_report` gives a report as text.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
-from mcap.exceptions import InvalidMagic
-from mcap.records import Channel, Chunk, Footer, Header, Message, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
-from mcap.writer import CompressionType, Writer
-from rosbags.highlevel import AnyReader, AnyReaderError
-from rosbags.rosbag1 import ReaderError as Rosbag1ReaderError
-from rosbags.rosbag2 import ReaderError as Rosbag2ReaderError
+from mcap.records import Channel
 
+from ptc_msgs_util.bag.mcap_records import McapScan, copy_readable, scan_mcap
 from ptc_msgs_util.bag.metadata import (
     METADATA_FILE,
     StorageFile,
@@ -48,163 +43,6 @@ COMPLETE = "complete"
 INCOMPLETE = "incomplete"
 TRUNCATED = "truncated"
 UNREADABLE = "unreadable"
-
-#: Chunk size of a rewritten .mcap, bytes (rosbag2's default is 768 KiB; rosbags' 1 MiB).
-CHUNK_SIZE_BYTES = 1 << 20
-_COMPRESSION = {"": CompressionType.NONE, "zstd": CompressionType.ZSTD,
-                "lz4": CompressionType.LZ4}
-
-
-# --- reading an .mcap -----------------------------------------------------------------------
-class McapRecords:
-    """The records of an .mcap file in order, chunks opened, up to the first unreadable byte.
-
-    Iterating sets ``footer`` (if reached), ``compressions`` (of the chunks) and, if reading
-    stopped early, ``error`` (why) and ``stopped_at_byte``.
-    """
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self.footer: Footer | None = None
-        self.compressions: set[str] = set()
-        self.error: str | None = None
-        self.stopped_at_byte: int | None = None
-
-    def __iter__(self) -> Iterator[object]:
-        with self.path.open("rb") as stream:
-            reader = StreamReader(stream, emit_chunks=True, validate_crcs=True,
-                                  record_size_limit=self.path.stat().st_size)
-            try:
-                for record in reader.records:
-                    if isinstance(record, Chunk):
-                        self.compressions.add(record.compression)
-                        yield from breakup_chunk(record, validate_crc=True)
-                    else:
-                        if isinstance(record, Footer):
-                            self.footer = record
-                        yield record
-            except Exception as error:  # noqa: BLE001 - any parse failure ends the readable part
-                self.stopped_at_byte = stream.tell()
-                at_end = self.stopped_at_byte >= self.path.stat().st_size
-                self.error = _describe(error, at_end)
-
-
-def _describe(error: Exception, at_end: bool) -> str:
-    """Why reading stopped, for people."""
-    if isinstance(error, InvalidMagic):
-        return "bad MCAP magic bytes (not an MCAP file, or its closing magic is missing)"
-    if at_end:
-        return "the file ends before its footer (cut short)"
-    return f"unreadable record ({type(error).__module__}.{type(error).__name__}: {error})"
-
-
-@dataclass
-class McapScan:
-    """What reading one .mcap file record by record found.
-
-    Attributes:
-        message_counts: readable messages per channel id.
-        start_ns, end_ns: first and last log time of the readable messages (None if none).
-        error: why reading stopped before the footer (None if it did not).
-    """
-
-    path: Path
-    size_bytes: int
-    profile: str | None = None
-    library: str = ""
-    schemas: dict[int, Schema] = field(default_factory=dict)
-    channels: dict[int, Channel] = field(default_factory=dict)
-    message_counts: dict[int, int] = field(default_factory=dict)
-    start_ns: int | None = None
-    end_ns: int | None = None
-    compression: str = ""
-    has_footer: bool = False
-    has_summary: bool = False
-    error: str | None = None
-    stopped_at_byte: int | None = None
-
-    @property
-    def complete(self) -> bool:
-        """Read to its footer without a fault."""
-        return self.has_footer and self.error is None
-
-    @property
-    def topic_counts(self) -> dict[str, int]:
-        counts: dict[str, int] = {}
-        for channel_id, channel in self.channels.items():
-            counts[channel.topic] = counts.get(channel.topic, 0) + self.message_counts.get(
-                channel_id, 0)
-        return counts
-
-    @property
-    def message_count(self) -> int:
-        return sum(self.message_counts.values())
-
-
-def scan_mcap(path: Path) -> McapScan:
-    """Read ``path`` record by record (messages are counted, not decoded)."""
-    scan = McapScan(path=path, size_bytes=path.stat().st_size)
-    records = McapRecords(path)
-    for record in records:
-        if isinstance(record, Message):
-            scan.message_counts[record.channel_id] = scan.message_counts.get(
-                record.channel_id, 0) + 1
-            scan.start_ns = record.log_time if scan.start_ns is None else min(scan.start_ns,
-                                                                              record.log_time)
-            scan.end_ns = record.log_time if scan.end_ns is None else max(scan.end_ns,
-                                                                          record.log_time)
-        elif isinstance(record, Schema):
-            scan.schemas.setdefault(record.id, record)
-        elif isinstance(record, Channel):
-            scan.channels.setdefault(record.id, record)
-        elif isinstance(record, Header):
-            scan.profile, scan.library = record.profile, record.library
-    scan.has_footer = records.footer is not None
-    scan.has_summary = bool(records.footer and records.footer.summary_start)
-    scan.compression = _one_compression(records.compressions)
-    scan.error, scan.stopped_at_byte = records.error, records.stopped_at_byte
-    return scan
-
-
-def _one_compression(used: set[str]) -> str:
-    """The chunk compression to rewrite with: the one used, zstd if several, none if none."""
-    if len(used) == 1:
-        return next(iter(used))
-    return "zstd" if used else ""
-
-
-def _offered_qos(channel: Channel) -> list:
-    """A channel's QoS profiles (YAML in its metadata) as metadata.yaml v9 lists them."""
-    try:
-        profiles = yaml.safe_load(channel.metadata.get("offered_qos_profiles", ""))
-    except yaml.YAMLError:
-        return []
-    return profiles if isinstance(profiles, list) else []
-
-
-def copy_readable(scan: McapScan, destination: Path) -> int:
-    """Write every readable message of ``scan.path`` into a complete .mcap; returns the count."""
-    copied = 0
-    with destination.open("xb") as stream:
-        writer = Writer(stream, chunk_size=CHUNK_SIZE_BYTES,
-                        compression=_COMPRESSION.get(scan.compression, CompressionType.ZSTD))
-        writer.start(profile=scan.profile or "ros2", library=scan.library or "ptc bag check")
-        schema_ids: dict[int, int] = {}
-        channel_ids: dict[int, int] = {}
-        for record in McapRecords(scan.path):
-            if isinstance(record, Schema) and record.id not in schema_ids:
-                schema_ids[record.id] = writer.register_schema(record.name, record.encoding,
-                                                               record.data)
-            elif isinstance(record, Channel) and record.id not in channel_ids:
-                channel_ids[record.id] = writer.register_channel(
-                    record.topic, record.message_encoding, schema_ids.get(record.schema_id, 0),
-                    record.metadata)
-            elif isinstance(record, Message) and record.channel_id in channel_ids:
-                writer.add_message(channel_ids[record.channel_id], record.log_time, record.data,
-                                   record.publish_time, record.sequence)
-                copied += 1
-        writer.finish()
-    return copied
 
 
 # --- metadata.yaml --------------------------------------------------------------------------
@@ -237,6 +75,15 @@ def _readable_counts(scans: list[McapScan]) -> dict[str, int]:
         for topic, count in scan.topic_counts.items():
             counts[topic] = counts.get(topic, 0) + count
     return counts
+
+
+def _offered_qos(channel: Channel) -> list:
+    """A channel's QoS profiles (YAML in its metadata) as metadata.yaml v9 lists them."""
+    try:
+        profiles = yaml.safe_load(channel.metadata.get("offered_qos_profiles", ""))
+    except yaml.YAMLError:
+        return []
+    return profiles if isinstance(profiles, list) else []
 
 
 def _rebuilt_metadata(scans: list[McapScan], previous: dict | None) -> dict:
@@ -367,49 +214,3 @@ def repair_bag(report: BagReport) -> list[str]:
         write_metadata(report.bag, _rebuilt_metadata(repaired.scans, report.metadata))
         actions.append(f"rebuilt {METADATA_FILE} from the files{kept}")
     return actions
-
-
-# --- ROS 1 and sqlite3 bags -----------------------------------------------------------------
-@dataclass
-class RosbagsReport:
-    """A ROS 1 or rosbag2 sqlite3 bag as rosbags reads it.
-
-    Attributes:
-        kind: "ROS 1" or "rosbag2".
-        readable: messages read per topic.
-        indexed: messages per topic as the bag's index (or metadata) says.
-        error: why reading failed (None if it did not).
-    """
-
-    bag: Path
-    kind: str
-    readable: dict[str, int]
-    indexed: dict[str, int]
-    error: str | None
-    verdict: str
-
-
-def check_with_rosbags(path: Path) -> RosbagsReport:
-    """Open ``path`` with rosbags and count its messages per topic (complete: as indexed)."""
-    kind = "ROS 1" if path.suffix == ".bag" else "rosbag2"
-    readable: dict[str, int] = {}
-    try:
-        with AnyReader([path]) as reader:
-            indexed = {topic: info.msgcount for topic, info in reader.topics.items()}
-            for connection, _, _ in reader.messages():
-                readable[connection.topic] = readable.get(connection.topic, 0) + 1
-    except (AnyReaderError, Rosbag1ReaderError, Rosbag2ReaderError, OSError) as error:
-        return RosbagsReport(path, kind, readable, {}, str(error), UNREADABLE)
-    verdict = COMPLETE if readable == {t: n for t, n in indexed.items() if n} else INCOMPLETE
-    return RosbagsReport(path, kind, readable, indexed, None, verdict)
-
-
-def format_rosbags_report(report: RosbagsReport) -> str:
-    """The report as ``ptc bag check`` prints it: per-topic counts (or the error), verdict."""
-    lines = [f"bag: {report.bag} ({report.kind}, read with rosbags)"]
-    if report.error is not None:
-        lines.append(f"  cannot read: {report.error}")
-    lines += [f"  {topic}: {report.readable.get(topic, 0)} readable, {count} indexed"
-              for topic, count in sorted(report.indexed.items())]
-    lines.append(f"verdict: {report.verdict}")
-    return "\n".join(lines)
