@@ -19,6 +19,8 @@
   <!-- ptc sweep: the spec (YAML) and its figures; ray and pyarrow are pip only (README) -->
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- ptc demo's live line and ptc sweep's progress -->
+  <exec_depend>python3-tqdm</exec_depend>
   <!-- launch/pick_and_place.launch.py -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

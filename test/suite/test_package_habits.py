@@ -45,6 +45,7 @@ MAY_IMPORT = {GROUND: {GROUND}, **{role: {GROUND, role} for role in ROLES},
 ROSDEP_KEYS = {"rclpy": "rclpy", "ament_index_python": "ament_index_python",
                "numpy": "python3-numpy", "yaml": "python3-yaml",
                "matplotlib": "python3-matplotlib", "pinocchio": "pinocchio",
+               "tqdm": "python3-tqdm",
                "launch": "launch", "launch_ros": "launch_ros"}
 #: Imported, but with no rosdep key: pip only (docs/ros-nodes.md, "On a full ROS 2 install").
 PIP_ONLY = {"rosbags", "mcap", "ray", "pyarrow"}

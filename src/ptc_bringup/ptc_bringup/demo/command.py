@@ -19,10 +19,11 @@ import time
 from pathlib import Path
 
 from ptc_bringup import launcher
-from ptc_bringup.demo.live_status import LiveStatus
+from ptc_bringup.demo.live_status import LIVE_LINE, WAITING, LiveStatus
 from ptc_bringup.demo.nodes import COMMANDER, demo_nodes, node_processes, run_plan
 from ptc_bringup.demo.report import report_run
 from ptc_bringup.launcher import Launch
+from ptc_bringup.progress import progress_bar
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
 from ptc_msgs_util import baxter, realtime
 from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG
@@ -203,24 +204,26 @@ def _wait_for_recorder(live: LiveStatus, launch: Launch) -> None:
 
 
 def _follow(launch: Launch, live: LiveStatus, duration_s: float, lockstep: bool) -> int:
-    """Print progress until the robot finishes its run; 1 if a node dies first."""
+    """Show the run's progress until the robot finishes it; 1 if a node dies first."""
     started = time.monotonic()
     wall_budget = STARTUP_TIMEOUT_S + duration_s * (10.0 if lockstep else 1.5)
     robot = next(n for n in launch.nodes if n.name == "baxter_sim")
-    while True:
-        live.spin(PROGRESS_PERIOD_S)
-        if robot.returncode() == 0:
-            print(live.line(duration_s))
-            return 0
-        dead = launch.dead()
-        if dead:
-            for node in dead:
-                print(f"ptc demo: {node.name} died (exit code {node.returncode()}); "
-                      f"log: {node.log_path}", file=sys.stderr)
-                print("".join(node.log_path.read_text(errors="replace").splitlines(True)[-10:]),
-                      file=sys.stderr)
-            return 1
-        if time.monotonic() - started > wall_budget:
-            print(f"ptc demo: the run did not finish within {wall_budget:.0f} s", file=sys.stderr)
-            return 1
-        print(live.line(duration_s), flush=True)
+    with progress_bar(sys.stdout, total=duration_s, bar_format=LIVE_LINE, desc=WAITING) as bar:
+        while True:
+            live.spin(PROGRESS_PERIOD_S)
+            bar.n, fields = live.progress(duration_s)
+            bar.set_description_str(fields)
+            if robot.returncode() == 0:
+                return 0
+            dead = launch.dead()
+            if dead or time.monotonic() - started > wall_budget:
+                break
+    if dead:
+        for node in dead:
+            print(f"ptc demo: {node.name} died (exit code {node.returncode()}); "
+                  f"log: {node.log_path}", file=sys.stderr)
+            print("".join(node.log_path.read_text(errors="replace").splitlines(True)[-10:]),
+                  file=sys.stderr)
+        return 1
+    print(f"ptc demo: the run did not finish within {wall_budget:.0f} s", file=sys.stderr)
+    return 1

@@ -1,4 +1,11 @@
-"""The demo's live view of its nodes: their /diagnostics statuses, and the line made of them."""
+"""The demo's live view of its nodes: their /diagnostics statuses, and the live line of them.
+
+The live line is a tqdm bar (:mod:`ptc_bringup.progress`) over the robot's plant time, with
+the robot's mode, the controller's state, the window's max|e|, the fresh commands and the
+round trip's p99 after it (the bar's description)::
+
+    t =   3.00 / 14.00 s |##        | torque | commanding | max|e|   0.31 deg | fresh ...
+"""
 
 from __future__ import annotations
 
@@ -15,9 +22,14 @@ from ptc_msgs_util.status import (
     RobotLoopStatus,
 )
 
+#: The live line: t / T, a bar, then :meth:`LiveStatus.progress`'s fields (the description).
+LIVE_LINE = "t = {n:6.2f} / {total:.2f} s |{bar:10}| {desc}"
+#: The fields before the robot's first status.
+WAITING = "waiting for the simulated robot ..."
+
 
 class LiveStatus:
-    """Follows /diagnostics to print one line a second (a light node of this process)."""
+    """Follows /diagnostics (a light node of this process): each node's latest status."""
 
     def __init__(self, env: dict[str, str]) -> None:
         import rclpy
@@ -52,9 +64,10 @@ class LiveStatus:
         while time.monotonic() < deadline:
             self._executor.spin_once(timeout_sec=max(0.0, deadline - time.monotonic()))
 
-    def line(self, duration_s: float) -> str:
+    def progress(self, duration_s: float) -> tuple[float, str]:
+        """The robot's plant time (at most ``duration_s``), s, and the live line's fields."""
         if ROBOT_STATUS not in self.latest:
-            return "waiting for the simulated robot ..."
+            return 0.0, WAITING
         robot = RobotLoopStatus.parse(self.latest[ROBOT_STATUS])
         controller = ControllerStatus.parse(self.latest.get(CONTROLLER_STATUS, {}))
         window = controller.tracking.get("window_max_abs_error_deg")
@@ -63,7 +76,8 @@ class LiveStatus:
         def number(value: float | None, fmt: str) -> str:
             return format(value if value is not None else math.nan, fmt)
 
-        return (f"t = {number(robot.plant_time_s, '6.2f')} / {duration_s:.2f} s | "
+        # tqdm drops T from a bar past it (its format would then fail): t is kept within T.
+        return (min(robot.plant_time_s or 0.0, duration_s),
                 f"{robot.mode or '?':6s} | {controller.state or '?':10s} | {error} | "
                 f"fresh {number(robot.fresh_command_ratio, '7.2%')} | "
                 f"rtt p99 {number(robot.round_trip_p99_ms, '.2f')} ms")

@@ -17,8 +17,13 @@ import sys
 from pathlib import Path
 
 from ptc_bringup.errors import SpecError
-from ptc_bringup.sweep.engine import SWEEP_SETTLING_BAND_DEG, Progress, collect, run_sweep
+from ptc_bringup.progress import progress_bar
+from ptc_bringup.sweep.engine import SWEEP_SETTLING_BAND_DEG, collect, run_sweep
 from ptc_bringup.sweep.spec import load_spec
+
+#: The progress bar: runs done of all, runs a second (on average), the real-time factor.
+PROGRESS_LINE = ("{l_bar}{bar}| {n_fmt}/{total_fmt} runs "
+                 "[{elapsed}<{remaining}, {rate_fmt}{postfix}]")
 
 #: Runs per vectorised loop: from ~64 runs on numpy's per-call cost is ~10 % of the C++
 #: calls' (measured: 21 us per run-tick at 16 runs, 13-14 at 64 and 128); 128 runs of the
@@ -59,20 +64,34 @@ def run(args: argparse.Namespace) -> int:
     output = Path(args.output) if args.output else Path("sweeps") / spec.stem
     output.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(spec, output / "spec.yaml")
-    progress: Progress | None = None
+    bar = None
+    simulated_s = 0.0
 
     def started(todo: int, done: int) -> None:
-        nonlocal progress
+        nonlocal bar
         cpus = args.workers or "all"
         engine = "in-process" if args.workers == 1 and not args.address else \
             f"Ray ({args.address or f'local, {cpus} CPUs'})"
         print(f"sweep: {len(runs)} runs, {done} already done, {todo} to run, batches of "
               f"<= {args.batch_size}, {engine}")
-        progress = Progress(len(runs), done)
+        if todo:  # every batch's progress on stderr, as it finishes
+            bar = progress_bar(sys.stderr, total=len(runs), initial=done, desc="sweep",
+                               unit=" runs", bar_format=PROGRESS_LINE, smoothing=0.0,
+                               mininterval=0.0, miniters=1)
 
-    stats = run_sweep(runs, output, args.batch_size, args.workers, args.address,
-                      args.settling_band_deg, progress=lambda n, s: progress.update(n, s),
-                      on_start=started)
+    def batch_done(count: int, batch_simulated_s: float) -> None:
+        nonlocal simulated_s
+        simulated_s += batch_simulated_s
+        elapsed = max(bar.format_dict["elapsed"], 1e-9)
+        bar.set_postfix_str(f"{simulated_s / elapsed:.0f}x real time", refresh=False)
+        bar.update(count)
+
+    try:
+        stats = run_sweep(runs, output, args.batch_size, args.workers, args.address,
+                          args.settling_band_deg, progress=batch_done, on_start=started)
+    finally:
+        if bar is not None:
+            bar.close()
     table = collect(output, runs)
     if stats["wall_s"] > 0 and stats["runs"]:
         print(f"{stats['runs']} runs ({stats['simulated_s']:.0f} simulated s) in "

@@ -16,7 +16,6 @@ import dataclasses
 import hashlib
 import math
 import os
-import sys
 import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -146,33 +145,6 @@ def _write_part(output: Path, name: str, rows: list[dict[str, Any]]) -> None:
     temporary = parts / f".{name}.parquet.tmp"
     pq.write_table(pa.Table.from_pylist(rows), temporary)
     temporary.replace(parts / f"{name}.parquet")  # atomic: a part is whole or absent
-
-
-class Progress:
-    """Runs done and runs per second on stderr (a bar on a terminal, a line per batch else)."""
-
-    def __init__(self, total: int, done: int, stream=None) -> None:
-        self.total, self.done, self.started_with = total, done, done
-        self.stream = stream or sys.stderr
-        self.started = time.monotonic()
-        self.simulated_s = 0.0
-
-    def update(self, runs: int, simulated_s: float) -> None:
-        self.done += runs
-        self.simulated_s += simulated_s
-        elapsed = max(time.monotonic() - self.started, 1e-9)
-        rate = (self.done - self.started_with) / elapsed
-        width = 30
-        filled = int(width * self.done / max(self.total, 1))
-        line = (f"[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} runs, "
-                f"{rate:.2f} runs/s, {self.simulated_s / elapsed:.0f}x real time")
-        if self.stream.isatty():
-            self.stream.write(f"\r{line}")
-            if self.done >= self.total:
-                self.stream.write("\n")
-        else:
-            self.stream.write(line + "\n")
-        self.stream.flush()
 
 
 def _start_ray(workers: int | None, address: str | None) -> int:
