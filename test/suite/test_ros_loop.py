@@ -191,8 +191,11 @@ def test_lockstep_runs_are_identical(tmp_path):
     second = _demo(tmp_path, "b", "--lockstep", "--duration", "1.5")
     a, b = _recorded_states(Path(first["bag"])), _recorded_states(Path(second["bag"]))
     assert len(a) == len(b) >= 1500
+    # A tick whose answer took longer than lockstep_timeout_s of wall time steps with the
+    # old command, and the runs part from there: say so rather than show differing bytes.
+    missed = [run["loop"]["missed_ticks"] for run in (first, second)]
+    assert missed == [0, 0], f"missed lock-step ticks {missed}: the machine stalled a peer"
     assert a == b  # byte for byte: same stamps, same states
-    assert first["loop"]["missed_ticks"] == 0
 
 
 def test_loop_over_baxter_core_msgs_joint_command(ros, baxter_msgs_env, tmp_path):
