@@ -7,6 +7,7 @@ ptc bag        check, repair, add the 3-D scene to a bag
 ptc check-gains  Theorem 1's gain conditions (23)-(24) for the law's gains
 ptc check-rate   the sampled-data limit of zeta at a control rate
 ptc sweep      many offline runs from a YAML spec, batched, on Ray: table and figures
+ptc paper      the paper's Sec. 6 regenerated and each claim judged: report.html/.md, claims.json
 
 Other packages add commands through the ``ptc.commands`` entry point group (a module with
 ``HELP``, ``add_arguments(parser)`` and ``run(args)``): ``ptc bench`` comes from ptc_tools.
@@ -20,6 +21,7 @@ from importlib.metadata import entry_points
 
 from ptc_bringup import analyze, bag_check, check_gains, check_rate, simulate
 from ptc_bringup.demo import command as demo
+from ptc_bringup.paper import command as paper
 from ptc_bringup.sweep import command as sweep
 
 COMMANDS = {
@@ -33,6 +35,8 @@ COMMANDS = {
     "check-rate": (check_rate, "the largest zeta whose clipped gain stays stable at a control "
                    "rate and delay"),
     "sweep": (sweep, "many offline runs from a YAML spec, batched and vectorised, on Ray"),
+    "paper": (paper, "the paper's experiments regenerated and each claim judged (report.html, "
+              "report.md, claims.json)"),
 }
 #: The entry point group other packages add ``ptc`` commands to.
 COMMAND_GROUP = "ptc.commands"
