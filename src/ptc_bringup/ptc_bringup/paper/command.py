@@ -74,10 +74,6 @@ class _Steps:
         print(f"paper: [{self.done}/{self.total}] {what} "
               f"({time.monotonic() - self.started:.0f} s)", flush=True)
 
-    @staticmethod
-    def say(line: str) -> None:
-        print(line, flush=True)
-
 
 def _check(args: argparse.Namespace, out: Path) -> str | None:
     if (out / "claims.json").exists() or (out / "ros").exists():
@@ -182,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
           f"{'in this process' if workers == 1 else 'on Ray'}")
     sweep_s = 1.5 * law.terminal_time_s + (0.5 if args.quick else 1.0)
     sweep = runs.monte_carlo(runs.monte_carlo_spec(args, sweep_runs, sweep_s), out / "sweep",
-                             workers, True, _Steps.say)
+                             workers, True)
 
     steps("figures and the report")
     rows = paper_rows(zero, offline["biased"], free, gains, mismatched, scale,

@@ -14,6 +14,7 @@ import argparse
 import dataclasses
 import math
 import shlex
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -110,7 +111,7 @@ def scenario_argv(args: argparse.Namespace, skip: tuple[str, ...] = ()) -> list[
         if value == action.default:
             continue
         flag = max(action.option_strings, key=len)
-        if isinstance(action, argparse._StoreTrueAction):
+        if action.nargs == 0:  # a switch (store_true)
             argv.append(flag)
         else:
             argv += [flag, str(value)]
@@ -248,9 +249,12 @@ class SweepResult:
     command: str
 
 
-def monte_carlo(spec: dict, out_dir: Path, workers: int | None, figures: bool,
-                progress) -> SweepResult:
-    """``ptc sweep`` of ``spec`` (written to ``out_dir/spec.yaml``) into ``out_dir``."""
+def monte_carlo(spec: dict, out_dir: Path, workers: int | None, figures: bool) -> SweepResult:
+    """``ptc sweep`` of ``spec`` (written to ``out_dir/spec.yaml``) into ``out_dir``.
+
+    Its progress on stderr as ``ptc sweep`` shows it (:func:`~ptc_bringup.progress.progress_bar`).
+    """
+    from ptc_bringup.progress import progress_bar
     from ptc_bringup.sweep.engine import collect, run_sweep
     from ptc_bringup.sweep.spec import load_spec
 
@@ -258,8 +262,9 @@ def monte_carlo(spec: dict, out_dir: Path, workers: int | None, figures: bool,
     spec_path = out_dir / "spec.yaml"
     spec_path.write_text(yaml.safe_dump(spec, sort_keys=False), encoding="utf-8")
     runs = load_spec(spec_path)
-    run_sweep(runs, out_dir, 128, workers, None,
-              progress=lambda n, _s: progress(f"  sweep: {n} more run(s) done"))
+    with progress_bar(sys.stderr, total=len(runs), desc="  sweep", unit=" runs",
+                      mininterval=0.0, miniters=1) as bar:
+        run_sweep(runs, out_dir, 128, workers, None, progress=lambda n, _s: bar.update(n))
     table = collect(out_dir, runs)
     files = []
     if figures:
