@@ -18,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+from ptc_baxter_sim.parameters import PARAMETERS as ROBOT_PARAMETERS
 from ptc_bringup import launcher
 from ptc_bringup.demo.live_status import LIVE_LINE, WAITING, LiveStatus
 from ptc_bringup.demo.nodes import COMMANDER, demo_nodes, node_processes, run_plan
@@ -44,6 +45,12 @@ DOMAIN_ID_MAX = 232
 DOMAIN_ID_RECOMMENDED_MAX = 101
 #: Wall-clock allowance for start-up (discovery, model loading) before the loop must run.
 STARTUP_TIMEOUT_S = 60.0
+#: The robot may itself wait up to its ``startup_timeout_s`` for its readers and its
+#: commander before the loop starts; on top of it, its own start (a loaded machine took 10 s
+#: to import and load the model).  The run's wall budget counts both.
+ROBOT_STARTUP_WAIT_S = next(spec.default for spec in ROBOT_PARAMETERS
+                            if spec.name == "startup_timeout_s")
+NODE_START_S = 30.0
 PROGRESS_PERIOD_S = 1.0
 #: What the recorder must be matched to before the robot starts (the robot itself waits for
 #: its own readers: controller and recorder).
@@ -206,7 +213,7 @@ def _wait_for_recorder(live: LiveStatus, launch: Launch) -> None:
 def _follow(launch: Launch, live: LiveStatus, duration_s: float, lockstep: bool) -> int:
     """Show the run's progress until the robot finishes it; 1 if a node dies first."""
     started = time.monotonic()
-    wall_budget = STARTUP_TIMEOUT_S + duration_s * (10.0 if lockstep else 1.5)
+    wall_budget = NODE_START_S + ROBOT_STARTUP_WAIT_S + duration_s * (10.0 if lockstep else 1.5)
     robot = next(n for n in launch.nodes if n.name == "baxter_sim")
     with progress_bar(sys.stdout, total=duration_s, bar_format=LIVE_LINE, desc=WAITING) as bar:
         while True:
