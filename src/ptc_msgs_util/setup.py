@@ -24,7 +24,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "recorder = ptc_msgs_util.ros.recorder:main"
+            "recorder = ptc_msgs_util.ros.recorder:main",
+            "live_view = ptc_msgs_util.ros.live_view:main",
         ],
     },
 )

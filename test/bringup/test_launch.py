@@ -322,7 +322,20 @@ def test_with_stand_ins_lockstep_gives_the_demo_lockstep_nodes(with_stand_ins, t
     assert "clock_mode:='lockstep'" in robot["ros_arguments"]
 
 
+def test_with_stand_ins_live_starts_the_live_view_first_on_its_port(with_stand_ins, tmp_path):
+    assert {"live", "live_port"} <= set(_declared(with_stand_ins.generate_launch_description()))
+    actions = _stand_in_actions(with_stand_ins, tmp_path, live="true", live_port="18777")
+    nodes = [a for a in actions if type(a).__name__ == "Node"]
+    assert [n["executable"] for n in nodes] == ["live_view", "recorder", "pick_and_place",
+                                                "pt_controller"]
+    assert nodes[0]["package"] == "ptc_msgs_util"
+    assert "port:=18777" in nodes[0]["ros_arguments"]
+    plain = _stand_in_actions(with_stand_ins, tmp_path / "plain")
+    assert "live_view" not in [a["executable"] for a in plain if type(a).__name__ == "Node"]
+
+
 @pytest.mark.parametrize(("argument", "value", "message"), [
+    ("live", "sometimes", "live must be true or false"),
     ("record", "maybe", "record must be true or false"),
     ("initial_offset_deg", "twenty", "initial_offset_deg must be a number"),
     ("payload_kg", "heavy", "payload_kg must be a number"),

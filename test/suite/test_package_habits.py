@@ -48,7 +48,7 @@ ROSDEP_KEYS = {"rclpy": "rclpy", "ament_index_python": "ament_index_python",
                "tqdm": "python3-tqdm",
                "launch": "launch", "launch_ros": "launch_ros"}
 #: Imported, but with no rosdep key: pip only (docs/ros-nodes.md, "On a full ROS 2 install").
-PIP_ONLY = {"rosbags", "mcap", "ray", "pyarrow"}
+PIP_ONLY = {"rosbags", "mcap", "ray", "pyarrow", "foxglove", "websockets"}
 #: Declared, but used without an import statement (data files, dynamic imports).
 RUNTIME_ONLY = {GROUND: {"example-robot-data",  # the URDF, found from its distribution
                          "sensor_msgs"}}  # the recorder's message classes, by type name

@@ -21,6 +21,7 @@ from std_srvs.srv import Trigger
 from ptc_msgs_util import baxter
 from ptc_msgs_util.interfaces import PUBLISHES, SUBSCRIBES, TopicSpec
 from ptc_tools import node_docs
+from ptc_tools.foxglove_client import free_port
 from ptc_trajectory.pick_and_place import pick_and_place_reference
 
 pytestmark = pytest.mark.ros
@@ -52,7 +53,8 @@ def test_nodes_talk_on_the_documented_topics_with_the_documented_types(ros, tmp_
     ros.nodes.start("pick_and_place", "pick_and_place")
     ros.nodes.start("pt_controller", "pt_controller")
     ros.nodes.start("recorder", "recorder", *ros_args(output_dir=str(tmp_path / "bag")))
-    ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(wait_for_subscribers=3))
+    ros.nodes.start("live_view", "live_view", *ros_args(port=free_port()))
+    ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(wait_for_subscribers=4))
     checked = 0
     for node, tables in ((doc.name, doc.tables) for doc in node_docs.NODES):
         for topic in _documented(tables):

@@ -43,6 +43,7 @@ from ptc_baxter_sim.ros.gripper_topics import GripperTopics
 from ptc_baxter_sim.ros.joint_state_output import JointStateOutput
 from ptc_baxter_sim.ros.lockstep import AnswerWait
 from ptc_baxter_sim.ros.readers_handshake import wait_for_state_readers
+from ptc_baxter_sim.ros.robot_description import publish_robot_description
 from ptc_baxter_sim.ros.robot_status import robot_diagnostics
 from ptc_baxter_sim.round_trip_ring import StatePublishTimes
 from ptc_baxter_sim.simulated_gripper import SimulatedGripper
@@ -111,6 +112,7 @@ class BaxterSimNode(StoppableNode):
         baxter_types = values["command_type"] == "baxter_core_msgs"
         self._gravity = GravityOutput(self, baxter_types)
         self._assembly_state = AssemblyStateOutput(self) if baxter_types else None
+        self._description = publish_robot_description(self, values["urdf_path"])
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray,
                                                             baxter.TOPIC_DIAGNOSTICS, qos.CONTROL)
         self._commands = CommandInput(self, baxter_types, self.lease, self._commanders,

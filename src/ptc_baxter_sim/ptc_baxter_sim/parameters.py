@@ -92,6 +92,9 @@ TOPICS = (
     TopicSpec(baxter.TOPIC_ROBOT_STATE, PUBLISHES, _BAXTER + "AssemblyState",
               "100 Hz: ready, enabled, stopped, error, E-stop",
               condition="`command_type:=baxter_core_msgs`"),
+    TopicSpec(baxter.TOPIC_ROBOT_DESCRIPTION, PUBLISHES, _STRING,
+              "latched (TRANSIENT_LOCAL, depth 1), once at start-up: the URDF text, for "
+              "robot_state_publisher and RViz"),
     TopicSpec("/clock", PUBLISHES, "rosgraph_msgs/msg/Clock",
               "the simulated time, stepped once each state is answered",
               condition="`clock_mode:=lockstep`"),

@@ -9,7 +9,8 @@ values in the YAML form ROS reads), so the two cannot drift apart.
 Launch arguments (``ros2 launch ptc_bringup pick_and_place.launch.py --show-args``):
 ``record``, ``output_dir`` (the bag), ``lockstep``, ``command_type``,
 ``initial_offset_deg``, ``duration_s``, ``realtime_priority``, ``start_delay_s``,
-``allow_network``.  Law, disturbance and mismatch are ``ptc demo``'s defaults (the paper's
+``allow_network``, ``live`` (also start ``live_view``, the run in Foxglove) and
+``live_port``.  Law, disturbance and mismatch are ``ptc demo``'s defaults (the paper's
 scenario); the loop nodes set their own SCHED_FIFO priority and core (``realtime_priority``,
 ``cpu_affinity:=auto``).
 
@@ -100,6 +101,9 @@ def launch_arguments(timestamp: str) -> list[tuple[str, str, str, tuple[str, ...
          "baxter_sim and pt_controller in real time (0: normal scheduling)", None),
         ("start_delay_s", str(START_DELAY_S),
          "seconds between starting the other nodes and the robot", None),
+        ("live", "false", "also start live_view: the run over Foxglove's WebSocket protocol "
+         "(docs/live-view.md)", None),
+        ("live_port", str(defaults.live_port), "TCP port of the live view", None),
         ("allow_network", "false", "let discovery leave this machine (false: "
          f"{DISCOVERY_RANGE_VARIABLE}=LOCALHOST for the nodes, so that the controller never "
          "reaches a real robot by accident)", None),
@@ -135,6 +139,8 @@ def demo_arguments(config: Mapping[str, str]) -> argparse.Namespace:
         argv.append("--lockstep")
     if not flag(config, "record"):
         argv.append("--no-record")
+    if flag(config, "live"):
+        argv += ["--live", f"--live-port={int(number(config, 'live_port'))}"]
     if number(config, "duration_s") > 0:
         argv.append(f"--duration={number(config, 'duration_s')}")
     try:

@@ -201,6 +201,23 @@ class RobotScene:
         return self._static_rows.copy()
 
 
+#: Samples of the reference per second of task time in its drawn gripper path.
+REFERENCE_PATH_RATE_HZ = 100.0
+
+
+def reference_gripper_path(scene: RobotScene, reference, rate_hz: float = REFERENCE_PATH_RATE_HZ
+                           ) -> tuple[np.ndarray, np.ndarray]:
+    """The reference's gripper path (N, 3) at ``rate_hz`` of task time, and its knots (K, 3).
+
+    ``reference``: a :class:`~ptc_msgs_util.spline.PiecewiseQuintic` (joint names, knot
+    times and positions, ``sample_many``).
+    """
+    times = np.arange(reference.times_s[0], reference.times_s[-1], 1.0 / rate_hz)
+    positions, _, _ = reference.sample_many(np.append(times, reference.times_s[-1]))
+    names = list(reference.joint_names)
+    return scene.frame_path(names, positions), scene.frame_path(names, reference.positions)
+
+
 def compose(transforms: dict[str, tuple[str, np.ndarray]], target: str, root: str
             ) -> pin.SE3:
     """root_T_target from child -> (parent, row) transforms, as a tf2 lookup composes them."""

@@ -6,9 +6,11 @@ ping-pong (what bounds lock-step), ``ptc demo`` with and without the recorder, i
 (the visitors of :mod:`ptc_tools.visitors`: a slow reliable reader joining twice, a
 best-effort reader, a participant joining every second), under a flood of malformed
 messages, the four nodes started as ``ros2 run`` starts them (their own real-time defaults),
-and lock-step.  Each prints its loop figures and CPU per tick per process.  The cases run in
-:mod:`ptc_tools.loop_echo_cases` (the echoes), :mod:`ptc_tools.loop_demo_cases` (``ptc demo``)
-and :mod:`ptc_tools.loop_ros2_run_case`; this module holds the table of cases and prints.
+lock-step, and ``live``: recorded with the live view (``--live``) and a Foxglove client
+reading every channel, beside ``recorded``, the same without.  Each prints its loop figures
+and CPU per tick per process.  The cases run in :mod:`ptc_tools.loop_echo_cases` (the
+echoes), :mod:`ptc_tools.loop_demo_cases` (``ptc demo``) and
+:mod:`ptc_tools.loop_ros2_run_case`; this module holds the table of cases and prints.
 """
 
 from __future__ import annotations
@@ -45,6 +47,8 @@ LOOP_CASES: dict[str, tuple[str, Callable[[float], dict]]] = {
     "flood": (f"under ~{FLOOD_RATE:.0f} malformed msg/s",
               lambda s: suite_loop(s, record=True, flood=True)),
     "lockstep": ("lock-step, recorded", lambda s: suite_loop(s, record=True, lockstep=True)),
+    "live": ("suite + rec. + live + client",
+             lambda s: suite_loop(s, record=True, live=True)),
 }
 BASELINE = "naive"
 #: The targets the table is read against.
@@ -73,6 +77,9 @@ def _visitor_note(reports: dict) -> str:
             notes.append(f"flood {report['published']} msgs at {report['rate_hz']:.0f}/s")
         elif kind == "graph-visitor":
             notes.append(f"graph visits {report['ok']}/{report['visits']} read the parameter")
+        elif kind == "foxglove-client":
+            notes.append(f"Foxglove client read {report['messages']} messages"
+                         + (f" ({report['error']})" if "error" in report else ""))
         elif kind == "slow-reader":
             notes.append(f"slow reader {report['visits']} visits, {report['received']} states")
     return "; ".join(notes)

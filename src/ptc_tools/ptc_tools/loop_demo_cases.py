@@ -11,12 +11,14 @@ import random
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 from ptc_bringup import launcher
 from ptc_msgs_util.status import LoopSummary
 from ptc_tools import visitors
+from ptc_tools.foxglove_client import FoxgloveClient, free_port
 from ptc_tools.process_cpu import CPU_WARMUP_S, cores_of
 
 #: Wall-clock allowance of one suite run beyond its duration (start-up, analysis).
@@ -29,8 +31,11 @@ def lost_total(lost_messages: dict | None) -> int | None:
 
 
 def suite_loop(seconds: float, record: bool, company: bool = False,
-               flood: bool = False, lockstep: bool = False) -> dict:
+               flood: bool = False, lockstep: bool = False, live: bool = False) -> dict:
     """One ``ptc demo`` run, with the visitors of "in company" or the malformed flood.
+
+    Live: ``--live``, and a Foxglove client that subscribes to every channel and reads all
+    it gets from the loop's start (:class:`LiveClient`; its counts in ``visitors``).
 
     Company: a best-effort reader of states and commands and a graph visitor (a new
     participant a second) from start-up, and a slow reliable reader (10 ms per message)
@@ -50,9 +55,13 @@ def suite_loop(seconds: float, record: bool, company: bool = False,
             command.append("--no-record")
         if lockstep:
             command.append("--lockstep")
+        port = free_port()
+        if live:
+            command += ["--live", "--live-port", str(port)]
         lifetime = seconds + RUN_ALLOWANCE_S  # stopped when the demo is done
         started: dict[str, subprocess.Popen] = {}
         demo = None
+        client = LiveClient(port) if live else None
         try:
             if company:
                 for kind in ("best-effort-reader", "graph-visitor"):
@@ -60,6 +69,8 @@ def suite_loop(seconds: float, record: bool, company: bool = False,
                                                            duration=lifetime)
             demo = launcher.DemoProcess(command)
             running = demo.wait_running(RUN_ALLOWANCE_S)
+            if client is not None and running:
+                client.start()
             if (company or flood) and running:
                 if company:
                     visit = max(1.0, (seconds - 4.0) / 2)
@@ -80,7 +91,11 @@ def suite_loop(seconds: float, record: bool, company: bool = False,
                 visitors.stop_visitor(process)
             if demo is not None:
                 demo.stop()
+            if client is not None:
+                client.stop()
         reports = {kind: visitors.final_report(logs / f"{kind}.log") for kind in started}
+        if client is not None:
+            reports["foxglove-client"] = client.report()
         if code == 0 and summary.is_file():
             result = json.loads(summary.read_text())
             return {"loop": result["loop"], "lost": lost_total(result.get("lost_messages")),
@@ -95,6 +110,38 @@ def suite_loop(seconds: float, record: bool, company: bool = False,
             failure["loop"] = LoopSummary.from_statuses(statuses).to_dict()
             failure["scheduling"] = scheduling_of(statuses)
         return failure
+
+
+class LiveClient:
+    """A Foxglove client in a thread: every channel subscribed, every message read."""
+
+    def __init__(self, port: int) -> None:
+        self.port = port
+        self.messages = 0
+        self.error: str | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._follow, daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def _follow(self) -> None:
+        try:
+            client = FoxgloveClient.connect(self.port, timeout_s=30.0, wanted=8)
+            client.subscribe_all()
+            while not self._stop.is_set():
+                self.messages += len(client.collect(0.5))
+            client.close()
+        except Exception as error:  # a report, not a crash of the benchmark
+            self.error = f"{type(error).__name__}: {error}"
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=10.0)
+
+    def report(self) -> dict:
+        return {"messages": self.messages, **({"error": self.error} if self.error else {})}
 
 
 def _last_line(path: Path) -> str:

@@ -53,6 +53,12 @@ NODES = (
             "src/ptc_msgs_util/ptc_msgs_util/ros/recorder.py",
             "Every suite topic into a rosbag2 MCAP bag, crash-safe, with each message's "
             "publisher counted."),
+    NodeDoc("live_view", "ptc_msgs_util", "live_view", "ptc_msgs_util.ros.live_view",
+            "src/ptc_msgs_util/ptc_msgs_util/ros/live_view.py",
+            "The run, live, in Foxglove: an in-process Foxglove WebSocket server with the robot "
+            "description, /tf from the recorder's kinematics, the joint states, the "
+            "reference's gripper path, errors, mu1, torques and the gripper; outside the "
+            "loop, at 30 Hz."),
 )
 
 

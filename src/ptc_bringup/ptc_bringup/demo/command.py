@@ -12,8 +12,10 @@ everything (no process is left behind).
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import random
+import socket
 import sys
 import time
 from pathlib import Path
@@ -42,6 +44,8 @@ DEFAULT_MIN_FRESH_PERCENT = 90.0
 #: documentation recommends 0..101 (above, domains' ports meet Linux's ephemeral range).
 DOMAIN_ID_MAX = 232
 DOMAIN_ID_RECOMMENDED_MAX = 101
+#: Where ``--live`` serves: the live_view node's defaults.
+LIVE_HOST, LIVE_PORT = "127.0.0.1", 8765
 #: Wall-clock allowance for start-up (discovery, model loading) before the loop must run.
 STARTUP_TIMEOUT_S = 60.0
 PROGRESS_PERIOD_S = 1.0
@@ -83,6 +87,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      metavar="PERCENT",
                      help="fail (exit 1) when fewer of the robot's ticks than this applied a "
                           "command answering their state (default %(default)s %%)")
+    ros.add_argument("--live", action="store_true",
+                     help="also serve the run live to Foxglove (the live_view node: "
+                          "ws://127.0.0.1:PORT; docs/live-view.md)")
+    ros.add_argument("--live-port", type=int, default=LIVE_PORT, metavar="PORT",
+                     help="TCP port of the live view (default %(default)s)")
     out = parser.add_argument_group("output")
     out.add_argument("--no-record", action="store_true", help="do not record a bag")
     out.add_argument("--no-scene", action="store_true",
@@ -107,7 +116,26 @@ def start_up_problems(args: argparse.Namespace) -> list[str]:
         problems.append(f"--realtime-priority {args.realtime_priority}: 0 (off) or 1..99")
     if not 0.0 <= args.min_fresh <= 100.0:
         problems.append(f"--min-fresh {args.min_fresh}: a percentage, 0..100")
+    if args.live:
+        problem = port_problem(LIVE_HOST, args.live_port)
+        if problem:
+            problems.append(f"--live-port {args.live_port}: {problem}")
     return problems
+
+
+def port_problem(host: str, port: int) -> str | None:
+    """Why the live view could not listen on ``host:port`` now (None: it could)."""
+    if not 1 <= port <= 65535:
+        return "a TCP port is 1..65535"
+    with socket.socket() as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as the server binds
+        try:
+            probe.bind((host, port))
+        except OSError as error:
+            if error.errno == errno.EADDRINUSE:
+                return f"ws://{host}:{port} is in use (another live view? choose another port)"
+            return f"cannot listen on {host}:{port} ({error.strerror})"
+    return None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -145,6 +173,9 @@ def run(args: argparse.Namespace) -> int:
           f"{'lock-step' if args.lockstep else 'real time'}, {duration:.1f} s of "
           f"pick-and-place from {scenario.initial_offset_deg} deg initial error; "
           f"output {run_dir}")
+    if args.live:
+        print(f"ptc demo: live view on ws://{LIVE_HOST}:{args.live_port} (Foxglove: open "
+              "connection; docs/live-view.md)")
     launch = Launch(env)
     live = None
     outcome = 0
@@ -160,7 +191,7 @@ def run(args: argparse.Namespace) -> int:
         print("\nptc demo: interrupted; stopping every node", file=sys.stderr)
         outcome = 130
     finally:
-        launch.stop(["pt_controller", "pick_and_place", "baxter_sim", "recorder"])
+        launch.stop(["pt_controller", "pick_and_place", "baxter_sim", "recorder", "live_view"])
         launch.kill_all()
         if live is not None:
             live.close()

@@ -1,4 +1,4 @@
-"""The demo's four nodes as ``ros2 run`` would start them: specs, parameters, start order.
+"""The demo's nodes as ``ros2 run`` would start them: specs, parameters, start order.
 
 The one place the demo's parameters are made: ``ptc demo`` and the launch file
 (``pick_and_place.launch.py``) start the same list (:func:`demo_nodes`).
@@ -58,6 +58,9 @@ def _parameter_table(executable: str):
     if executable == "recorder":
         from ptc_msgs_util.ros import recorder
         return recorder.PARAMETERS
+    if executable == "live_view":
+        from ptc_msgs_util.ros import live_view
+        return live_view.PARAMETERS
     if executable == "pick_and_place":
         from ptc_trajectory import node as trajectory
         return trajectory.PARAMETERS
@@ -66,16 +69,20 @@ def _parameter_table(executable: str):
 
 def demo_nodes(args: argparse.Namespace, scenario: Scenario, q0: np.ndarray, bag_dir: Path,
                duration_s: float, record: bool, run_info: str) -> list[NodeSpec]:
-    """The four nodes and their parameters, in start order (the robot last).
+    """The four nodes (five with ``--live``) and their parameters, in start order.
 
     The one place the demo's parameters are made; the launch file
     (``pick_and_place.launch.py``) starts the same list.  Real-time settings are the loop
     nodes' own parameters (``realtime_priority``, ``cpu_affinity``); in lock-step the nodes
-    do not apply them (simulated time: the loop would outrun the recorder).
+    do not apply them (simulated time: the loop would outrun the recorder).  The live
+    view (``--live``) comes first, the robot last.
     """
     realtime = {"realtime_priority": args.realtime_priority,
                 "cpu_affinity": "auto" if args.pin_cpus else "none"}
     nodes = []
+    live = bool(getattr(args, "live", False))
+    if live:  # first: its server is up before the loop runs
+        nodes.append(NodeSpec("ptc_msgs_util", "live_view", {"port": args.live_port}))
     if record:
         nodes.append(NodeSpec("ptc_msgs_util", "recorder", {
             "output_dir": str(bag_dir), "command_type": args.command_type,
@@ -94,7 +101,10 @@ def demo_nodes(args: argparse.Namespace, scenario: Scenario, q0: np.ndarray, bag
         "command_type": args.command_type, "duration_s": duration_s,
         "payload_mass_kg": scenario.payload_mass_kg,
         "commander": getattr(args, "commander", COMMANDER),
-        "wait_for_subscribers": 2 if record else 1, **realtime}))
+        # Every reader of its states the demo starts: with the live view counted but not
+        # waited for, the robot could start before the controller had matched (seen once:
+        # a lock-step run stuck at t = 0.001 s).
+        "wait_for_subscribers": 1 + record + live, **realtime}))
     return nodes
 
 

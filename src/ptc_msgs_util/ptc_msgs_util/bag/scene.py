@@ -37,7 +37,12 @@ from ptc_msgs_util.baxter import (
 )
 from ptc_msgs_util.cdr import walk
 from ptc_msgs_util.joint_map import arm_command_map
-from ptc_msgs_util.robot_scene import FrameEdge, RobotScene
+from ptc_msgs_util.robot_scene import (
+    REFERENCE_PATH_RATE_HZ,
+    FrameEdge,
+    RobotScene,
+    reference_gripper_path,
+)
 from ptc_msgs_util.spline import PiecewiseQuintic, spline_from_trajectory
 
 #: Default spacing of ``/tf`` messages in stamps, ns: 100 Hz, smooth in a 3-D view and a
@@ -65,8 +70,6 @@ MAX_DECODES_PER_PERIOD = 4
 #: Serialized states :meth:`SceneWriter.offer` holds until :meth:`SceneWriter.draw_offered`:
 #: a recorder that falls 1 s of 100 Hz periods behind still draws every one of them.
 MAX_OFFERED_STATES = 100 * MAX_DECODES_PER_PERIOD
-#: Samples of the reference per second of task time in its path marker.
-REFERENCE_PATH_RATE_HZ = 100.0
 
 
 def tf_message(stamp_ns: int, edges: Sequence[FrameEdge], rows: np.ndarray) -> object:
@@ -193,13 +196,9 @@ class SceneWriter:
 
     def add_reference(self, log_time_ns: int, reference: PiecewiseQuintic) -> None:
         """Write the reference's gripper path (``/ptc/reference_path``), once per reference."""
-        times = np.arange(reference.times_s[0], reference.times_s[-1],
-                          1.0 / REFERENCE_PATH_RATE_HZ)
-        positions, _, _ = reference.sample_many(np.append(times, reference.times_s[-1]))
-        names = list(reference.joint_names)
-        self.bag.write(TOPIC_REFERENCE_PATH, log_time_ns, reference_path_message(
-            self.scene.root, self.scene.frame_path(names, positions),
-            self.scene.frame_path(names, reference.positions)))
+        path, knots = reference_gripper_path(self.scene, reference, REFERENCE_PATH_RATE_HZ)
+        self.bag.write(TOPIC_REFERENCE_PATH, log_time_ns,
+                       reference_path_message(self.scene.root, path, knots))
 
     def _bin(self, stamp_ns: int) -> int:
         """Which period (counted from the first state's stamp) a stamp falls in."""

@@ -42,3 +42,8 @@ LATCHED = QoSProfile(
 CONTROL = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=10,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+#: The live view's readers of the streams: BEST_EFFORT, depth 1.  It shows the newest sample
+#: at its own rate and never asks the loop's publishers for a repair or an acknowledgement.
+LIVE_VIEW_READER = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1,
+    reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
