@@ -118,6 +118,8 @@ def bench_loop(args: argparse.Namespace) -> int:
                 notes.append(f"{name}: {_visitor_note(r['visitors'])}")
             if r.get("scheduling"):
                 notes.append(f"{name}: scheduling: {r['scheduling']}")
+            if (r.get("cpu") or {}).get("live_view") is not None:
+                notes.append(f"{name}: live_view {r['cpu']['live_view']:.2f} cores")
         if not done:
             if key not in (FLOOR, KERNEL, PINGPONG):  # no loop figures: their own lines have them
                 print(f"{name:<30} {'(no run finished)':>9}")
