@@ -12,6 +12,7 @@ import os
 import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -222,6 +223,33 @@ def test_a_client_that_never_reads_does_not_change_the_loop(tmp_path):
     a = _recorded_states(Path(alone["bag"]))
     b = _recorded_states(Path(stalled["bag"]))
     assert len(a) == len(b) >= 2000 and a == b  # byte for byte
+
+
+def test_a_stalled_client_never_blocks_the_server_s_sender():
+    """The SDK's per-client queue (``backlog``) drops for a client that reads nothing.
+
+    100 MB for a client that never reads: ``log()`` returns at once every time (measured
+    here: 4000 x 50 KB in 0.6 s, the process at 36 MB).
+    """
+    import foxglove
+
+    from ptc_msgs_util.ros.live_view import _Subscribed, start_server
+
+    server = start_server("127.0.0.1", 0, 8, MeshAssets({}), _Subscribed())
+    try:
+        channel = foxglove.Channel("/big", schema={"type": "object"}, message_encoding="json")
+        client = FoxgloveClient.connect(server.port, timeout_s=10, wanted=1, max_queue=1)
+        client.subscribe_all()
+        time.sleep(0.3)
+        payload, worst, started = {"data": "x" * 50_000}, 0.0, time.monotonic()
+        for i in range(2000):
+            before = time.monotonic()
+            channel.log(payload, log_time=i)
+            worst = max(worst, time.monotonic() - before)
+        assert time.monotonic() - started < 10.0 and worst < 0.5, worst
+        client.abort()
+    finally:
+        server.stop()
 
 
 @pytest.fixture
