@@ -183,6 +183,28 @@ def test_a_client_sees_the_channels_and_the_arm_where_pinocchio_puts_it(tmp_path
     assert entity["frame_id"] == "base" and len(entity["lines"][0]["points"]) > 100
 
 
+@ros_test
+def test_with_baxter_s_types_the_gripper_state_is_read_from_end_effector_state(
+        tmp_path, baxter_msgs_env):
+    """A real Baxter's gripper state (baxter_core_msgs/EndEffectorState) reaches the client."""
+    env, port = isolated_env(), free_port()
+    env = {**baxter_msgs_env, "ROS_DOMAIN_ID": env["ROS_DOMAIN_ID"],
+           "ROS_AUTOMATIC_DISCOVERY_RANGE": env["ROS_AUTOMATIC_DISCOVERY_RANGE"]}
+    demo = DemoProcess(_demo(env, tmp_path / "run", port, "--duration", "3", "--no-record",
+                             "--command-type", "baxter_core_msgs"), env=env)
+    topic = "/robot/end_effector/right_gripper/state"
+    try:
+        client = FoxgloveClient.connect(port, timeout_s=90, wanted=8)
+        client.subscribe([topic])
+        received = client.collect(120.0, until=lambda got: any(m.topic == topic for m in got))
+        client.close()
+    finally:
+        demo.stop()
+    states = [m.message for m in received if m.topic == topic]
+    assert states, demo.tail()
+    assert states[-1]["id"] and "gripping" in states[-1] and "raw" not in states[-1]
+
+
 def _recorded_states(bag: Path) -> list[bytes]:
     from rosbags.highlevel import AnyReader
 

@@ -82,7 +82,8 @@ def demo_nodes(args: argparse.Namespace, scenario: Scenario, q0: np.ndarray, bag
     nodes = []
     live = bool(getattr(args, "live", False))
     if live:  # first: its server is up before the loop runs
-        nodes.append(NodeSpec("ptc_msgs_util", "live_view", {"port": args.live_port}))
+        nodes.append(NodeSpec("ptc_msgs_util", "live_view", {"port": args.live_port,
+                                                            "command_type": args.command_type}))
     if record:
         nodes.append(NodeSpec("ptc_msgs_util", "recorder", {
             "output_dir": str(bag_dir), "command_type": args.command_type,

@@ -25,7 +25,6 @@ import time
 import foxglove
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from ptc_msgs_util import baxter
@@ -49,6 +48,7 @@ from ptc_msgs_util.live_scene import (
 from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.robot_scene import RobotScene, reference_gripper_path
 from ptc_msgs_util.ros import qos
+from ptc_msgs_util.ros.gripper_messages import GripperMessages
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions, sleep_until
@@ -66,6 +66,10 @@ PARAMETERS = (
                   "slower than they come (the oldest dropped)", 8, 100000, read_only=True),
     ParameterSpec("urdf_path", "", "URDF of the scene (empty: example-robot-data's Baxter, "
                   "the models' default)", read_only=True),
+    ParameterSpec("command_type", "joint_state", "the gripper state's message type: "
+                  "joint_state (the std_msgs/String JSON form) or baxter_core_msgs "
+                  "(EndEffectorState, as a real Baxter)",
+                  choices=("joint_state", "baxter_core_msgs"), read_only=True),
 )
 #: Foxglove channels: topic -> (schema name, what it carries).
 CHANNELS = {
@@ -90,7 +94,7 @@ TOPICS = (
               "trajectory_msgs/msg/JointTrajectory",
               "latched: the reference's knots, drawn as the gripper's path"),
     TopicSpec(TOPIC_GRIPPER_STATE, SUBSCRIBES, "std_msgs/msg/String",
-              "the gripper's state (the JSON form; command_type:=joint_state)"),
+              "the gripper's state", baxter_type="baxter_core_msgs/msg/EndEffectorState"),
     PARAMETERS_TOPIC,
 )
 #: How often the executor (the node's parameter services) gets a turn, s.
@@ -154,6 +158,7 @@ class LiveViewNode(StoppableNode):
         self.assets = MeshAssets.for_urdf(self.scene.urdf_path, self.scene.urdf_text)
         self.period_ns = int(1e9 / values["rate_hz"])
         self._newest: dict[str, object] = {}
+        self._gripper = GripperMessages(values["command_type"] == "baxter_core_msgs")
         subscriptions = [
             self.create_subscription(JointState, baxter.TOPIC_JOINT_STATES,
                                      self._keep(baxter.TOPIC_JOINT_STATES),
@@ -163,7 +168,7 @@ class LiveViewNode(StoppableNode):
                                      qos.LIVE_VIEW_READER),
             self.create_subscription(JointTrajectory, baxter.TOPIC_REFERENCE_TRAJECTORY,
                                      self._keep(baxter.TOPIC_REFERENCE_TRAJECTORY), qos.LATCHED),
-            self.create_subscription(String, TOPIC_GRIPPER_STATE,
+            self.create_subscription(self._gripper.state_type, TOPIC_GRIPPER_STATE,
                                      self._keep(TOPIC_GRIPPER_STATE), qos.LIVE_VIEW_READER),
         ]
         self.executor_for_others = SingleThreadedExecutor()
@@ -221,7 +226,9 @@ class LiveViewNode(StoppableNode):
         gripper = newest.get(TOPIC_GRIPPER_STATE)
         if gripper is not None:
             stamp_ns = self._last_state_stamp or 0
-            self._log(TOPIC_GRIPPER_STATE, gripper_message(stamp_ns, gripper.data), stamp_ns)
+            text = self._gripper.parse_state(gripper).to_json() \
+                if self._gripper.baxter_types else gripper.data  # one form for both types
+            self._log(TOPIC_GRIPPER_STATE, gripper_message(stamp_ns, text), stamp_ns)
 
     def _send_state(self, data: bytes) -> None:
         try:
