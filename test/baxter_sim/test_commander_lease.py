@@ -160,9 +160,11 @@ def _loop_with_a_second_commander(ros, command_type: str, lease: bool):
     log = ros.tmp / "commander.log"
     # It stays in the graph 2 s after its last command: the robot names publishers from the
     # graph once a second, and a loaded machine can take seconds to report a node's name.
+    # It publishes once it has matched the robot's reader: CI once saw discovery take longer
+    # than its 3 s, and none of its commands reached the robot.
     commander = start_visitor("commander", ros.nodes.env, log, duration=FOREIGN_SECONDS,
                               rate=FOREIGN_RATE_HZ, effort=FOREIGN_EFFORT_NM,
-                              command_type=command_type, linger=2.0)
+                              command_type=command_type, linger=2.0, wait_match=30.0)
     named: set[str] = set()
 
     def finished() -> bool:
@@ -175,6 +177,7 @@ def _loop_with_a_second_commander(ros, command_type: str, lease: bool):
         stop_visitor(commander)
     report = {**(final_report(log) or {}), "pid": commander.pid}
     assert report.get("published", 0) > 0.8 * FOREIGN_RATE_HZ * FOREIGN_SECONDS, report
+    assert report.get("matched_at_start", 0) >= 1, report  # it waited for the robot
     left_at = float(statuses.robot("plant_time_s"))
     ros.probe.wait_for(lambda: float(statuses.robot("plant_time_s")) > left_at + 1.5,
                        what="a robot status after the commander left")

@@ -19,7 +19,8 @@ Kinds:
   topics and types), reads ``terminal_time_s`` of ``/pt_controller`` through its
   ``get_parameters`` service, and leaves (``ros2 node list``, ``ros2 param get``).
 - ``commander``: a second commander: well-formed effort commands for the 7 right-arm joints
-  at ``--rate`` Hz (``--command-type joint_state|baxter_core_msgs``, ``--start-after S``;
+  at ``--rate`` Hz (``--command-type joint_state|baxter_core_msgs``, ``--start-after S``,
+  ``--wait-match S``: first wait for a reader of the command topic to match;
   ``--node-name NAME``: e.g. ``pt_controller``, a controller left over from an earlier run).
 - ``malformed-flood``: ``--rate`` malformed JointStates a second, alternating over the
   joint-state and command topics (wrong lengths, NaN efforts, unknown names, duplicates).

@@ -65,6 +65,9 @@ def parser() -> argparse.ArgumentParser:
                          help="commander: the node's name (default: commander_<pid>)")
     writers.add_argument("--start-after", type=float, default=0.0,
                          help="wait this long before publishing, s")
+    writers.add_argument("--wait-match", type=float, default=0.0,
+                         help="commander: first wait up to this long for a reader of the "
+                              "command topic to match, s (default 0: publish at once)")
     return command
 
 

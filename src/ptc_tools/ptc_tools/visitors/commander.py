@@ -38,6 +38,10 @@ def run_commander(args: argparse.Namespace) -> dict:
                 return message
         publisher = participant.node.create_publisher(command_type, baxter.TOPIC_JOINT_COMMAND,
                                                       qos)
+        if args.wait_match:  # else publish at once, matched or not (a head start)
+            participant.spin_until(time.monotonic() + args.wait_match,
+                                   lambda: publisher.get_subscription_count() > 0)
+        matched_at_start = publisher.get_subscription_count()
         sent, seconds = rate_loop(args.rate, time.monotonic() + args.duration,
                                   lambda: publisher.publish(stamped()))
         matched = publisher.get_subscription_count()
@@ -47,4 +51,5 @@ def run_commander(args: argparse.Namespace) -> dict:
         participant.close()
     return {"node": node, "published": sent,
             "rate_hz": round(sent / seconds, 1) if seconds else 0.0,
-            "command_type": args.command_type, "matched_subscribers": matched}
+            "command_type": args.command_type, "matched_subscribers": matched,
+            "matched_at_start": matched_at_start}
