@@ -178,20 +178,18 @@ class SimulatedRightArm:
             return not t_s < self._suppressed_until_s
         return mode is ArmMode.HOLD
 
-    def motor_torque(self, t_s: float, q: np.ndarray, dq: np.ndarray,
-                     gravity: np.ndarray) -> np.ndarray:
-        """The motors' torque for the step at ``t_s`` in the current mode, Nm.
+    def motor_torque(self, q: np.ndarray, dq: np.ndarray,
+                     gravity: np.ndarray | None) -> np.ndarray:
+        """The motors' torque for the step :meth:`begin_step` began, in its mode, Nm.
 
-        TORQUE: the newest command, plus ``gravity`` = G(q) unless suppressed.  HOLD: the PD +
+        ``gravity``: G(q) where :meth:`begin_step` said the step includes it, else None.
+        TORQUE: the newest command, plus ``gravity`` unless suppressed (None).  HOLD: the PD +
         gravity servo to the hold position, tau = G(q) + F(dq) + m_i (w^2 e - 2 w dq) per
         joint, m_i the joint's own inertia M_ii at the hold position (unlike computed torque
         it stays stable when the motors saturate: PD + G is passive).  DISABLED: zero.
-        ``gravity`` is read only where :meth:`begin_step` says so.
         """
         if self.mode is ArmMode.TORQUE:
-            if self.gravity_compensation_suppressed(t_s):
-                return self._command
-            return self._command + gravity
+            return self._command if gravity is None else self._command + gravity
         if self.mode is ArmMode.HOLD:
             servo = hold_servo_torque(self._hold_inertia, self.config.hold_frequency_rad_s,
                                       self._hold_position, q, dq)
@@ -204,9 +202,9 @@ class SimulatedRightArm:
         Mode logic, timeout and gravity compensation: what the robot reports as its effort.
         """
         q = self.plant.q
-        gravity = self.model.gravity(q) if self.begin_step(t_s, q) else self._zero
-        motor = self.motor_torque(t_s, q, self.plant.dq, gravity)
-        added = gravity if self.mode is ArmMode.TORQUE else self._zero
+        gravity = self.model.gravity(q) if self.begin_step(t_s, q) else None
+        motor = self.motor_torque(q, self.plant.dq, gravity)
+        added = gravity if gravity is not None and self.mode is ArmMode.TORQUE else self._zero
         return TickResult(motor, self.model.saturate(motor), added, self.mode, self.timed_out)
 
     def step(self, t_s: float) -> TickResult:

@@ -38,7 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from ptc_controller.errors import LawParameterError, PrescribedTimeExpired
-from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.arm_model import ArmModel, parallel_rows
 
 
 class GainSchedule(enum.Enum):
@@ -195,11 +195,6 @@ class PrescribedTimeLaw:
     ) -> LawOutput:
         """One evaluation of (21*) at task time ``t_s`` (seconds since the task started)."""
         mu1 = scaling_gain_mu1(t_s, self.params)
-        return self.evaluate(mu1, q, dq, q_r, dq_r, ddq_r)
-
-    def evaluate(self, mu1: float, q: np.ndarray, dq: np.ndarray, q_r: np.ndarray,
-                 dq_r: np.ndarray, ddq_r: np.ndarray) -> LawOutput:
-        """(21*) with the scaling gain ``mu1`` already known (:func:`scaling_gain_mu1`)."""
         w, z, psi, commanded_acceleration = scaled_terms(
             mu1, self.params, q - q_r, dq - dq_r, math.sqrt(float(dq @ dq)),
             ddq_r)  # (8), (11)-(14), (22)
@@ -222,7 +217,7 @@ class BatchLawOutput(NamedTuple):
 def evaluate_batch(gains: GainColumns, mu1: np.ndarray, estimate: ArmModel,
                    estimate_pool: pin.ModelPool, threads: int, q: np.ndarray, dq: np.ndarray,
                    q_r: np.ndarray, dq_r: np.ndarray, ddq_r: np.ndarray) -> BatchLawOutput:
-    """:meth:`PrescribedTimeLaw.evaluate` for B states at once ((B, 7) arrays, (B, 1) mu1).
+    """:meth:`PrescribedTimeLaw.compute` for B states at once, mu1 known ((B, 1)).
 
     The same (8)-(22) (:func:`scaled_terms`), then (21*) for all rows in one
     ``rneaInParallel`` on ``estimate_pool`` (bit-equal to ``pin.rnea`` row by row).
@@ -231,6 +226,6 @@ def evaluate_batch(gains: GainColumns, mu1: np.ndarray, estimate: ArmModel,
     w, z, psi, commanded_acceleration = scaled_terms(mu1, gains, q - q_r, dq - dq_r, speed,
                                                      ddq_r)
     zero = np.zeros_like(q.T, order="F")
-    torque = pin.rneaInParallel(threads, estimate_pool, q.T, zero, commanded_acceleration.T)
-    torque = torque.T if torque.ndim == 2 else torque[None, :]  # B = 1: Pinocchio gives (7,)
+    torque = parallel_rows(pin.rneaInParallel(threads, estimate_pool, q.T, zero,
+                                              commanded_acceleration.T))
     return BatchLawOutput(torque + estimate.friction(dq), mu1, w, z, psi)

@@ -128,8 +128,7 @@ class TrackingController:
         self._start_requested = False
         self._last_suppression_ns: int | None = None
         self.gripper_events: tuple[GripperEvent, ...] = ()
-        self._next_event = 0
-        self._next_event_time_s = self._first_event_time_s()
+        self._next_event, self._next_event_time_s = 0, math.inf
         self.holding = False
         self._estimate = law.estimate
         self._estimate_holding: ArmModel | None = None
@@ -158,20 +157,21 @@ class TrackingController:
         events = tuple(events)
         check_event_order(list(events))
         self.gripper_events = events
-        self._next_event = 0
-        self._next_event_time_s = self._first_event_time_s()
+        self._event_cursor(0)
 
-    def _first_event_time_s(self) -> float:
-        return self.gripper_events[0].time_s if self.gripper_events else math.inf
+    def _event_cursor(self, index: int) -> None:
+        """The next event to send is ``index``; its time kept (inf: none left) for speed."""
+        self._next_event = index
+        self._next_event_time_s = self.gripper_events[index].time_s \
+            if index < len(self.gripper_events) else math.inf
 
     def _due_events(self, t: float) -> tuple[GripperEvent, ...]:
+        events, index = self.gripper_events, self._next_event
         due = []
-        while self._next_event < len(self.gripper_events) and \
-                self.gripper_events[self._next_event].time_s <= t:
-            due.append(self.gripper_events[self._next_event])
-            self._next_event += 1
-        self._next_event_time_s = self.gripper_events[self._next_event].time_s \
-            if self._next_event < len(self.gripper_events) else math.inf
+        while index < len(events) and events[index].time_s <= t:
+            due.append(events[index])
+            index += 1
+        self._event_cursor(index)
         if due:
             self.holding = due[-1].action == GRIP
             self._use_estimate()
@@ -213,8 +213,7 @@ class TrackingController:
         self.task_start_ns = None
         self.commanding = True
         self._start_requested = self.policy.auto_start
-        self._next_event = 0
-        self._next_event_time_s = self._first_event_time_s()
+        self._event_cursor(0)
 
     # --- one state -----------------------------------------------------------------------
     def _task_time_s(self, stamp_ns: int) -> float | None:

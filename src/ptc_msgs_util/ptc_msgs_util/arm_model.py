@@ -40,6 +40,11 @@ def default_urdf_path() -> Path:
     raise FileNotFoundError(f"example-robot-data has no {_URDF_SUFFIX}")
 
 
+def parallel_rows(columns: np.ndarray) -> np.ndarray:
+    """A Pinocchio ``*InParallel`` result (nv, B) as B rows (B, nv); for B = 1 it is (nv,)."""
+    return columns.T if columns.ndim == 2 else columns[None, :]
+
+
 @dataclasses.dataclass(frozen=True)
 class ModelMismatch:
     """How a plant differs from the controller's estimate (exercises Assumption 1).

@@ -52,7 +52,7 @@ from ptc_controller.law import (
     scaling_gain_mu1,
 )
 from ptc_controller.tracking import Command, TaskStep, TrackingController
-from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.arm_model import ArmModel, parallel_rows
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.spline import PiecewiseQuintic
 
@@ -91,11 +91,6 @@ class BatchResult:
 def batch_key(scenario: Scenario) -> tuple:
     """What runs must share to be simulated in one batch (with the same reference)."""
     return (scenario.mismatch, scenario.dt_s, scenario.delay_ticks, scenario.duration_s)
-
-
-def as_rows(columns: np.ndarray) -> np.ndarray:
-    """A ``*InParallel`` result (7, B) as B rows (B, 7); for B = 1 Pinocchio gives (7,)."""
-    return columns.T if columns.ndim == 2 else columns[None, :]
 
 
 def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: ArmModel,
@@ -152,7 +147,8 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
     friction, zero = model.friction, np.zeros((nv, size), order="F")
 
     def forward_dynamics(q, v, drive):  # ddq of (1) for every arm: one abaInParallel
-        return as_rows(pin.abaInParallel(threads, plant_pool, q.T, v.T, (drive - friction(v)).T))
+        return parallel_rows(pin.abaInParallel(threads, plant_pool, q.T, v.T,
+                                               (drive - friction(v)).T))
 
     stages = (forward_dynamics,) * 4
 
@@ -218,13 +214,12 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
                 if type(answer) is Command:
                     sequences[i] = deliver(answer, t, arms[i], grippers[i], q[i], sequences[i])
         carrying[k] = [gripper.holding for gripper in grippers]
-        needs_gravity = False
-        for arm, q_arm in zip(arms, q, strict=True):
-            needs_gravity = arm.begin_step(t, q_arm) or needs_gravity
-        gravity = as_rows(pin.rneaInParallel(threads, plant_pool, q.T, zero, zero)) \
-            if needs_gravity else zero.T
-        motor = np.array([arm.motor_torque(t, *state)
-                          for arm, *state in zip(arms, q, v, gravity, strict=True)])
+        needs_gravity = [arm.begin_step(t, q_arm) for arm, q_arm in zip(arms, q, strict=True)]
+        gravity = parallel_rows(pin.rneaInParallel(threads, plant_pool, q.T, zero, zero)) \
+            if any(needs_gravity) else zero.T
+        motor = np.array([arm.motor_torque(q_arm, v_arm, g_arm if needed else None)
+                          for arm, q_arm, v_arm, g_arm, needed
+                          in zip(arms, q, v, gravity, needs_gravity, strict=True)])
         applied[k] = model.saturate(motor)
         # --- the plants: ArmPlant.step for all at once --------------------------------------
         t_plant = k * dt
@@ -233,7 +228,7 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
         q_next, v_next, hit = apply_stops(*rk4_step(stages, q, v, dt, drives),
                                           model.position_lower, model.position_upper)
         limit_hits += hit & ~on_stop
-        next_on_stop = hit.copy()
+        next_on_stop = hit
         for i in np.flatnonzero(on_stop):  # resting on a stop: the run's own plant steps it
             plant = arms[i].plant
             plant.restore(q[i], v[i], k, True)
