@@ -20,11 +20,26 @@ DEFAULT_SETTLING_BAND_DEG = 0.2
 SATURATION_TOLERANCE = 1e-6
 
 
-def _max_abs_after(time_s: np.ndarray, values: np.ndarray, start_s: float) -> list[float | None]:
+def max_abs_after(time_s: np.ndarray, values: np.ndarray, start_s: float) -> list[float | None]:
+    """Per column, max |value| over the samples at or after ``start_s`` (None: no sample)."""
     mask = time_s >= start_s
     if not mask.any():
         return [None] * values.shape[1]
     return [float(v) for v in np.abs(values[mask]).max(axis=0)]
+
+
+def error_norm_at(run: RunData, t_s: float) -> float:
+    """|q - q_r| over the joints at the first sample at or after ``t_s``, rad (NaN if none)."""
+    index = int(np.searchsorted(run.time_s, t_s - 1e-12))
+    if index >= run.num_samples:
+        return math.nan
+    return float(np.linalg.norm(run.error[index]))
+
+
+def largest_finite(values) -> float:
+    """The largest finite value of ``values`` (None, NaN skipped); NaN if there is none."""
+    finite = [float(v) for v in values if v is not None and math.isfinite(v)]
+    return max(finite) if finite else math.nan
 
 
 def settling_times(time_s: np.ndarray, error_deg: np.ndarray, band_deg: float
@@ -174,8 +189,8 @@ def summarize(run: RunData, terminal_time_s: float, clip_time_s: float,
         params=run.params,
         duration_s=float(run.time_s[-1] - run.time_s[0]) if run.num_samples else 0.0,
         samples=run.num_samples,
-        max_abs_error_after_zeta_t_deg=_max_abs_after(run.time_s, error_deg, clip_time_s),
-        max_abs_error_after_t_deg=_max_abs_after(run.time_s, error_deg, terminal_time_s),
+        max_abs_error_after_zeta_t_deg=max_abs_after(run.time_s, error_deg, clip_time_s),
+        max_abs_error_after_t_deg=max_abs_after(run.time_s, error_deg, terminal_time_s),
         settling_time_s=settling_times(run.time_s, error_deg, settling_band_deg),
         settling_band_deg=settling_band_deg,
         peak_abs_torque_nm=[float(x) for x in peak],

@@ -29,7 +29,7 @@ from ptc_controller.gain_conditions import GainCheck, check_gains, estimate_lamb
 from ptc_controller.law import PrescribedTimeParams
 from ptc_controller.sampled_data import zeta_limit
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
-from ptc_msgs_util.metrics import TrackingSummary, summarize
+from ptc_msgs_util.metrics import TrackingSummary, error_norm_at, max_abs_after, summarize
 from ptc_msgs_util.run_data import RunData
 from ptc_msgs_util.spline import PiecewiseQuintic
 
@@ -60,16 +60,11 @@ class CaseRun:
 
     def worst_after(self, start_s: float) -> tuple[float, str]:
         """The largest joint's max |e| from ``start_s`` on, deg, and that joint."""
-        mask = self.run.time_s >= start_s - 1e-12
-        if not mask.any():
+        per_joint = max_abs_after(self.run.time_s, np.degrees(self.run.error), start_s - 1e-12)
+        if per_joint[0] is None:
             return math.nan, "none"
-        per_joint = np.degrees(np.abs(self.run.error[mask])).max(axis=0)
         j = int(np.argmax(per_joint))
-        return float(per_joint[j]), self.run.joint_names[j]
-
-    def worst(self, values: list[float | None]) -> float:
-        finite = [v for v in values if v is not None and math.isfinite(v)]
-        return max(finite) if finite else math.nan
+        return per_joint[j], self.run.joint_names[j]
 
     def shares(self) -> tuple[float, float, float]:
         """Peak |tau|, saturated share, largest step: worst joint, as shares of the limit."""
@@ -81,11 +76,8 @@ class CaseRun:
 
 
 def _norm_ratio_at(run: RunData, t_s: float) -> float:
-    index = int(np.searchsorted(run.time_s, t_s - 1e-12))
-    if index >= run.num_samples:
-        return math.nan
-    initial = float(np.linalg.norm(run.error[0]))
-    return float(np.linalg.norm(run.error[index])) / initial if initial else math.nan
+    initial = error_norm_at(run, run.time_s[0])
+    return error_norm_at(run, t_s) / initial if initial else math.nan
 
 
 def case_of(label: str, run: RunData, law: PrescribedTimeParams, command: str) -> CaseRun:

@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass
 
 from ptc_bringup.paper import claims
 from ptc_bringup.paper.runs import CaseRun, GainsResult, SweepResult, largest_difference
+from ptc_msgs_util.metrics import largest_finite
 
 #: The keys of each object of ``claims.json``, in order.
 CLAIM_KEYS = ("id", "claim", "paper", "measured", "verdict", "command")
@@ -98,8 +99,8 @@ def paper_rows(zero_mean: CaseRun, biased: CaseRun, disturbance_free: CaseRun,
         f"{check.min_k_plus_theta:.3f}; hold: {check.conditions_hold}.",
         claims.theorem_gains(check.conditions_hold, gains.k_plus_theta,
                              check.min_k_plus_theta, zero_mean.ratio_at_t), gains.command))
-    mis_res = mismatched.worst(mismatched.summary.max_abs_error_after_t_deg)
-    exact_res = zero_mean.worst(zero_mean.summary.max_abs_error_after_t_deg)
+    mis_res = largest_finite(mismatched.summary.max_abs_error_after_t_deg)
+    exact_res = largest_finite(zero_mean.summary.max_abs_error_after_t_deg)
     rows.append(_row(
         "model_error_robustness", "Robust to model error",
         "the model's M, G, F are estimates; under Assumption 1 (bounded model error) the "
@@ -125,7 +126,7 @@ def suite_rows(zeta: float, limits: dict[float, float], limits_command: str,
         + f"; zeta here {zeta:g}.",
         claims.sampled_zeta(zeta, limits, loop_rate_hz), limits_command, "suite")]
     if payload is not None:
-        carrying = payload.worst(payload.summary.max_abs_error_carrying_deg or [])
+        carrying = largest_finite(payload.summary.max_abs_error_carrying_deg or [])
         clip = no_payload.summary.params["law"]["zeta"] * \
             no_payload.summary.params["law"]["terminal_time_s"]
         without, _ = no_payload.worst_after(clip)

@@ -25,7 +25,13 @@ import numpy as np
 
 from ptc_bringup.sweep.batch import BatchRun, run_batch
 from ptc_bringup.sweep.spec import RunInputs, batch_groups, default_arm, load_task_cached
-from ptc_msgs_util.metrics import law_times, settling_times, summarize
+from ptc_msgs_util.metrics import (
+    error_norm_at,
+    largest_finite,
+    law_times,
+    settling_times,
+    summarize,
+)
 
 PARTS_DIR = "parts"
 
@@ -33,20 +39,6 @@ PARTS_DIR = "parts"
 def floats(values) -> np.ndarray:
     """Values as floats, None (a figure with no samples) as NaN."""
     return np.array([math.nan if v is None else float(v) for v in values])
-
-
-def _largest(values: np.ndarray) -> float:
-    """The largest finite value (NaN if none)."""
-    finite = values[np.isfinite(values)]
-    return float(finite.max()) if finite.size else math.nan
-
-
-def _norm_at(run, t_s: float) -> float:
-    """|e(t)| over the joints at the first sample at or after ``t_s``, deg (NaN if none)."""
-    index = int(np.searchsorted(run.time_s, t_s - 1e-12))
-    if index >= run.num_samples:
-        return math.nan
-    return float(np.degrees(np.linalg.norm(run.error[index])))
 
 
 def run_row(inputs: RunInputs, result: BatchRun, band_deg: float) -> dict[str, Any]:
@@ -68,25 +60,25 @@ def run_row(inputs: RunInputs, result: BatchRun, band_deg: float) -> dict[str, A
             row[field] = value
     row["waypoints"] = inputs.values["waypoints"] or "pick-and-place"
     row["duration_s"] = float(run.time_s[-1] - run.time_s[0])
-    initial = _norm_at(run, 0.0)
+    initial = float(np.degrees(error_norm_at(run, 0.0)))
     row["e_norm_0_deg"] = initial
-    row["e_norm_zeta_T_deg"] = _norm_at(run, clip)
-    row["e_norm_T_deg"] = _norm_at(run, terminal)
+    row["e_norm_zeta_T_deg"] = float(np.degrees(error_norm_at(run, clip)))
+    row["e_norm_T_deg"] = float(np.degrees(error_norm_at(run, terminal)))
     row["e_zeta_T_ratio"] = row["e_norm_zeta_T_deg"] / initial if initial else math.nan
     row["e_T_ratio"] = row["e_norm_T_deg"] / initial if initial else math.nan
     after_zeta = floats(summary.max_abs_error_after_zeta_t_deg)
     after_t = floats(summary.max_abs_error_after_t_deg)
-    row["max_abs_error_after_zeta_T_deg"] = _largest(after_zeta)
-    row["max_abs_error_after_T_deg"] = _largest(after_t)  # NaN: the run ends before T
+    row["max_abs_error_after_zeta_T_deg"] = largest_finite(after_zeta)
+    row["max_abs_error_after_T_deg"] = largest_finite(after_t)  # NaN: the run ends before T
     settling = summary.settling_time_s
     row["settling_time_s"] = math.nan if any(s is None for s in settling) else max(settling)
     norm_settling = settling_times(run.time_s, np.degrees(np.linalg.norm(run.error, axis=1))
                                    [:, None], band_deg)[0]
     row["settling_time_norm_s"] = math.nan if norm_settling is None else norm_settling
     peak = floats(summary.peak_abs_torque_nm)
-    row["peak_torque_ratio"] = _largest(peak / np.asarray(summary.torque_limit_nm))
-    row["saturated_fraction"] = _largest(floats(summary.saturated_fraction))
-    row["max_torque_step_nm"] = _largest(floats(summary.max_torque_step_nm))
+    row["peak_torque_ratio"] = largest_finite(peak / np.asarray(summary.torque_limit_nm))
+    row["saturated_fraction"] = largest_finite(floats(summary.saturated_fraction))
+    row["max_torque_step_nm"] = largest_finite(floats(summary.max_torque_step_nm))
     for joint, e_zeta, e_t, p in zip(summary.joints, after_zeta, after_t, peak, strict=True):
         row[f"max_abs_error_after_zeta_T_deg.{joint}"] = float(e_zeta)
         row[f"max_abs_error_after_T_deg.{joint}"] = float(e_t)
