@@ -21,7 +21,7 @@ from ptc_msgs_util.gripper import (
     parse_command_json,
     state_from_json,
 )
-from ptc_msgs_util.ros.messages import set_stamp
+from ptc_msgs_util.ros.messages import nanoseconds, set_stamp
 
 
 def _tristate(value: bool) -> int:
@@ -80,7 +80,7 @@ class GripperMessages:
         if not self.baxter_types:
             return state_from_json(message.data)
         return GripperState(
-            timestamp_ns=message.timestamp.sec * 1_000_000_000 + message.timestamp.nanosec,
+            timestamp_ns=nanoseconds(message.timestamp),
             enabled=message.enabled == 1, calibrated=message.calibrated == 1,
             ready=message.ready == 1, moving=message.moving == 1,
             gripping=message.gripping == 1, missed=message.missed == 1,

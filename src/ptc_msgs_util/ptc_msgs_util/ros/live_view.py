@@ -49,6 +49,7 @@ from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.robot_scene import RobotScene, reference_gripper_path
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.gripper_messages import GripperMessages
+from ptc_msgs_util.ros.messages import nanoseconds
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions, sleep_until
@@ -214,10 +215,9 @@ class LiveViewNode(StoppableNode):
         diagnostics = newest.get(baxter.TOPIC_CONTROLLER_DIAGNOSTICS)
         if diagnostics is not None and diagnostics.points:
             point, first = diagnostics.points[-1], diagnostics.points[0]
-            stamp_ns = (diagnostics.header.stamp.sec * 1_000_000_000
-                        + diagnostics.header.stamp.nanosec
-                        + _duration_ns(point.time_from_start)
-                        - _duration_ns(first.time_from_start))
+            stamp_ns = (nanoseconds(diagnostics.header.stamp)
+                        + nanoseconds(point.time_from_start)
+                        - nanoseconds(first.time_from_start))
             self._log("/ptc/live/controller", controller_message(
                 stamp_ns, diagnostics.joint_names, point.positions), stamp_ns)
         reference = newest.get(baxter.TOPIC_REFERENCE_TRAJECTORY)
@@ -277,10 +277,6 @@ class LiveViewNode(StoppableNode):
         if server is not None:
             server.stop()
         self.executor_for_others.shutdown()
-
-
-def _duration_ns(duration) -> int:
-    return duration.sec * 1_000_000_000 + duration.nanosec
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -19,6 +19,11 @@ def set_stamp(stamp: Time, nanoseconds: int) -> None:
     stamp.sec, stamp.nanosec = divmod(int(nanoseconds), NANOSECONDS)
 
 
+def nanoseconds(stamp: Time | Duration) -> int:
+    """A ``builtin_interfaces`` Time or Duration as integer nanoseconds (set_stamp inverted)."""
+    return stamp.sec * NANOSECONDS + stamp.nanosec
+
+
 def _duration(seconds: float) -> Duration:
     sec, nanosec = divmod(int(round(seconds * 1e9)), NANOSECONDS)
     return Duration(sec=sec, nanosec=nanosec)
