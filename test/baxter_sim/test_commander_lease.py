@@ -7,13 +7,13 @@ import time
 import numpy as np
 import pytest
 
-from ptc_baxter_sim.commander_lease import CommanderLease
+from ptc_msgs_util.source_lease import SourceLease
 
 TIMEOUT_S = 0.2
 
 
 def test_the_first_commander_holds_and_the_others_are_rejected_and_counted():
-    lease = CommanderLease(TIMEOUT_S)
+    lease = SourceLease(TIMEOUT_S)
     assert lease.offer("controller", 0.000)
     assert not lease.offer("intruder", 0.001)
     assert lease.offer("controller", 0.002)
@@ -26,7 +26,7 @@ def test_the_first_commander_holds_and_the_others_are_rejected_and_counted():
 
 
 def test_a_busy_intruder_never_takes_the_lease_while_the_holder_speaks():
-    lease = CommanderLease(TIMEOUT_S)
+    lease = SourceLease(TIMEOUT_S)
     applied = {"controller": 0, "intruder": 0}
     for tick in range(2000):  # 2 s: the holder at 1 kHz, the intruder at 4 kHz
         now = tick * 1e-3
@@ -37,7 +37,7 @@ def test_a_busy_intruder_never_takes_the_lease_while_the_holder_speaks():
 
 
 def test_the_lease_is_free_once_the_holder_was_silent_for_the_timeout():
-    lease = CommanderLease(TIMEOUT_S)
+    lease = SourceLease(TIMEOUT_S)
     assert lease.offer("controller", 1.0)
     assert not lease.offer("intruder", 1.0 + TIMEOUT_S - 1e-3)  # just within the timeout
     assert lease.holder_at(1.0 + TIMEOUT_S - 1e-3) == "controller"
@@ -49,14 +49,14 @@ def test_the_lease_is_free_once_the_holder_was_silent_for_the_timeout():
 
 
 def test_the_holder_resuming_after_silence_is_no_handover():
-    lease = CommanderLease(TIMEOUT_S)
+    lease = SourceLease(TIMEOUT_S)
     lease.offer("controller", 0.0)
     assert lease.offer("controller", 5.0)
     assert lease.handovers == 1
 
 
 def test_the_lease_follows_the_command_timeout():
-    lease = CommanderLease(TIMEOUT_S)
+    lease = SourceLease(TIMEOUT_S)
     lease.offer("controller", 0.0)
     lease.set_timeout(2.0)
     assert not lease.offer("intruder", 1.0)
@@ -67,7 +67,7 @@ def test_the_lease_follows_the_command_timeout():
 
 
 def test_disabled_applies_every_command_like_the_real_robot():
-    lease = CommanderLease(TIMEOUT_S, enabled=False)
+    lease = SourceLease(TIMEOUT_S, enabled=False)
     assert lease.offer("controller", 0.0)
     assert lease.offer("intruder", 0.001)
     assert lease.rejected == {}

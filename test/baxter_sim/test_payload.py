@@ -120,7 +120,7 @@ def test_plant_carries_the_payload_and_the_robot_model_does_not(model, loaded):
     (ELECTRIC_GRIPPER_ID, "go", "{position: 5}", "not JSON"),
     (ELECTRIC_GRIPPER_ID, "go", "[1, 2]", "JSON object"),
     (ELECTRIC_GRIPPER_ID, "go", '{"position": 150}', "0-100"),
-    (ELECTRIC_GRIPPER_ID, "go", '{"position": NaN}', "0-100"),
+    (ELECTRIC_GRIPPER_ID, "go", '{"position": NaN}', "NaN"),
     (ELECTRIC_GRIPPER_ID, "go", "{}", "0-100"),
 ])
 def test_bad_gripper_commands_are_refused_with_the_reason(gripper_id, command, args, match):

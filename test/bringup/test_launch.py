@@ -409,7 +409,7 @@ def test_a_short_launch_records_a_complete_run(tmp_path, monkeypatch):
     from launch.actions import SetLaunchConfiguration
 
     from ptc_msgs_util.bag import read_run
-    from ptc_msgs_util.status import LoopSummary
+    from ptc_msgs_util.loop_summary import LoopSummary
 
     monkeypatch.setenv("ROS_DOMAIN_ID", str(random.randint(1, 101)))
     bag = tmp_path / "bag"

@@ -22,6 +22,8 @@ from ros_harness import isolated_env
 from ptc_bringup.launcher import DemoProcess
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.boundary import InputRejected
+from ptc_msgs_util.gripper import GripperState, state_from_json
 from ptc_msgs_util.live_scene import (
     MeshAssets,
     controller_message,
@@ -88,8 +90,17 @@ def test_controller_and_torque_channels_are_plottable_numbers():
 
 
 def test_gripper_state_is_passed_on_as_its_fields():
-    assert gripper_message(1, json.dumps({"gripping": True}))["gripping"] is True
-    assert gripper_message(1, "not json")["raw"] == "not json"
+    state = GripperState(5, True, True, True, False, True, False, False, 40.0, 30.0, "grip",
+                         "pt_controller", 2)
+    message = gripper_message(1, state)
+    assert message["gripping"] is True and message["position"] == 40.0
+    assert message["timestamp"] == {"sec": 0, "nsec": 1}
+    # The String form is read strictly first (the live view refuses what is not a state).
+    assert state_from_json(state.to_json()) == state
+    for bad in ("not json", json.dumps({"gripping": True}), "[" * 100000,
+                state.to_json().replace("40.0", "1e999")):
+        with pytest.raises(InputRejected):
+            state_from_json(bad)
 
 
 # --- pure: the meshes ------------------------------------------------------------------

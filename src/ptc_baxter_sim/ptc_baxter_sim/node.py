@@ -9,7 +9,7 @@ electric gripper on its topics (:mod:`ptc_baxter_sim.simulated_gripper`: command
 ``/robot/end_effector/right_gripper/command``, state at 100 Hz; the plant carries
 ``payload_mass_kg`` while it holds the object) and, with Baxter's types, ``/robot/state``
 (AssemblyState) at 100 Hz and SEAJointState on the gravity topic.  One
-commander at a time (:mod:`ptc_baxter_sim.commander_lease`): commands are told apart by
+commander at a time (:mod:`ptc_msgs_util.source_lease`): commands are told apart by
 their publisher's GID (:mod:`ptc_msgs_util.ros.publisher_take`).  Loop statistics
 (fresh/stale commands, round trip, commanders) go to ``/diagnostics`` at 1 Hz.  The process
 applies its own real-time settings (``realtime_priority``, ``cpu_affinity``) in wall-clock
@@ -25,18 +25,24 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool, Empty, Float64, UInt16
 
-from ptc_baxter_sim.commander_lease import CommanderLease
 from ptc_baxter_sim.loop_stats import LoopStatistics
-from ptc_baxter_sim.parameters import PARAMETERS, disturbance, plant_model, ticks_per_state
+from ptc_baxter_sim.parameters import (
+    LIMITS,
+    PARAMETERS,
+    disturbance,
+    plant_model,
+    ticks_per_state,
+)
 from ptc_baxter_sim.plant import ArmPlant
 from ptc_baxter_sim.robot import ArmMode, RobotConfig, SimulatedRightArm
 from ptc_baxter_sim.ros.assembly_state import AssemblyStateOutput
 from ptc_baxter_sim.ros.command_input import CommandInput
 from ptc_baxter_sim.ros.commander_names import CommanderNames
+from ptc_baxter_sim.ros.configuration_topics import ConfigurationTopics
 from ptc_baxter_sim.ros.final_acks import FINAL_ACK_TIMEOUT, wait_for_states_acked
 from ptc_baxter_sim.ros.gravity_output import GravityOutput
 from ptc_baxter_sim.ros.gripper_topics import GripperTopics
@@ -48,15 +54,19 @@ from ptc_baxter_sim.ros.robot_status import robot_diagnostics
 from ptc_baxter_sim.round_trip_ring import StatePublishTimes
 from ptc_baxter_sim.simulated_gripper import SimulatedGripper
 from ptc_msgs_util import baxter
+from ptc_msgs_util.boundary import MESSAGE_BYTES
 from ptc_msgs_util.errors import ParameterError
+from ptc_msgs_util.gripper import TOPIC_GRIPPER_COMMAND
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.cpu_share import CpuShare
+from ptc_msgs_util.ros.ingress import Ingress
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare
 from ptc_msgs_util.ros.publisher_take import node_name
-from ptc_msgs_util.ros.rejections import RejectionLog
 from ptc_msgs_util.ros.scheduling import LoopScheduling
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions, sleep_until
+from ptc_msgs_util.shutdown import Deadline
+from ptc_msgs_util.source_lease import SourceLease
 from ptc_msgs_util.status import FOREIGN_COMMAND, RobotLoopStatus
 
 STEP_PERIOD_NS = int(round(1e9 / baxter.MOTOR_LOOP_RATE_HZ))  # Baxter's motor loop
@@ -93,8 +103,8 @@ class BaxterSimNode(StoppableNode):
             plant, RobotConfig(command_timeout_s=values["command_timeout_s"]), values["enabled"])
         self.gripper = SimulatedGripper(values["payload_mass_kg"],
                                         calibrated=values["gripper_calibrated"])
-        self.lease = CommanderLease(values["command_timeout_s"], values["commander_lease"],
-                                    required=node_name(values["commander"]))
+        self.lease = SourceLease(values["command_timeout_s"], values["commander_lease"],
+                                 required=node_name(values["commander"]))
         self._commanders = CommanderNames(self, self.lease)
         self._command_publishers: list[str] = []  # the ones in the graph now
         self.lockstep = values["clock_mode"] == "lockstep"
@@ -105,7 +115,7 @@ class BaxterSimNode(StoppableNode):
         self._new_command_since_tick = False
         self._last_state_stamp: int | None = None
         self._epoch_ns = 0
-        self._rejections = RejectionLog(self.get_logger())
+        self.ingress = Ingress(self)
 
         self._sent = StatePublishTimes(STEP_PERIOD_NS)
         self._states = JointStateOutput(self, self.lockstep, self._sent)
@@ -115,26 +125,20 @@ class BaxterSimNode(StoppableNode):
         self._description = publish_robot_description(self, values["urdf_path"])
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray,
                                                             baxter.TOPIC_DIAGNOSTICS, qos.CONTROL)
-        self._commands = CommandInput(self, baxter_types, self.lease, self._commanders,
-                                      lambda: self.plant_time_s, self._accept_command,
-                                      self._reject)
-        # Suppression is served with the commands, and before them: a controller sends it
-        # ahead of its first torque, which must never meet the robot's own gravity as well.
-        suppression = self.create_subscription(Empty, baxter.TOPIC_SUPPRESS_GRAVITY,
-                                               self._on_suppress, qos.CONTROL)
-        # Gripper commands too (a controller sends them ahead of the torque of their tick).
-        self._gripper_topics = GripperTopics(self, baxter_types, self._reject)
-        self.create_subscription(Float64, baxter.TOPIC_COMMAND_TIMEOUT, self._on_timeout,
-                                 qos.CONTROL)
-        self.create_subscription(Bool, baxter.TOPIC_SUPER_ENABLE, self._on_enable, qos.CONTROL)
-        self.create_subscription(Empty, baxter.TOPIC_SUPER_STOP, self._on_stop, qos.CONTROL)
-        self.create_subscription(Empty, baxter.TOPIC_SUPER_RESET, self._on_reset, qos.CONTROL)
-        self.create_subscription(UInt16, baxter.TOPIC_JOINT_STATE_PUBLISH_RATE, self._on_rate,
-                                 qos.CONTROL)
+        self._commands = CommandInput(self.ingress, LIMITS.of(baxter.TOPIC_JOINT_COMMAND),
+                                      baxter_types, self.lease, self._commanders,
+                                      lambda: self.plant_time_s, lambda: self._last_state_stamp,
+                                      self._accept_command)
+        # Suppression is served with the commands, and before them (ConfigurationTopics);
+        # gripper commands too (a controller sends them ahead of the torque of their tick).
+        self._configuration = ConfigurationTopics(self, self.ingress, LIMITS)
+        self._gripper_topics = GripperTopics(self, self.ingress,
+                                             LIMITS.of(TOPIC_GRIPPER_COMMAND), baxter_types)
         self.executor_for_others = SingleThreadedExecutor()
         self.executor_for_others.add_node(self)
         self._hot = HotSubscriptions(
-            self, [suppression, self._gripper_topics.subscription, self._commands.subscription],
+            self, [self._configuration.suppression, self._gripper_topics.subscription,
+                   self._commands.subscription],
             self.executor_for_others, service_period_s=0.05,
             takers={self._commands.subscription: self._commands.take.take})
         self._answer_wait = AnswerWait(
@@ -152,12 +156,6 @@ class BaxterSimNode(StoppableNode):
             f"{values['payload_mass_kg']:g} kg")
 
     # --- inputs ------------------------------------------------------------------------------
-    def _reject(self, kind: str, reason: str) -> None:
-        """Count and log (at a bounded rate) a message that will not be applied."""
-        self._rejections.reject(kind, reason)
-        if kind in ("command", FOREIGN_COMMAND):
-            self.stats.rejected_commands += 1
-
     def _accept_command(self, torque: np.ndarray, answered_stamp: int | None,
                         received_ns: int) -> None:
         """A valid command of the commander; ``received_ns``: its arrival (system clock)."""
@@ -185,37 +183,6 @@ class BaxterSimNode(StoppableNode):
         self._gripper_topics.publish_state(self.gripper.state(stamp, enabled))
         if self._assembly_state is not None:
             self._assembly_state.publish(enabled, self.arm.stopped)
-
-    def _on_suppress(self, _message: Empty) -> None:
-        self.arm.suppress_gravity_compensation(self.plant_time_s)
-
-    def _on_timeout(self, message: Float64) -> None:
-        try:
-            self.arm.set_command_timeout(message.data)
-            self.lease.set_timeout(message.data)
-        except ValueError as error:
-            self._reject("timeout", str(error))
-
-    def _on_enable(self, message: Bool) -> None:
-        if not self.arm.set_enabled(bool(message.data)):
-            self._reject("enable", "enable refused: the E-stop is asserted "
-                         f"(publish {baxter.TOPIC_SUPER_RESET} first)")
-            return
-        self.get_logger().info("motors enabled" if message.data else "motors disabled")
-
-    def _on_stop(self, _message: Empty) -> None:
-        self.arm.stop()
-        self.get_logger().warn("E-stop: motors disabled until reset and enable")
-
-    def _on_reset(self, _message: Empty) -> None:
-        self.arm.reset()
-        self.get_logger().info("E-stop reset (the motors stay disabled until enabled)")
-
-    def _on_rate(self, message: UInt16) -> None:
-        try:
-            self.publish_every = ticks_per_state(float(message.data))
-        except ValueError as error:
-            self._reject("rate", str(error))
 
     # --- the loop ----------------------------------------------------------------------------
     @property
@@ -252,6 +219,8 @@ class BaxterSimNode(StoppableNode):
                                   gravity)
 
     def statistics_status(self) -> RobotLoopStatus:
+        self.stats.rejected_commands = self.ingress.total("command") + \
+            self.ingress.total(FOREIGN_COMMAND)
         loop = self.stats.summary(self.arm.timeouts)
         rtt = loop.pop("round_trip_ms")
         return RobotLoopStatus(
@@ -266,13 +235,24 @@ class BaxterSimNode(StoppableNode):
             scheduling=self.scheduling.description, realtime_threads=self._realtime_threads,
             cpu_share=self._cpu.cores, **self._commanders.lease_status(self.plant_time_s),
             command_publishers=",".join(self._command_publishers),
-            rejections=dict(self._rejections.counts))
+            rejections=self.ingress.totals, rejection_details=self.ingress.details)
 
     def finish(self) -> None:
-        """Final statistics, so a recording holds the run's complete counts."""
+        """Final statistics, so a recording holds the run's complete counts.
+
+        After a run to its end the readers (a recorder behind) get the time of
+        :mod:`~ptc_baxter_sim.ros.final_acks`; a robot asked to stop, its shutdown budget.
+        """
         self._publish_statistics(self._last_state_stamp or 0)
-        self._diagnostics_publisher.wait_for_all_acked(FINAL_ACK_TIMEOUT)
-        wait_for_states_acked(self._states.publisher, self.get_logger())
+        if self.stop_requested:
+            deadline = Deadline(time.monotonic())
+            self._diagnostics_publisher.wait_for_all_acked(
+                Duration(nanoseconds=int(deadline.left_s(time.monotonic()) * 0.3e9)))
+            wait_for_states_acked(self._states.publisher, self.get_logger(),
+                                  deadline.left_s(time.monotonic()))
+        else:
+            self._diagnostics_publisher.wait_for_all_acked(FINAL_ACK_TIMEOUT)
+            wait_for_states_acked(self._states.publisher, self.get_logger())
         self.get_logger().info(f"stopped at t = {self.plant_time_s:.3f} s: "
                                f"{self.stats.summary(self.arm.timeouts)}")
 
@@ -288,7 +268,8 @@ class BaxterSimNode(StoppableNode):
 
     def _wait_for_subscribers(self) -> None:
         """The readers' handshake (:mod:`ptc_baxter_sim.ros.readers_handshake`)."""
-        wait_for_state_readers(self, self._states.publisher, self.executor_for_others,
+        wait_for_state_readers(self, self.ingress, LIMITS.of(baxter.TOPIC_DIAGNOSTICS)[
+            MESSAGE_BYTES], self._states.publisher, self.executor_for_others,
                                lambda: self.stop_requested, self.values["wait_for_subscribers"],
                                self.values["startup_timeout_s"], self.lease.required,
                                self._commanders.command_publisher_names)

@@ -8,8 +8,9 @@ from __future__ import annotations
 from typing import Any
 
 from ptc_baxter_sim.plant import Disturbance
-from ptc_msgs_util import baxter, realtime
+from ptc_msgs_util import baxter, input_limits, realtime
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
+from ptc_msgs_util.boundary import MESSAGE_BYTES, NAMES, InputLimit, Limits
 from ptc_msgs_util.errors import ParameterError
 from ptc_msgs_util.gripper import TOPIC_GRIPPER_COMMAND, TOPIC_GRIPPER_STATE
 from ptc_msgs_util.interfaces import PUBLISHES, SUBSCRIBES, TopicSpec, status_topics
@@ -19,13 +20,22 @@ from ptc_msgs_util.status import ROBOT_STATUS
 #: ``wait_for_subscribers`` default: the readers already on the graph.
 AUTO_SUBSCRIBERS = -1
 
+#: The command timeout a message on the timeout topic may set, s: the start-up parameter's
+#: range.  Baxter documents the default (0.2 s) and no bound; past 60 s a dead controller's
+#: last torque would stay on the arm for a minute, so a longer one is refused.
+COMMAND_TIMEOUT_RANGE_S = (1e-3, 60.0)
+#: The joint-state rate a message on the rate topic may set, Hz (the SDK: 100 by default,
+#: "up to 800 reliably"; the motor loop's 1 kHz is the most there is).
+STATE_RATE_RANGE_HZ = (100.0, 1000.0)
+
 PARAMETERS = realtime.PARAMETERS + (
     ParameterSpec("joint_state_rate_hz", 1000.0, "rate of /robot/joint_states at start, Hz "
-                  "(at run time: the robot's joint_state_publish_rate topic)", 100.0, 1000.0,
+                  "(at run time: the robot's joint_state_publish_rate topic)", *STATE_RATE_RANGE_HZ,
                   read_only=True),
     ParameterSpec("command_timeout_s", baxter.DEFAULT_COMMAND_TIMEOUT_S,
                   "command timeout at start, s (at run time: the robot's "
-                  "joint_command_timeout topic)", 1e-3, 60.0, read_only=True),
+                  "joint_command_timeout topic, within the same range)", *COMMAND_TIMEOUT_RANGE_S,
+                  read_only=True),
     ParameterSpec("command_type", "joint_state",
                   "message types: joint_state (std types: JointState commands and gravity, "
                   "gripper as std_msgs/String JSON) or baxter_core_msgs (JointCommand, "
@@ -109,13 +119,47 @@ TOPICS = (
               "grip, release, calibrate (JSON; id 65538)",
               baxter_type=_BAXTER + "EndEffectorCommand"),
     TopicSpec(baxter.TOPIC_COMMAND_TIMEOUT, SUBSCRIBES, "std_msgs/msg/Float64",
-              "command timeout, s (default 0.2): past it the arm holds"),
+              "command timeout, s (default 0.2; 0.001-60, else refused): past it the arm "
+              "holds"),
     TopicSpec(baxter.TOPIC_SUPER_ENABLE, SUBSCRIBES, "std_msgs/msg/Bool", "motors on or off"),
     TopicSpec(baxter.TOPIC_SUPER_STOP, SUBSCRIBES, "std_msgs/msg/Empty", "the software E-stop"),
     TopicSpec(baxter.TOPIC_SUPER_RESET, SUBSCRIBES, "std_msgs/msg/Empty", "clears the E-stop"),
     TopicSpec(baxter.TOPIC_JOINT_STATE_PUBLISH_RATE, SUBSCRIBES, "std_msgs/msg/UInt16",
               "joint-state rate, 100-1000 Hz"),
 )
+
+
+_COMMAND_ROWS = input_limits.joint_state_rows(baxter.TOPIC_JOINT_COMMAND, "a torque command")
+#: The robot's input limits, per topic (docs/nodes/baxter_sim.md): what each message may
+#: hold before it is read, and the ranges of the configuration topics.
+LIMITS = Limits((
+    # A command is 7 names and 7 efforts (~250 bytes); a stranger's long list is refused
+    # before it is walked.
+    InputLimit(baxter.TOPIC_JOINT_COMMAND, MESSAGE_BYTES, 4096, "bytes",
+               "a torque command: 7 names and efforts take ~250 bytes"),
+    InputLimit(baxter.TOPIC_JOINT_COMMAND, NAMES, 32, "names",
+               "names of a command (the right arm has 7), counted before any is read"),
+    *(row for row in _COMMAND_ROWS if row.name not in (MESSAGE_BYTES, NAMES)),
+    input_limits.stamp_lead_row(baxter.TOPIC_JOINT_COMMAND, 1.0,
+                                "a JointState command's stamp ahead of the newest state "
+                                "(it answers a state; unstamped, 0, is taken as the newest)"),
+    *input_limits.gripper_json_rows(TOPIC_GRIPPER_COMMAND, "a gripper command"),
+    *input_limits.fixed_rows(baxter.TOPIC_SUPPRESS_GRAVITY, "std_msgs/Empty"),
+    *input_limits.fixed_rows(baxter.TOPIC_COMMAND_TIMEOUT, "std_msgs/Float64"),
+    InputLimit(baxter.TOPIC_COMMAND_TIMEOUT, "minimum", COMMAND_TIMEOUT_RANGE_S[0], "s",
+               "the shortest timeout (one motor tick)"),
+    InputLimit(baxter.TOPIC_COMMAND_TIMEOUT, "maximum", COMMAND_TIMEOUT_RANGE_S[1], "s",
+               "the longest: Baxter documents none; a dead controller's torque stays this long"),
+    *input_limits.fixed_rows(baxter.TOPIC_SUPER_ENABLE, "std_msgs/Bool"),
+    *input_limits.fixed_rows(baxter.TOPIC_SUPER_STOP, "std_msgs/Empty"),
+    *input_limits.fixed_rows(baxter.TOPIC_SUPER_RESET, "std_msgs/Empty"),
+    *input_limits.fixed_rows(baxter.TOPIC_JOINT_STATE_PUBLISH_RATE, "std_msgs/UInt16"),
+    InputLimit(baxter.TOPIC_JOINT_STATE_PUBLISH_RATE, "minimum", STATE_RATE_RANGE_HZ[0], "Hz",
+               "the SDK's default rate"),
+    InputLimit(baxter.TOPIC_JOINT_STATE_PUBLISH_RATE, "maximum", STATE_RATE_RANGE_HZ[1], "Hz",
+               "the motor loop's rate"),
+    *input_limits.diagnostics_rows(baxter.TOPIC_DIAGNOSTICS),
+))
 
 
 def disturbance(values: dict[str, Any]) -> Disturbance:
@@ -143,6 +187,8 @@ def plant_values(applied: Disturbance, mismatch: ModelMismatch) -> dict[str, Any
 
 def ticks_per_state(rate_hz: float) -> int:
     """Plant steps per joint state at ``rate_hz`` (the start value, or the rate topic's)."""
-    if not (100.0 <= rate_hz <= 1000.0):
-        raise ParameterError(f"joint state rate must be within [100, 1000] Hz, got {rate_hz}")
+    low, high = STATE_RATE_RANGE_HZ
+    if not (low <= rate_hz <= high):
+        raise ParameterError(f"joint state rate must be within [{low:g}, {high:g}] Hz, got "
+                             f"{rate_hz}")
     return max(1, int(round(1000.0 / rate_hz)))

@@ -32,6 +32,7 @@ import numpy as np
 
 from ptc_controller.parameters import LAW_PARAMETERS, law_params
 from ptc_msgs_util.bag import BagReadError, read_run
+from ptc_msgs_util.loop_summary import LoopSummary
 from ptc_msgs_util.metrics import (
     DEFAULT_SETTLING_BAND_DEG,
     TrackingSummary,
@@ -42,7 +43,6 @@ from ptc_msgs_util.metrics import (
 from ptc_msgs_util.parameters import defaults, load_parameter_file
 from ptc_msgs_util.recording_sources import format_losses
 from ptc_msgs_util.run_data import RunData
-from ptc_msgs_util.status import LoopSummary
 from ptc_trajectory.errors import WaypointFileError
 from ptc_trajectory.waypoints import load_waypoints
 
@@ -213,8 +213,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"ptc analyze: error: {error}", file=sys.stderr)
         return 2
     summaries = [summarize_recording(recorded, args.settling_band_deg) for recorded in runs]
+    takeovers = []
     for summary, read_time in zip(summaries, read_times, strict=True):
         _print_run(summary, read_time)
+        takeovers += [f"{summary.run.label}: {line}" for line in summary.loop.takeovers()]
     try:
         if args.json:
             documents = [summary.to_dict() for summary in summaries]
@@ -238,4 +240,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"ptc analyze: error: cannot write {error.filename}: {error.strerror}",
               file=sys.stderr)
         return 2
-    return 0
+    for line in takeovers:  # the run was not the controller's alone: say so, and fail
+        print(f"ptc analyze: error: {line}", file=sys.stderr)
+    return 1 if takeovers else 0

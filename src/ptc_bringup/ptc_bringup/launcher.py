@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, user_environment
+from ptc_msgs_util.shutdown import STOP_GRACE_S
 
 
 def stop_process(process: subprocess.Popen, grace_s: float,
@@ -182,7 +183,7 @@ class Launch:
         """Nodes that exited without being asked to."""
         return [n for n in self.nodes if not n.stopped_by_us and n.returncode() is not None]
 
-    def stop(self, names: list[str] | None = None, grace_s: float = 5.0) -> None:
+    def stop(self, names: list[str] | None = None, grace_s: float = STOP_GRACE_S) -> None:
         """SIGINT the named nodes one after the other; SIGKILL whatever is still alive.
 
         By default all of them, in reverse start order; each is given ``grace_s`` to exit.

@@ -20,3 +20,5 @@ pt_controller:
     payload_mass_kg: 0.0        # its mass, kg (with payload_known)
     realtime_priority: 50       # SCHED_FIFO priority of the loop thread in real time (0: off)
     cpu_affinity: auto          # auto (a core of its own: the second allowed) | none | "2,3"
+    robot: /baxter_sim          # whose joint states are taken (a real Baxter: the bridge's node)
+    trajectory: /pick_and_place # whose reference and gripper events are taken ("": anyone)

@@ -1,7 +1,7 @@
 """``ros2 run ptc_controller pt_controller``: the clipped prescribed-time law on Baxter's topics.
 
-On every ``/robot/joint_states`` message (the newest valid one, when several arrived at
-once): map the right arm by name, evaluate the reference
+On every ``/robot/joint_states`` message of the robot (the newest valid one, when several
+arrived at once): map the right arm by name, evaluate the reference
 (``/ptc/reference_trajectory``, knots of C2 quintics) at the state's own stamp, run the law
 with Pinocchio (M_hat, G_hat, F_hat from the URDF) and publish the torque on
 ``/robot/limb/right/joint_command`` stamped with the state it answers.  Task time t = 0 at
@@ -19,6 +19,10 @@ The task's gripper events (``/ptc/gripper_events``, latched) are sent to the gri
 ``/robot/end_effector/right_gripper/command`` (EndEffectorCommand with Baxter's types, else
 the std_msgs/String JSON fallback) with the first answer that reaches their time; with
 ``payload_known`` the law's estimate holds ``payload_mass_kg`` from grip to release.
+
+Every input goes through the node's input boundary (:mod:`ptc_controller.ros.inputs`: the
+states from ``robot`` only, the task from ``trajectory`` only, each within the limits of
+``LIMITS``); services and parameter sets too.  Refusals are counted on ``/diagnostics``.
 """
 
 from __future__ import annotations
@@ -36,29 +40,29 @@ from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Empty
 from std_srvs.srv import Trigger
-from trajectory_msgs.msg import JointTrajectory
 
 from ptc_controller.law import GainSchedule, PrescribedTimeLaw
-from ptc_controller.parameters import PARAMETERS, law_params
+from ptc_controller.parameters import LIMITS, PARAMETERS, law_params
 from ptc_controller.ros.answer_samples import AnswerSamples
 from ptc_controller.ros.gripper_commands import GripperCommands
+from ptc_controller.ros.inputs import ControllerInputs
 from ptc_controller.sampled_data import zeta_limit
 from ptc_controller.tracking import Command, Rejection, TrackingController, TrackingPolicy
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
-from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader, JointStateWriter
-from ptc_msgs_util.gripper import TOPIC_GRIPPER_EVENTS, events_from_trajectory
-from ptc_msgs_util.joint_map import JointMap, JointMapError, arm_state_map
+from ptc_msgs_util.boundary import STAMP_LEAD_S
+from ptc_msgs_util.cdr import JointStateWriter
 from ptc_msgs_util.metrics import RunningSummary
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.cpu_share import CpuShare
+from ptc_msgs_util.ros.ingress import Ingress
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare, validating_callback
-from ptc_msgs_util.ros.publisher_take import publisher_gid
+from ptc_msgs_util.ros.publisher_take import node_name, publisher_gid
 from ptc_msgs_util.ros.rejections import RejectionLog
 from ptc_msgs_util.ros.scheduling import LoopScheduling
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions
-from ptc_msgs_util.spline import spline_from_trajectory
+from ptc_msgs_util.shutdown import SHUTDOWN_BUDGET_S, Deadline
 from ptc_msgs_util.status import CONTROLLER_STATUS, ControllerStatus
 
 STATUS_PERIOD_S = 1.0
@@ -83,12 +87,11 @@ class PrescribedTimeControllerNode(StoppableNode):
             PrescribedTimeLaw(law_params(self.values), self.estimate), self._policy(self.values))
         self._know_payload(self.values)
         self._warn_past_rate_limit(self.values)
-        self.add_on_set_parameters_callback(validating_callback(
+        self.ingress = Ingress(self)
+        self.ingress.on_set_parameters(validating_callback(
             PARAMETERS, lambda: self.values, law_params, self._apply_parameters))
-        self._state_map = arm_state_map()
-        self._reference_map = JointMap(baxter.RIGHT_ARM_JOINTS)
         self.counts = dict.fromkeys(ControllerStatus.COUNTS, 0)
-        self._rejections = RejectionLog(self.get_logger())
+        self._policy_log = RejectionLog(self.get_logger())
         self._compute_ns_max = 0
         self._compute_ns_sum = 0
         self.tracking = self._new_tracking_summary()
@@ -113,16 +116,15 @@ class PrescribedTimeControllerNode(StoppableNode):
         self._samples = AnswerSamples(self, self.values["sample_batch"])
         self._status_publisher = self.create_publisher(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS,
                                                        qos.CONTROL)
-        self._state_reader = JointStateReader()
-        self._state_subscription = self.create_subscription(
-            JointState, baxter.TOPIC_JOINT_STATES, self._on_state, qos.LOOP_READER, raw=True)
-        self.create_subscription(JointTrajectory, baxter.TOPIC_REFERENCE_TRAJECTORY,
-                                 self._on_reference, qos.LATCHED)
-        self.create_subscription(JointTrajectory, TOPIC_GRIPPER_EVENTS, self._on_gripper_events,
-                                 qos.LATCHED)
-        self.create_service(Trigger, "~/start", self._on_start)
-        self.create_service(Trigger, "~/stop", self._on_stop)
-        self.create_service(Trigger, "~/rearm", self._on_rearm)
+        simulated_time = self.get_parameter("use_sim_time").value
+        self.inputs = ControllerInputs(
+            self, self.ingress, LIMITS, node_name(self.values["robot"]),
+            node_name(self.values["trajectory"]), simulated_time, self._on_state,
+            self._on_reference, self._on_gripper_events)
+        self._state_subscription = self.inputs.state_subscription
+        self.ingress.serve(Trigger, "~/start", "start", self._on_start)
+        self.ingress.serve(Trigger, "~/stop", "stop", self._on_stop)
+        self.ingress.serve(Trigger, "~/rearm", "rearm", self._on_rearm)
         self.create_timer(STATUS_PERIOD_S, self._publish_status,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.executor_for_others = SingleThreadedExecutor()
@@ -130,11 +132,11 @@ class PrescribedTimeControllerNode(StoppableNode):
         # The executor (parameters, ~/stop, ~/rearm, the reference, the 1 Hz status) runs every
         # 50 ms as the robot's does: each spin_once rebuilds a wait set over every entity of
         # the node, ~0.5-0.8 ms of the loop's core here, 6 % of it at the former 10 ms.
-        self._hot = HotSubscriptions(self, [self._state_subscription], self.executor_for_others,
-                                     service_period_s=0.05)
+        self._hot = HotSubscriptions(self, self.inputs.hot, self.executor_for_others,
+                                     service_period_s=0.05, takers=self.inputs.takers,
+                                     polled=self.inputs.polled)
         #: The newest valid state taken and not yet answered: (perf counter, stamp, q, dq).
         self._newest_state: tuple[int, int, np.ndarray, np.ndarray] | None = None
-        simulated_time = self.get_parameter("use_sim_time").value
         self.scheduling = LoopScheduling(self, self.values, "controller",
                                          real_time=not simulated_time)
         #: The ROS clock, ns: the system clock's own reading outside simulated time (rclpy's
@@ -154,7 +156,8 @@ class PrescribedTimeControllerNode(StoppableNode):
     def _policy(values: dict) -> TrackingPolicy:
         return TrackingPolicy(
             auto_start=values["auto_start"],
-            stale_after_ns=values["stale_after_periods"] * values["state_period_s"] * 1e9)
+            stale_after_ns=values["stale_after_periods"] * values["state_period_s"] * 1e9,
+            future_after_ns=LIMITS.of(baxter.TOPIC_JOINT_STATES)[STAMP_LEAD_S] * 1e9)
 
     def _new_tracking_summary(self) -> RunningSummary:
         params = self.controller.law.params
@@ -213,39 +216,20 @@ class PrescribedTimeControllerNode(StoppableNode):
         self.get_logger().info(response.message)
         return response
 
-    # --- inputs ------------------------------------------------------------------------------
-    def _reject(self, kind: str, reason: str) -> None:
-        self.counts[kind] = self._rejections.reject(kind, reason, kind.replace("_", " "))
-
-    def _on_reference(self, message: JointTrajectory) -> None:
-        try:
-            reference = spline_from_trajectory(message, self._reference_map)
-        except ValueError as error:
-            self._reject("rejected_references", str(error))
-            return
+    # --- inputs (their checks: ptc_controller.ros.inputs) ------------------------------------
+    def _on_reference(self, parsed) -> None:
+        reference, knots = parsed
         self.controller.set_reference(reference)
-        self.get_logger().info(
-            f"reference: {len(message.points)} knots over {reference.end_time_s:.2f} s")
+        self.get_logger().info(f"reference: {knots} knots over {reference.end_time_s:.2f} s")
 
-    def _on_gripper_events(self, message: JointTrajectory) -> None:
-        try:
-            events = events_from_trajectory(message)
-            self.controller.set_gripper_events(events)
-        except ValueError as error:
-            self._reject("rejected_references", f"gripper events: {error}")
-            return
+    def _on_gripper_events(self, events) -> None:
+        self.controller.set_gripper_events(events)
         self.get_logger().info("gripper events: " + (", ".join(
             f"{event.action} at {event.time_s:g} s" for event in events) or "none"))
 
-    def _on_state(self, data: bytes) -> None:
-        """Read and validate one joint state (raw CDR bytes); the newest valid is answered."""
-        started = time.perf_counter_ns()
-        try:  # the effort is optional in a JointState, and checked like the rest if there
-            stamp_ns, values = self._state_reader.read_joints(data, self._state_map)
-        except (JointMapError, JointStateCdrError) as error:
-            self._reject("rejected_states", str(error))
-            return
-        self._newest_state = (started, stamp_ns, values[0], values[1])
+    def _on_state(self, state: tuple[int, int, np.ndarray, np.ndarray]) -> None:
+        """A valid state of the robot (checked); the newest valid is answered."""
+        self._newest_state = state
         self._last_state_ns = time.monotonic_ns()
 
     def _answer_newest_state(self) -> None:
@@ -256,8 +240,9 @@ class PrescribedTimeControllerNode(StoppableNode):
         self._newest_state = None
         starting = self.controller.task_start_ns is None
         answer = self.controller.answer(stamp_ns, self._now_ns(), q, dq)
-        if isinstance(answer, Rejection):
-            self._reject(answer.kind, answer.reason)
+        if isinstance(answer, Rejection):  # the policy's (stale, from the future, ...)
+            self.counts[answer.kind] = self._policy_log.reject(
+                answer.kind, answer.reason, answer.kind.replace("_", " "))
             return
         if answer is None:
             return
@@ -299,7 +284,9 @@ class PrescribedTimeControllerNode(StoppableNode):
             compute_max_ms=self._compute_ns_max * 1e-6, tracking=self.tracking.snapshot(),
             scheduling=self.scheduling.description, realtime_threads=self._realtime_threads,
             state_publishers=self._state_subscription.get_publisher_count(),
-            command_gid=self._command_gid, cpu_share=self._cpu.update())
+            command_gid=self._command_gid, cpu_share=self._cpu.update(),
+            state_source=self.inputs.state_source.holder(), rejections=self.ingress.totals,
+            rejection_details=self.ingress.details)
         status = DiagnosticStatus(
             level=DiagnosticStatus.OK, name=CONTROLLER_STATUS, hardware_id="pt_controller",
             message=values.state,
@@ -334,12 +321,22 @@ class PrescribedTimeControllerNode(StoppableNode):
             self._hot.service_others(time.monotonic_ns())
 
     def finish(self) -> None:
-        """The last samples and final counts, so a recording holds the run's every number."""
+        """The last samples and final counts, so a recording holds the run's every number.
+
+        The readers get what is left of :data:`SHUTDOWN_BUDGET_S` to acknowledge them, all
+        together (a reader that never acknowledges cannot keep the node past its budget).
+        """
         self._samples.flush()
         self._publish_status()
+        deadline = Deadline(time.monotonic())
         for publisher in (self._status_publisher, self._command_publisher,
                           self._samples.reference_publisher, self._samples.diagnostics_publisher):
-            publisher.wait_for_all_acked(Duration(seconds=2))
+            left = deadline.left_s(time.monotonic())
+            if not left or not publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                self.get_logger().warning(
+                    f"a reader of {publisher.topic_name} did not acknowledge the last messages "
+                    f"within the {SHUTDOWN_BUDGET_S:g} s of the shutdown; leaving")
+                break
 
     def close(self) -> None:
         self.executor_for_others.shutdown()

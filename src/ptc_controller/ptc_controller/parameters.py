@@ -8,7 +8,8 @@ from __future__ import annotations
 from typing import Any
 
 from ptc_controller.law import GainSchedule, PrescribedTimeParams
-from ptc_msgs_util import baxter, realtime
+from ptc_msgs_util import baxter, input_limits, realtime
+from ptc_msgs_util.boundary import Limits
 from ptc_msgs_util.gripper import TOPIC_GRIPPER_COMMAND, TOPIC_GRIPPER_EVENTS
 from ptc_msgs_util.interfaces import PUBLISHES, SERVES, SUBSCRIBES, TopicSpec, status_topics
 from ptc_msgs_util.parameters import ParameterSpec
@@ -47,7 +48,26 @@ PARAMETERS = LAW_PARAMETERS + realtime.PARAMETERS + (
                   "release (false: the payload is unknown to the law)"),
     ParameterSpec("payload_mass_kg", 0.0, "the object's mass as the user knows it, kg (used "
                   "with payload_known)", 0.0, 10.0),
+    ParameterSpec("robot", "/baxter_sim", "the node whose joint states (and /clock, in "
+                  "simulated time) are taken, one publisher of it at a time: others' are "
+                  "refused and counted (a real Baxter through ros1_bridge: the bridge's node, "
+                  "docs/real-baxter.md); empty: any publisher", read_only=True),
+    ParameterSpec("trajectory", "/pick_and_place", "the node whose reference and gripper "
+                  "events are taken (others' are refused and counted); empty: any publisher",
+                  read_only=True),
 )
+
+#: The controller's input limits, per topic (docs/nodes/pt_controller.md).
+LIMITS = Limits((
+    *input_limits.joint_state_rows(baxter.TOPIC_JOINT_STATES),
+    input_limits.stamp_lead_row(baxter.TOPIC_JOINT_STATES, 0.05,
+                                "a state's stamp ahead of the controller's clock (more is "
+                                "refused, never the task's clock; clocks of two machines must "
+                                "agree within ms anyway: a state 5 ms old is stale)"),
+    *input_limits.trajectory_rows(baxter.TOPIC_REFERENCE_TRAJECTORY),
+    *input_limits.gripper_event_rows(TOPIC_GRIPPER_EVENTS),
+    *input_limits.fixed_rows("/clock", "rosgraph_msgs/Clock (simulated time)"),
+))
 
 
 def law_params(values: dict[str, Any]) -> PrescribedTimeParams:
@@ -84,11 +104,13 @@ TOPICS = (
               "w_norm, psi, compute_time_s, error_<joint> in each point's positions"),
     *status_topics(CONTROLLER_STATUS),
     TopicSpec(baxter.TOPIC_JOINT_STATES, SUBSCRIBES, "sensor_msgs/msg/JointState",
-              "the robot's states, by joint name; each answered once"),
+              "the robot's states (from `robot` only), by joint name; each answered once"),
     TopicSpec(baxter.TOPIC_REFERENCE_TRAJECTORY, SUBSCRIBES, _TRAJECTORY,
-              "latched: the reference's knots (C2 quintics)"),
+              "latched: the reference's knots (C2 quintics), from `trajectory` only"),
     TopicSpec(TOPIC_GRIPPER_EVENTS, SUBSCRIBES, _TRAJECTORY,
-              "latched: the task's grip and release times"),
+              "latched: the task's grip and release times, from `trajectory` only"),
+    TopicSpec("/clock", SUBSCRIBES, "rosgraph_msgs/msg/Clock",
+              "simulated time, from `robot` only", condition="`use_sim_time:=true`"),
     TopicSpec("~/start", SERVES, _TRIGGER, "start the task (with `auto_start` false)"),
     TopicSpec("~/stop", SERVES, _TRIGGER,
               "stop commanding: the robot holds after its command timeout"),

@@ -6,7 +6,10 @@ to answer and with what torque.  The ROS node (``pt_controller``) and the offlin
 
 1. No reference, or not commanding (``stop``, or the unclipped law expired): no answer.
 2. A state older than ``stale_after_ns`` (``now_ns - stamp_ns``) is not answered: the
-   robot's own command timeout takes over (rejection ``stale_states``).
+   robot's own command timeout takes over (rejection ``stale_states``).  A state stamped
+   more than ``future_after_ns`` ahead of ``now_ns`` is not answered either, nor taken as
+   the task's clock (rejection ``future_states``): one state stamped an hour ahead would
+   otherwise start the task there, send every gripper event and stop the suppression.
 3. Task time t = (stamp - task start) / 1e9 s; the task starts at the first state once a
    reference is present (``auto_start``) or at the first state after :meth:`start`.
 4. The reference is sampled at the state's own t (q_r, dq_r, ddq_r), the law (21*) gives
@@ -15,7 +18,8 @@ to answer and with what torque.  The ROS node (``pt_controller``) and the offlin
    torque is never sent (rejection ``non_finite_torques``).
 6. While commanding, the robot's gravity compensation is suppressed: every answer at least
    ``suppression_period_ns`` after the last suppression asks for another (the robot's
-   threshold is 5 Hz; the law carries G_hat itself).
+   threshold is 5 Hz; the law carries G_hat itself), and so does one stamped before it
+   (stamps that went back: the suppression never waits on a stamp from the future).
 7. The task's gripper events (grip, release) go out with the first answer whose t reaches
    their time, in order (``Command.gripper``).  With a known payload
    (:meth:`TrackingController.know_payload`) the law's estimate carries the mass from the
@@ -53,11 +57,14 @@ class TrackingPolicy:
         auto_start: start the task at the first state once a reference is present (else
             wait for :meth:`TrackingController.start`).
         stale_after_ns: a state older than this is not answered; None: never stale.
+        future_after_ns: a state stamped further ahead of the clock than this is not
+            answered; None: any stamp.
         suppression_period_ns: period of the gravity-compensation suppression requests.
     """
 
     auto_start: bool = True
     stale_after_ns: float | None = None
+    future_after_ns: float | None = None
     suppression_period_ns: int = 100_000_000  # 10 Hz, twice the robot's 5 Hz threshold
 
 
@@ -254,10 +261,15 @@ class TrackingController:
         """
         if not self.commanding or self.reference is None:
             return None
-        stale = self.policy.stale_after_ns
+        policy = self.policy
+        stale = policy.stale_after_ns
         age = now_ns - stamp_ns
         if stale is not None and age > stale:
             return Rejection("stale_states", f"state is {age * 1e-6:.1f} ms old; not answered")
+        future = policy.future_after_ns
+        if future is not None and -age > future:
+            return Rejection("future_states", f"state is stamped {-age * 1e-9:.3f} s ahead of "
+                             "the clock; not answered")
         start = self.task_start_ns
         t = (stamp_ns - start) * 1e-9 if start is not None else self._task_time_s(stamp_ns)
         if t is None or t < 0.0:
@@ -284,7 +296,8 @@ class TrackingController:
             return Rejection("non_finite_torques", f"law gave {torque}; not sent")
         stamp_ns = step.stamp_ns
         last = self._last_suppression_ns
-        suppress = last is None or stamp_ns - last >= self.policy.suppression_period_ns
+        suppress = last is None or stamp_ns - last >= self.policy.suppression_period_ns \
+            or stamp_ns < last
         if suppress:
             self._last_suppression_ns = stamp_ns
         return Command(stamp_ns, step.task_time_s, torque, out, step.reference, suppress,

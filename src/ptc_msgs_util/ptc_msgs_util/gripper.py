@@ -19,12 +19,13 @@ checks either form.  Gripper events of a task (grip or release at a task time) a
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from ptc_msgs_util.errors import MsgsUtilError
+from ptc_msgs_util.boundary import InputRejected, bounded_json, check_text, duration_ns
 
 TOPIC_GRIPPER_COMMAND = "/robot/end_effector/right_gripper/command"
 TOPIC_GRIPPER_STATE = "/robot/end_effector/right_gripper/state"
@@ -44,10 +45,26 @@ HOLD_POSITION = 40.0
 HOLD_FORCE_PERCENT = 30.0
 #: State publication rate of the real robot's end effectors, Hz.
 STATE_RATE_HZ = 100.0
+#: The most a gripper message's JSON (the String form, or EndEffectorCommand's ``args``)
+#: may hold, and how deep: baxter_interface sends a flat object of a few numbers.
+MAX_JSON_CHARS = 4096
+MAX_JSON_DEPTH = 4
+#: The longest ``sender`` or ``command`` string accepted, characters.
+MAX_FIELD_CHARS = 256
+UINT32_MAX = 2**32 - 1
 
 
-class GripperCommandError(MsgsUtilError, ValueError):
+class GripperCommandError(InputRejected):
     """A gripper command the robot does not carry out; the message says why."""
+
+    kind = "gripper"
+
+
+def _uint32(value: Any, what: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= UINT32_MAX:
+        raise GripperCommandError(f"{what} must be an integer in [0, 2^32), got "
+                                  f"{str(value)[:40]}")
+    return value
 
 
 @dataclass(frozen=True)
@@ -65,18 +82,24 @@ def parse_command(gripper_id: int, command: str, args: str, sender: str = "",
     """Check an EndEffectorCommand's fields; raises :class:`GripperCommandError` if bad.
 
     Bad: another end effector's id, a command the electric gripper does not know, ``args``
-    that are not a JSON object (empty is allowed), ``go`` without a finite ``position`` in
-    0-100.
+    that are not a JSON object (empty is allowed; at most :data:`MAX_JSON_CHARS`, nested
+    at most :data:`MAX_JSON_DEPTH`), ``go`` without a finite ``position`` in 0-100, a
+    ``sender`` over :data:`MAX_FIELD_CHARS`, a sequence outside uint32.
     """
     if gripper_id != ELECTRIC_GRIPPER_ID:
-        raise GripperCommandError(f"id {gripper_id} is not the electric gripper's "
+        raise GripperCommandError(f"id {str(gripper_id)[:20]} is not the electric gripper's "
                                   f"({ELECTRIC_GRIPPER_ID})")
+    check_text(command, MAX_FIELD_CHARS, "command")
     if command not in COMMANDS:
-        raise GripperCommandError(f"unknown command {command!r}; known: {list(COMMANDS)}")
+        raise GripperCommandError(f"unknown command {command[:40]!r}; known: {list(COMMANDS)}")
+    check_text(sender, MAX_FIELD_CHARS, "sender")
+    sequence = _uint32(sequence, "sequence")
+    check_text(args, MAX_JSON_CHARS, "args")
     try:
-        arguments = json.loads(args) if args.strip() else {}
-    except json.JSONDecodeError as error:
-        raise GripperCommandError(f"args are not JSON ({error.msg}): {args[:60]!r}") from None
+        arguments = bounded_json(args, MAX_JSON_CHARS, MAX_JSON_DEPTH, "args") \
+            if args.strip() else {}
+    except InputRejected as error:
+        raise GripperCommandError(str(error)) from None
     if not isinstance(arguments, dict):
         raise GripperCommandError(f"args must be a JSON object, got {args[:60]!r}")
     position = None
@@ -90,11 +113,15 @@ def parse_command(gripper_id: int, command: str, args: str, sender: str = "",
 
 
 def parse_command_json(text: str) -> GripperCommand:
-    """The std_msgs/String fallback: a JSON object with EndEffectorCommand's fields."""
+    """The std_msgs/String fallback: a JSON object with EndEffectorCommand's fields.
+
+    The text within :data:`MAX_JSON_CHARS` and :data:`MAX_JSON_DEPTH` (checked before it
+    is parsed), then :func:`parse_command`.
+    """
     try:
-        fields = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise GripperCommandError(f"not JSON ({error.msg}): {text[:60]!r}") from None
+        fields = bounded_json(text, MAX_JSON_CHARS, MAX_JSON_DEPTH, "the command")
+    except InputRejected as error:
+        raise GripperCommandError(str(error)) from None
     if not isinstance(fields, dict):
         raise GripperCommandError(f"not a JSON object: {text[:60]!r}")
     gripper_id, command = fields.get("id"), fields.get("command")
@@ -138,10 +165,45 @@ class GripperState:
         return json.dumps(asdict(self))
 
 
+_STATE_TYPES = {"timestamp_ns": int, "enabled": bool, "calibrated": bool, "ready": bool,
+                "moving": bool, "gripping": bool, "missed": bool, "error": bool,
+                "position": float, "force": float, "command": str, "command_sender": str,
+                "command_sequence": int, "id": int}
+
+
 def state_from_json(text: str) -> GripperState:
-    """The fallback state back (ValueError if it is not one)."""
-    fields: dict[str, Any] = json.loads(text)
-    return GripperState(**fields)
+    """The fallback state back, every field checked.
+
+    Raises:
+        GripperCommandError: not a JSON object within the limits, an unknown or missing
+            field, or a field of the wrong type (a number out of a float's range, a string
+            over :data:`MAX_FIELD_CHARS`).
+    """
+    try:
+        fields = bounded_json(text, MAX_JSON_CHARS, MAX_JSON_DEPTH, "the gripper state")
+    except InputRejected as error:
+        raise GripperCommandError(str(error)) from None
+    if not isinstance(fields, dict):
+        raise GripperCommandError(f"the gripper state is not a JSON object: {text[:60]!r}")
+    unknown = sorted(set(fields) - set(_STATE_TYPES))
+    required = {f.name for f in dataclasses.fields(GripperState)
+                if f.default is dataclasses.MISSING}
+    missing = sorted(required - set(fields))
+    if unknown or missing:
+        raise GripperCommandError(f"gripper state fields: unknown {unknown[:5]}, missing "
+                                  f"{missing}")
+    typed = {}
+    for name, value in fields.items():
+        kind = _STATE_TYPES[name]
+        if kind is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+            raise GripperCommandError(f"gripper state field {name} must be {kind.__name__}, "
+                                      f"got {type(value).__name__}")
+        if kind is str:
+            check_text(value, MAX_FIELD_CHARS, f"gripper state field {name}")
+        typed[name] = value
+    return GripperState(**typed)
 
 
 @dataclass(frozen=True)
@@ -198,24 +260,46 @@ def carry_intervals(events: list[GripperEvent], end_s: float = math.inf
     return intervals
 
 
-def events_from_trajectory(message: Any) -> tuple[GripperEvent, ...]:
+#: The most events a task's ``/ptc/gripper_events`` may hold (a pick and place has two).
+MAX_EVENTS = 256
+
+
+def events_from_trajectory(message: Any, max_events: int = MAX_EVENTS,
+                           max_span_s: float = math.inf) -> tuple[GripperEvent, ...]:
     """The events of a ``/ptc/gripper_events`` JointTrajectory (rclpy or rosbags message).
 
+    The count is checked before any point is read; times are ``time_from_start`` (at most
+    ``max_span_s``, nanosec below 1e9).
+
     Raises:
-        ValueError: not joint ``right_gripper``, a point without exactly one position of
-            0 or 100, or events out of order.
+        InputRejected: not joint ``right_gripper``, more than ``max_events`` points, a point
+            without exactly one position of 0 or 100, a time out of range, or events out of
+            order.
     """
-    names = list(message.joint_names)
-    if names != [EVENT_JOINT]:
-        raise ValueError(f"gripper events name {names}, expected [{EVENT_JOINT!r}]")
+    names = message.joint_names
+    if len(names) != 1 or names[0] != EVENT_JOINT:
+        raise InputRejected(f"gripper events name {[str(n)[:40] for n in names[:3]]}"
+                            f"{' ...' if len(names) > 3 else ''}, expected [{EVENT_JOINT!r}]")
+    points = message.points
+    if len(points) > max_events:
+        raise InputRejected(f"{len(points)} gripper events, over the limit of {max_events}",
+                            "too_large")
     events = []
-    for index, point in enumerate(message.points):
-        positions = list(point.positions)
+    for index, point in enumerate(points):
+        positions = point.positions
         if len(positions) != 1 or positions[0] not in (POSITION_CLOSED, POSITION_OPEN):
-            raise ValueError(f"point {index}: one position, 0 (grip) or 100 (release), "
-                             f"expected; got {positions}")
-        time_s = point.time_from_start.sec + point.time_from_start.nanosec * 1e-9
+            raise InputRejected(f"point {index}: one position, 0 (grip) or 100 (release), "
+                                f"expected; got {list(positions[:3])}"
+                                f"{' ...' if len(positions) > 3 else ''}")
+        time_s = duration_ns(point.time_from_start.sec, point.time_from_start.nanosec,
+                             f"point {index}'s time") * 1e-9
+        if not 0.0 <= time_s <= max_span_s:
+            raise InputRejected(f"point {index}: time {time_s:g} s outside [0, "
+                                f"{max_span_s:g}] s", "out_of_range")
         events.append(GripperEvent(time_s, GRIP if positions[0] == POSITION_CLOSED
                                    else RELEASE))
-    check_event_order(events)
+    try:
+        check_event_order(events)
+    except ValueError as error:
+        raise InputRejected(str(error)) from None
     return tuple(events)

@@ -8,16 +8,19 @@ Every fault raises :class:`JointMapError` with a message that says what is wrong
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Iterable, Sequence
 
 import numpy as np
 
 from ptc_msgs_util.baxter import BAXTER_JOINT_STATE_ORDER, RIGHT_ARM_JOINTS
-from ptc_msgs_util.errors import MsgsUtilError
+from ptc_msgs_util.boundary import InputRejected
 
 
-class JointMapError(MsgsUtilError, ValueError):
+class JointMapError(InputRejected):
     """A name/value list that cannot be mapped onto the arm's joints."""
+
+    kind = "joints"
 
 
 class JointMap:
@@ -44,12 +47,14 @@ class JointMap:
         cached = self._index_cache.get(key)
         if cached is not None:
             return cached
-        if len(set(key)) != len(key):
-            duplicates = sorted({name for name in key if key.count(name) > 1})
-            raise JointMapError(f"duplicate joint names {duplicates}")
+        if len(set(key)) != len(key):  # one pass: a stranger's list may be long
+            duplicates = sorted(name for name, count in Counter(key).items() if count > 1)
+            raise JointMapError(f"duplicate joint names {duplicates[:7]}"
+                                f"{' ...' if len(duplicates) > 7 else ''}")
         unknown = [name for name in key if name not in self.accepted_names]
         if unknown:
-            raise JointMapError(f"unknown joint names {unknown}")
+            raise JointMapError(f"unknown joint names {[n[:40] for n in unknown[:7]]}"
+                                f"{' ...' if len(unknown) > 7 else ''}")
         missing = [name for name in self.joint_names if name not in key]
         if missing:
             raise JointMapError(f"missing joints {missing}")

@@ -19,7 +19,7 @@ no clock (every stamp is an argument).
 
 from __future__ import annotations
 
-import json
+import dataclasses
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ptc_msgs_util.baxter import RIGHT_ARM_JOINTS, TORQUE_LIMITS_NM
+from ptc_msgs_util.gripper import GripperState
 from ptc_msgs_util.robot_scene import FrameEdge
 
 NANOSECONDS = 1_000_000_000
@@ -149,15 +150,9 @@ def controller_message(stamp_ns: int, channels: Sequence[str], values: Sequence[
                                      default=None)}
 
 
-def gripper_message(stamp_ns: int, text: str) -> dict:
-    """The gripper's state (the std_msgs/String JSON form of EndEffectorState)."""
-    try:
-        fields = json.loads(text)
-    except json.JSONDecodeError:
-        fields = None
-    if not isinstance(fields, dict):
-        return {"timestamp": stamp(stamp_ns), "raw": text[:200]}
-    return {"timestamp": stamp(stamp_ns), **fields}
+def gripper_message(stamp_ns: int, state: GripperState) -> dict:
+    """The gripper's state (EndEffectorState's fields, checked: :mod:`ptc_msgs_util.gripper`)."""
+    return {"timestamp": stamp(stamp_ns), **dataclasses.asdict(state)}
 
 
 _PACKAGE_URI = re.compile(r"package://([^/]+)/(.+)")

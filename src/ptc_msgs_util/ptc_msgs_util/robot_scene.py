@@ -205,13 +205,20 @@ class RobotScene:
 REFERENCE_PATH_RATE_HZ = 100.0
 
 
+#: The most samples of a reference's drawn path (20 s at 100 Hz).
+MAX_PATH_SAMPLES = 2000
+
+
 def reference_gripper_path(scene: RobotScene, reference, rate_hz: float = REFERENCE_PATH_RATE_HZ
                            ) -> tuple[np.ndarray, np.ndarray]:
     """The reference's gripper path (N, 3) at ``rate_hz`` of task time, and its knots (K, 3).
 
     ``reference``: a :class:`~ptc_msgs_util.spline.PiecewiseQuintic` (joint names, knot
-    times and positions, ``sample_many``).
+    times and positions, ``sample_many``).  At most :data:`MAX_PATH_SAMPLES` samples: a long
+    reference is drawn at a lower rate (the work is bounded whatever its span).
     """
+    span_s = float(reference.times_s[-1] - reference.times_s[0])
+    rate_hz = min(rate_hz, MAX_PATH_SAMPLES / span_s) if span_s > 0 else rate_hz
     times = np.arange(reference.times_s[0], reference.times_s[-1], 1.0 / rate_hz)
     positions, _, _ = reference.sample_many(np.append(times, reference.times_s[-1]))
     names = list(reference.joint_names)

@@ -20,7 +20,17 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ptc_msgs_util.joint_map import JointMap, JointMapError
+from ptc_msgs_util.boundary import InputRejected, check_names, duration_ns
+from ptc_msgs_util.joint_map import JointMap
+
+#: A reference message's limits by default: knots, and the time from the first to the last.
+#: The pick-and-place has 9 knots over 17 s; a planner's trajectory sampled at 100 Hz for
+#: 100 s has 10 000.
+MAX_KNOTS = 10_000
+MAX_SPAN_S = 3600.0
+#: The most joint names a reference may carry, and their length (as a JointState's).
+MAX_NAMES = 64
+MAX_NAME_CHARS = 128
 
 
 def _quintic_coefficients(
@@ -198,25 +208,46 @@ class GridSampledReference:
         return sample
 
 
-def spline_from_trajectory(message: Any, mapping: JointMap) -> PiecewiseQuintic:
+def spline_from_trajectory(message: Any, mapping: JointMap, max_knots: int = MAX_KNOTS,
+                           max_span_s: float = MAX_SPAN_S) -> PiecewiseQuintic:
     """The reference a JointTrajectory describes, columns mapped to ``mapping``'s joints.
 
     ``message`` is read through attributes only: an rclpy message or a rosbags one.
 
     Every point must carry positions, velocities and accelerations (the knots of C2
-    quintic segments); anything else raises ValueError with the reason.
+    quintic segments).  The number of points (2 to ``max_knots``) and of names is checked
+    before any point is read; times are ``time_from_start``, from >= 0, strictly
+    increasing, over at most ``max_span_s``.
+
+    Raises:
+        InputRejected: with the reason (``too_large`` past a limit).
     """
-    if len(message.points) < 2:
-        raise ValueError(f"a reference needs at least two points, got {len(message.points)}")
-    names = list(message.joint_names)
+    points = message.points
+    if len(points) < 2:
+        raise InputRejected(f"a reference needs at least two points, got {len(points)}")
+    if len(points) > max_knots:
+        raise InputRejected(f"a reference of {len(points)} points, over the limit of "
+                            f"{max_knots}", "too_large")
+    names = check_names(message.joint_names, MAX_NAMES, MAX_NAME_CHARS, "joint_names")
     columns = {field: [] for field in ("positions", "velocities", "accelerations")}
     times = []
-    for index, point in enumerate(message.points):
+    for index, point in enumerate(points):
         for field, values in columns.items():
             try:
                 values.append(mapping.gather(names, getattr(point, field), field))
-            except JointMapError as error:
-                raise ValueError(f"point {index}: {error}") from None
-        times.append(point.time_from_start.sec + point.time_from_start.nanosec * 1e-9)
-    return PiecewiseQuintic(mapping.joint_names, np.array(times), np.array(columns["positions"]),
-                            np.array(columns["velocities"]), np.array(columns["accelerations"]))
+            except InputRejected as error:
+                raise InputRejected(f"point {index}: {error}", error.kind) from None
+        times.append(duration_ns(point.time_from_start.sec, point.time_from_start.nanosec,
+                                 f"point {index}'s time_from_start") * 1e-9)
+    if times[0] < 0.0:
+        raise InputRejected(f"the first point is at {times[0]:g} s (a reference starts at "
+                            ">= 0)", "out_of_range")
+    if times[-1] - times[0] > max_span_s:
+        raise InputRejected(f"a reference over {times[-1] - times[0]:g} s, over the limit of "
+                            f"{max_span_s:g} s", "too_large")
+    try:
+        return PiecewiseQuintic(mapping.joint_names, np.array(times),
+                                np.array(columns["positions"]), np.array(columns["velocities"]),
+                                np.array(columns["accelerations"]))
+    except ValueError as error:
+        raise InputRejected(str(error)) from None

@@ -5,16 +5,21 @@ Every node publishes one ``diagnostic_msgs/DiagnosticStatus`` a second on ``/dia
 the nodes build their status from the dataclasses here, and everything that reads them (the
 demo's progress line, the analysis of a recording, the tests) parses them back with the
 same dataclasses.  A value that is missing or unreadable parses as None.  Pure: no ROS.
+
+A status read off ``/diagnostics`` is a stranger's like any message: its values are read
+within bounds and their shape checked (:mod:`ptc_msgs_util.status_fields`); the run's
+``loop`` summary is :mod:`ptc_msgs_util.loop_summary`.  Every suite node's status carries
+its input boundary's counts
+(:class:`~ptc_msgs_util.ros.ingress.Ingress`): ``rejected_<label>`` per input and
+``rejections`` (JSON: label -> kind -> count).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 from ptc_msgs_util.baxter import (
     TOPIC_CONTROLLER_DIAGNOSTICS,
@@ -22,44 +27,29 @@ from ptc_msgs_util.baxter import (
     TOPIC_JOINT_STATES,
     TOPIC_REFERENCE_SAMPLE,
 )
+from ptc_msgs_util.status_fields import (
+    PARSERS,
+    float_value,
+    int_value,
+    json_value,
+    read_lease_history,
+    rejection_counts,
+    rejection_details,
+    rejection_values,
+    str_value,
+    text_value,
+    tracking_snapshot,
+)
 
 #: Status names on /diagnostics.
 ROBOT_STATUS = "baxter_sim: loop"
 CONTROLLER_STATUS = "pt_controller: law"
 RECORDER_STATUS = "recorder"
+LIVE_VIEW_STATUS = "live_view"
+TRAJECTORY_STATUS = "pick_and_place"
 
-#: Prefix of the robot's per-kind rejection counters (``rejected_command``, ...).
-REJECTED_PREFIX = "rejected_"
 #: The robot's rejection kind of well-formed commands from a commander not holding the lease.
 FOREIGN_COMMAND = "foreign_command"
-
-
-def _text(value: Any) -> str:
-    return str(value)
-
-
-def _str(text: str | None) -> str | None:
-    return None if text is None or text == "None" else text
-
-
-def _float(text: str | None) -> float | None:
-    if text is None or text == "None":
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        return None
-
-
-def _int(text: str | None) -> int | None:
-    number = _float(text)
-    if number is None or not math.isfinite(number) or not number.is_integer():
-        return None
-    return int(number)
-
-
-#: How a field's string parses, by the field's annotation.
-_PARSERS = {"str | None": _str, "int | None": _int, "float | None": _float}
 
 
 @dataclass(frozen=True)
@@ -101,8 +91,11 @@ class RobotLoopStatus:
         command_publishers: the nodes publishing on the command topic, comma-separated.
         foreign_commanders: whose commands were rejected for the lease, how many
             (``/node: 510``, comma-separated, most first).
-        rejections: per kind of input (command, foreign_command, timeout, rate), what was
-            rejected.
+        commander_since_s: plant time at which the commander holding the arm took it, s.
+        lease_history: every handover of the arm, in order: JSON list of ``{"node": name
+            (or null), "gid": hex, "since_s": plant time}`` (:func:`lease_history`).
+        rejections: per input (command, foreign_command, gripper_command, timeout, rate,
+            enable, ...), what was refused; rejection_details: per input and kind.
     """
 
     state_rate_hz: float | None = None
@@ -134,14 +127,18 @@ class RobotLoopStatus:
     lease_holder_gids: str | None = None
     command_publishers: str | None = None
     foreign_commanders: str | None = None
+    commander_since_s: float | None = None
+    lease_history: str | None = None
     rejections: dict[str, int] = field(default_factory=dict)
+    rejection_details: dict[str, dict[str, int]] = field(default_factory=dict)
+
+    _DICTS = ("rejections", "rejection_details")
 
     def key_values(self) -> dict[str, str]:
         """The status's values, key -> string."""
-        values = {f.name: _text(getattr(self, f.name)) for f in dataclasses.fields(self)
-                  if f.name != "rejections"}
-        values.update({REJECTED_PREFIX + kind: str(count)
-                       for kind, count in self.rejections.items()})
+        values = {f.name: text_value(getattr(self, f.name)) for f in dataclasses.fields(self)
+                  if f.name not in self._DICTS}
+        values.update(rejection_values(self.rejections, self.rejection_details))
         return values
 
     @classmethod
@@ -149,12 +146,15 @@ class RobotLoopStatus:
         """The status from its key -> string values (missing or unreadable: None)."""
         typed = {}
         for f in dataclasses.fields(cls):
-            if f.name == "rejections":
+            if f.name in cls._DICTS:
                 continue
-            typed[f.name] = _PARSERS[f.type](values.get(f.name))
-        rejections = {key[len(REJECTED_PREFIX):]: _int(text) for key, text in values.items()
-                      if key.startswith(REJECTED_PREFIX) and key != "rejected_commands"}
-        return cls(**typed, rejections={k: v for k, v in rejections.items() if v is not None})
+            typed[f.name] = PARSERS[f.type](values.get(f.name))
+        return cls(**typed, rejections=rejection_counts(values, skip=("rejected_commands",)),
+                   rejection_details=rejection_details(values))
+
+    def handovers(self) -> list[dict]:
+        """:attr:`lease_history` read back: ``{"node", "gid", "since_s"}`` per handover."""
+        return read_lease_history(self.lease_history)
 
 
 @dataclass(frozen=True)
@@ -189,46 +189,49 @@ class ControllerStatus:
     scheduling: str | None = None
     realtime_threads: int | None = None
     state_publishers: int | None = None
+    state_source: str | None = None
     command_gid: str | None = None
     cpu_share: float | None = None
+    rejections: dict[str, int] = field(default_factory=dict)
+    rejection_details: dict[str, dict[str, int]] = field(default_factory=dict)
 
-    COUNTS = ("answered", "rejected_states", "stale_states", "rejected_references",
-              "non_finite_torques", "expired", "missed_wakeups", "responses_held",
-              "responses_dropped")
+    COUNTS = ("answered", "stale_states", "future_states", "non_finite_torques", "expired",
+              "missed_wakeups", "responses_held", "responses_dropped")
 
     def key_values(self) -> dict[str, str]:
         """The status's values, key -> string."""
         return {**{name: str(self.counts.get(name, 0)) for name in self.COUNTS},
-                "state": _text(self.state),
-                "task_start_stamp_ns": _text(self.task_start_stamp_ns),
-                "compute_mean_ms": _text(self.compute_mean_ms),
-                "compute_max_ms": _text(self.compute_max_ms),
+                "state": text_value(self.state),
+                "task_start_stamp_ns": text_value(self.task_start_stamp_ns),
+                "compute_mean_ms": text_value(self.compute_mean_ms),
+                "compute_max_ms": text_value(self.compute_max_ms),
                 "tracking": json.dumps(self.tracking),
-                "scheduling": _text(self.scheduling),
-                "realtime_threads": _text(self.realtime_threads),
-                "state_publishers": _text(self.state_publishers),
-                "command_gid": _text(self.command_gid),
-                "cpu_share": _text(self.cpu_share)}
+                "scheduling": text_value(self.scheduling),
+                "realtime_threads": text_value(self.realtime_threads),
+                "state_publishers": text_value(self.state_publishers),
+                "state_source": text_value(self.state_source),
+                "command_gid": text_value(self.command_gid),
+                "cpu_share": text_value(self.cpu_share),
+                **rejection_values(self.rejections, self.rejection_details)}
 
     @classmethod
     def parse(cls, values: Mapping[str, str]) -> ControllerStatus:
         """The status from its key -> string values (missing or unreadable: None)."""
-        try:
-            tracking = json.loads(values.get("tracking") or "{}")
-        except json.JSONDecodeError:
-            tracking = {}
-        counts = {name: _int(values.get(name)) for name in cls.COUNTS}
-        return cls(state=_str(values.get("state")),
+        counts = {name: int_value(values.get(name)) for name in cls.COUNTS}
+        return cls(state=str_value(values.get("state")),
                    counts={k: v for k, v in counts.items() if v is not None},
-                   task_start_stamp_ns=_int(values.get("task_start_stamp_ns")),
-                   compute_mean_ms=_float(values.get("compute_mean_ms")),
-                   compute_max_ms=_float(values.get("compute_max_ms")),
-                   tracking=tracking if isinstance(tracking, dict) else {},
-                   scheduling=_str(values.get("scheduling")),
-                   realtime_threads=_int(values.get("realtime_threads")),
-                   state_publishers=_int(values.get("state_publishers")),
-                   command_gid=_str(values.get("command_gid")),
-                   cpu_share=_float(values.get("cpu_share")))
+                   task_start_stamp_ns=int_value(values.get("task_start_stamp_ns")),
+                   compute_mean_ms=float_value(values.get("compute_mean_ms")),
+                   compute_max_ms=float_value(values.get("compute_max_ms")),
+                   tracking=tracking_snapshot(json_value(values.get("tracking"))),
+                   scheduling=str_value(values.get("scheduling")),
+                   realtime_threads=int_value(values.get("realtime_threads")),
+                   state_publishers=int_value(values.get("state_publishers")),
+                   state_source=str_value(values.get("state_source")),
+                   command_gid=str_value(values.get("command_gid")),
+                   cpu_share=float_value(values.get("cpu_share")),
+                   rejections=rejection_counts(values),
+                   rejection_details=rejection_details(values))
 
 
 @dataclass(frozen=True)
@@ -243,6 +246,8 @@ class RecorderStatus:
     messages: dict[str, int] = field(default_factory=dict)
     publishers: dict[str, int] = field(default_factory=dict)
     sources: str | None = None
+    rejections: dict[str, int] = field(default_factory=dict)
+    rejection_details: dict[str, dict[str, int]] = field(default_factory=dict)
 
     PUBLISHERS_SUFFIX = " publishers"
     SOURCES = "sources"
@@ -252,21 +257,57 @@ class RecorderStatus:
         return {**{topic: str(count) for topic, count in self.messages.items()},
                 **{topic + self.PUBLISHERS_SUFFIX: str(count)
                    for topic, count in self.publishers.items()},
-                **({} if self.sources is None else {self.SOURCES: self.sources})}
+                **({} if self.sources is None else {self.SOURCES: self.sources}),
+                **rejection_values(self.rejections, self.rejection_details)}
 
     @classmethod
     def parse(cls, values: Mapping[str, str]) -> RecorderStatus:
         """The status from its key -> string values (unreadable counts left out)."""
         messages, publishers = {}, {}
         for key, text in values.items():
-            count = _int(text)
+            count = int_value(text)
             if count is None or not key.startswith("/"):
                 continue
             if key.endswith(cls.PUBLISHERS_SUFFIX):
                 publishers[key[:-len(cls.PUBLISHERS_SUFFIX)]] = count
             else:
                 messages[key] = count
-        return cls(messages, publishers, _str(values.get(cls.SOURCES)))
+        return cls(messages, publishers, str_value(values.get(cls.SOURCES)),
+                   rejection_counts(values), rejection_details(values))
+
+
+@dataclass(frozen=True)
+class InputStatus:
+    """A node's input boundary alone (``pick_and_place``: its refused parameter sets)."""
+
+    rejections: dict[str, int] = field(default_factory=dict)
+    rejection_details: dict[str, dict[str, int]] = field(default_factory=dict)
+
+    def key_values(self) -> dict[str, str]:
+        return rejection_values(self.rejections, self.rejection_details)
+
+    @classmethod
+    def parse(cls, values: Mapping[str, str]) -> InputStatus:
+        return cls(rejection_counts(values), rejection_details(values))
+
+
+@dataclass(frozen=True)
+class LiveViewStatus:
+    """``live_view``: what the live view sent, to how many clients, and what it refused."""
+
+    sent: int | None = None
+    clients: int | None = None
+    rejections: dict[str, int] = field(default_factory=dict)
+    rejection_details: dict[str, dict[str, int]] = field(default_factory=dict)
+
+    def key_values(self) -> dict[str, str]:
+        return {"sent": text_value(self.sent), "clients": text_value(self.clients),
+                **rejection_values(self.rejections, self.rejection_details)}
+
+    @classmethod
+    def parse(cls, values: Mapping[str, str]) -> LiveViewStatus:
+        return cls(int_value(values.get("sent")), int_value(values.get("clients")),
+                   rejection_counts(values), rejection_details(values))
 
 
 def readers_matched_states(statuses: Mapping[str, Mapping[str, str]]) -> dict[str, bool]:
@@ -295,97 +336,3 @@ PUBLISHED_COUNTS: dict[str, tuple[str, str]] = {
     TOPIC_REFERENCE_SAMPLE: (CONTROLLER_STATUS, "answered"),
     TOPIC_CONTROLLER_DIAGNOSTICS: (CONTROLLER_STATUS, "answered"),
 }
-
-
-@dataclass(frozen=True)
-class LoopSummary:
-    """The ``loop`` object of the summaries, from the robot's last status.
-
-    As ``ptc demo --json`` and ``ptc analyze --json`` write it.
-    """
-
-    state_rate_hz: float | None = None
-    fresh_command_ratio: float | None = None
-    stale_ticks: int | None = None
-    missed_ticks: int | None = None
-    round_trip_p50_ms: float | None = None
-    round_trip_p99_ms: float | None = None
-    round_trip_max_ms: float | None = None
-    timeouts: int | None = None
-    rejected_commands: int | None = None
-    states_published: int | None = None
-    missed_wakeups: int | None = None
-    scheduling: str | None = None
-    cpu_share: float | None = None
-    commander: str | None = None
-    commander_policy: str | None = None
-    lease_holders: str | None = None
-    lease_holder_gids: str | None = None
-    command_publishers: str | None = None
-    foreign_commanders: str | None = None
-    foreign_commands: int | None = None
-    controller_scheduling: str | None = None
-    controller_command_gid: str | None = None
-    controller_cpu_share: float | None = None
-
-    #: Fields that are not the robot status's own.
-    _DERIVED = ("foreign_commands", "controller_scheduling", "controller_command_gid",
-                "controller_cpu_share")
-
-    @classmethod
-    def from_statuses(cls, statuses: Mapping[str, Mapping[str, str]]) -> LoopSummary:
-        """From the last status of each reporter (status name -> key -> value)."""
-        controller = ControllerStatus.parse(statuses.get(CONTROLLER_STATUS, {}))
-        return cls.of(RobotLoopStatus.parse(statuses.get(ROBOT_STATUS, {})), controller)
-
-    @classmethod
-    def of(cls, robot: RobotLoopStatus,
-           controller: ControllerStatus | None = None) -> LoopSummary:
-        """From the robot's status (and the controller's scheduling and command GID)."""
-        own = {f.name: getattr(robot, f.name) for f in dataclasses.fields(cls)
-               if f.name not in cls._DERIVED}
-        reported = robot.state_rate_hz is not None
-        controller = controller or ControllerStatus()
-        return cls(**own, foreign_commands=robot.rejections.get(FOREIGN_COMMAND, 0)
-                   if reported else None, controller_scheduling=controller.scheduling,
-                   controller_command_gid=controller.command_gid,
-                   controller_cpu_share=controller.cpu_share)
-
-    def to_dict(self) -> dict:
-        """JSON form: the counters, and ``round_trip_ms`` {p50, p99, max}."""
-        return {"state_rate_hz": self.state_rate_hz,
-                "fresh_command_ratio": self.fresh_command_ratio,
-                "stale_ticks": self.stale_ticks, "missed_ticks": self.missed_ticks,
-                "round_trip_ms": {"p50": self.round_trip_p50_ms, "p99": self.round_trip_p99_ms,
-                                  "max": self.round_trip_max_ms},
-                "timeouts": self.timeouts, "rejected_commands": self.rejected_commands,
-                "states_published": self.states_published,
-                "missed_wakeups": self.missed_wakeups,
-                "commander": self.commander, "commander_policy": self.commander_policy,
-                "lease_holders": self.lease_holders,
-                "lease_holder_gids": self.lease_holder_gids,
-                "controller_command_gid": self.controller_command_gid,
-                "command_publishers": self.command_publishers,
-                "foreign_commands": self.foreign_commands,
-                "foreign_commanders": self.foreign_commanders,
-                "scheduling": {"robot": self.scheduling,
-                               "controller": self.controller_scheduling},
-                "cpu_share": {"robot": self.cpu_share,
-                              "controller": self.controller_cpu_share}}
-
-    def format(self) -> str:
-        """One line of loop statistics (or why there are none)."""
-        if self.state_rate_hz is None:
-            return "loop: no statistics of the simulated robot in this run"
-
-        def ms(value: float | None) -> str:
-            return "n/a" if value is None or math.isnan(value) else f"{value:.2f}"
-
-        ratio = self.fresh_command_ratio
-        fresh = "n/a" if ratio is None or math.isnan(ratio) else f"{100 * ratio:.2f}%"
-        return (f"loop: joint states at {self.state_rate_hz:.1f} Hz, fresh commands {fresh}, "
-                f"stale ticks {self.stale_ticks}, missed ticks {self.missed_ticks}, round trip "
-                f"p50 {ms(self.round_trip_p50_ms)} / p99 {ms(self.round_trip_p99_ms)} / max "
-                f"{ms(self.round_trip_max_ms)} ms, timeouts {self.timeouts}"
-                + (f", commands of other commanders rejected {self.foreign_commands}"
-                   if self.foreign_commands else ""))

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from ptc_bringup import launcher
-from ptc_msgs_util.status import LoopSummary
+from ptc_msgs_util.loop_summary import LoopSummary
 from ptc_tools import visitors
 from ptc_tools.foxglove_client import FoxgloveClient, free_port
 from ptc_tools.process_cpu import CPU_WARMUP_S, cores_of

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from ptc_bringup import launcher
-from ptc_msgs_util.status import LoopSummary
+from ptc_msgs_util.loop_summary import LoopSummary
 from ptc_tools.loop_demo_cases import RUN_ALLOWANCE_S, lost_total, scheduling_of
 from ptc_tools.process_cpu import CPU_WARMUP_S, cores_of
 

@@ -1,8 +1,9 @@
 """``docs/nodes/<node>.md``: each node's page, generated from its parameter and topic tables.
 
-A page's head (how to run it, its parameters, its topics and services) is generated from
-the node's ``PARAMETERS`` (:class:`~ptc_msgs_util.parameters.ParameterSpec`) and ``TOPICS``
-(:class:`~ptc_msgs_util.interfaces.TopicSpec`); what follows the marker line is written by
+A page's head (how to run it, its parameters, its topics and services, its input limits) is
+generated from the node's ``PARAMETERS`` (:class:`~ptc_msgs_util.parameters.ParameterSpec`),
+``TOPICS`` (:class:`~ptc_msgs_util.interfaces.TopicSpec`) and ``LIMITS``
+(:class:`~ptc_msgs_util.boundary.Limits`); what follows the marker line is written by
 hand (the node's behaviours) and kept as it is.  ``python -m ptc_tools.node_docs`` rewrites
 the heads; ``--check`` says which pages differ from the code (the test suite runs it).
 """
@@ -15,6 +16,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from ptc_msgs_util.boundary import Limits
 from ptc_msgs_util.interfaces import PUBLISHES, SERVES, SUBSCRIBES, TopicSpec
 from ptc_msgs_util.parameters import ParameterSpec
 
@@ -31,7 +33,7 @@ class NodeDoc:
     name: str
     package: str
     executable: str
-    tables: str  # module holding PARAMETERS and TOPICS
+    tables: str  # module holding PARAMETERS, TOPICS and LIMITS
     source: str  # the node's module, relative to the repository
     summary: str
 
@@ -100,7 +102,7 @@ def generated_head(node: NodeDoc) -> str:
     lines = [f"# `{node.name}`", "", node.summary, "",
              "```bash", f"ros2 run {node.package} {node.executable} --ros-args -p name:=value",
              "```", "", f"Source: [`{node.source}`](../../{node.source}); tables: "
-             f"`{node.tables}` (`PARAMETERS`, `TOPICS`).", "", "## Parameters", "",
+             f"`{node.tables}` (`PARAMETERS`, `TOPICS`, `LIMITS`).", "", "## Parameters", "",
              "| name | default | range | set | meaning |", "|---|---|---|---|---|"]
     for spec in parameters:
         lines.append(f"| `{spec.name}` | {_cell(_default(spec.default))} | {_limits(spec)} | "
@@ -111,7 +113,23 @@ def generated_head(node: NodeDoc) -> str:
         rows = _topic_rows(topics, role)
         if rows:
             lines += ["", f"## {title}", "", "| name | type | what |", "|---|---|---|", *rows]
+    lines += _limit_rows(tables.LIMITS)
     return "\n".join(lines) + "\n"
+
+
+def _limit_rows(limits: Limits) -> list[str]:
+    """The input limits: what each input may hold before it is read, and why."""
+    lines = ["", "## Input limits", "",
+             "What each input may hold, checked before it is read (the node's `LIMITS`): past "
+             "a limit a message is refused, counted (`rejected_<input>` and `rejections` in "
+             "the node's `/diagnostics` status), logged at most once a second, never applied "
+             "([ros-nodes.md](../ros-nodes.md#what-the-nodes-refuse)).", "",
+             "| input | limit | value | why |", "|---|---|---|---|"]
+    for row in limits.table:
+        value = f"{row.value:g}" if isinstance(row.value, float) else str(row.value)
+        lines.append(f"| `{row.topic}` | {row.name} | {value} {row.unit} | "
+                     f"{_cell(row.description)} |")
+    return lines
 
 
 def page(node: NodeDoc, existing: str | None) -> str:

@@ -15,22 +15,27 @@ out with it, latched, on ``/ptc/gripper_events`` (JointTrajectory of joint
 from __future__ import annotations
 
 import sys
+import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.executors import SingleThreadedExecutor
 from trajectory_msgs.msg import JointTrajectory
 
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.boundary import MESSAGE_BYTES, InputLimit, Limits
 from ptc_msgs_util.gripper import TOPIC_GRIPPER_EVENTS
-from ptc_msgs_util.interfaces import PARAMETERS_TOPIC, PUBLISHES, TopicSpec
+from ptc_msgs_util.interfaces import PUBLISHES, TopicSpec, status_topics
 from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.ros import qos
+from ptc_msgs_util.ros.ingress import Ingress
 from ptc_msgs_util.ros.messages import gripper_events_message, trajectory_from_spline
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare, validating_callback
 from ptc_msgs_util.spline import PiecewiseQuintic
+from ptc_msgs_util.status import TRAJECTORY_STATUS, InputStatus
 from ptc_trajectory.pick_and_place import check_admissible, pick_and_place_task
-from ptc_trajectory.waypoints import Task, load_task
+from ptc_trajectory.waypoints import MAX_WAYPOINT_FILE_BYTES, Task, load_task
 
 PARAMETERS = (
     ParameterSpec("waypoints_file", "", "waypoint YAML file (empty: the built-in pick-and-place)"),
@@ -46,8 +51,13 @@ TOPICS = (
               "time_from_start), again after each accepted parameter change"),
     TopicSpec(TOPIC_GRIPPER_EVENTS, PUBLISHES, _TRAJECTORY,
               "latched: joint right_gripper, one point per event: 0 grip, 100 release"),
-    PARAMETERS_TOPIC,
+    *status_topics(TRAJECTORY_STATUS),
 )
+STATUS_PERIOD_S = 1.0
+#: The node's one input besides its parameters' types: the waypoint file a set names.
+LIMITS = Limits((InputLimit("waypoints_file", MESSAGE_BYTES, MAX_WAYPOINT_FILE_BYTES, "bytes",
+                            "the file a parameter set names is read only if it is a regular "
+                            "file of at most this size (anyone on the graph may set it)"),))
 
 
 class PickAndPlaceNode(StoppableNode):
@@ -59,8 +69,13 @@ class PickAndPlaceNode(StoppableNode):
                                                 baxter.TOPIC_REFERENCE_TRAJECTORY, qos.LATCHED)
         self._events_publisher = self.create_publisher(JointTrajectory, TOPIC_GRIPPER_EVENTS,
                                                        qos.LATCHED)
+        self._status_publisher = self.create_publisher(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS,
+                                                       qos.CONTROL)
         self.task = self._load(self.values)
-        self.add_on_set_parameters_callback(validating_callback(
+        # Parameter sets (anyone on the graph may send one) through the input boundary: a
+        # file that cannot be read, of any kind of error, is refused and counted.
+        self.ingress = Ingress(self)
+        self.ingress.on_set_parameters(validating_callback(
             PARAMETERS, lambda: self.values, self._load, self._apply))
         self._publish()
 
@@ -91,12 +106,24 @@ class PickAndPlaceNode(StoppableNode):
             f"{self.reference.end_time_s:.2f} s ({source}) on {baxter.TOPIC_REFERENCE_TRAJECTORY}")
 
 
+    def _publish_status(self) -> None:
+        """What its input boundary refused (parameter sets), 1 Hz."""
+        values = InputStatus(self.ingress.totals, self.ingress.details).key_values()
+        self._status_publisher.publish(DiagnosticArray(status=[DiagnosticStatus(
+            level=DiagnosticStatus.OK, name=TRAJECTORY_STATUS, hardware_id="pick_and_place",
+            message=self.values["waypoints_file"] or "built-in pick-and-place",
+            values=[KeyValue(key=k, value=v) for k, v in values.items()])]))
+
     def run(self) -> None:
         executor = SingleThreadedExecutor()
         executor.add_node(self)
+        next_status = time.monotonic()
         try:
             while not self.stop_requested and self.context.ok():
                 executor.spin_once(timeout_sec=0.1)
+                if time.monotonic() >= next_status:
+                    next_status = time.monotonic() + STATUS_PERIOD_S
+                    self._publish_status()
         finally:
             executor.shutdown()
 

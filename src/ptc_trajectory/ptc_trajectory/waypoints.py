@@ -190,13 +190,32 @@ def parse_task(text: str, path: str = "<waypoints>", model: ArmModel | None = No
                 tuple(moving_event_warnings(times, positions, events, event_where)))
 
 
+#: The largest waypoint file read, bytes (a file of 10 000 waypoints is ~1 MB).  The
+#: parameter can be set at run time by anyone on the graph: a path to a device or a huge
+#: file must cost no more than this.
+MAX_WAYPOINT_FILE_BYTES = 4 * 1024 * 1024
+
+
 def load_task(path: str | Path, model: ArmModel | None = None) -> Task:
-    """Read and parse a waypoint file: reference, gripper events, warnings."""
+    """Read and parse a waypoint file: reference, gripper events, warnings.
+
+    Only a regular file of at most :data:`MAX_WAYPOINT_FILE_BYTES` is read (never more than
+    that many bytes of it), as UTF-8.
+    """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        if path.exists() and not path.is_file():  # a device or a pipe would never end
+            raise WaypointFileError(f"{path}: not a regular file")
+        with path.open("rb") as file:
+            data = file.read(MAX_WAYPOINT_FILE_BYTES + 1)
     except OSError as error:
         raise WaypointFileError(f"{path}: cannot read ({error.strerror})") from None
+    if len(data) > MAX_WAYPOINT_FILE_BYTES:
+        raise WaypointFileError(f"{path}: over {MAX_WAYPOINT_FILE_BYTES} bytes")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise WaypointFileError(f"{path}: not UTF-8 ({error.reason})") from None
     return parse_task(text, str(path), model)
 
 

@@ -1,114 +1,137 @@
-"""The arm's torque commands in: taken with their publisher's GID, read, checked, leased.
+"""The arm's torque commands in: taken with their publisher's GID, named, read, checked, leased.
 
 ``/robot/limb/right/joint_command``: ``sensor_msgs/JointState`` (effort only, read from its
 bytes, stamped with the state it answers) or ``baxter_core_msgs/JointCommand`` in
-TORQUE_MODE (deserialized, unstamped).  Commands are told apart by their publisher's GID
-(:mod:`ptc_msgs_util.ros.publisher_take`); one commander at a time holds the arm
-(:mod:`ptc_baxter_sim.commander_lease`).  A valid command of the holder goes to ``accept``,
-anything else to ``reject``.
+TORQUE_MODE (deserialized, unstamped), through the node's input boundary
+(:class:`~ptc_msgs_util.ros.ingress.Ingress`, input ``command``).  Commands are told apart
+by their publisher's GID (:mod:`ptc_msgs_util.ros.publisher_take`); one commander at a time
+holds the arm (:mod:`ptc_msgs_util.source_lease`).  With a ``commander`` named, a command
+from a publisher of another name is refused before it is read (input
+``foreign_command``): a stranger's flood costs a dictionary lookup a message.  A valid
+command of the holder goes to ``accept``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
-from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
-from ptc_baxter_sim.commander_lease import CommanderLease
 from ptc_baxter_sim.ros.baxter_types import load_baxter_type
 from ptc_baxter_sim.ros.commander_names import CommanderNames
 from ptc_msgs_util import baxter
-from ptc_msgs_util.cdr import JointStateCdrError, JointStateReader
-from ptc_msgs_util.joint_map import JointMapError, arm_command_map
+from ptc_msgs_util.boundary import (
+    MESSAGE_BYTES,
+    NAME_CHARS,
+    NAMES,
+    STAMP_LEAD_S,
+    InputRejected,
+    check_size,
+)
+from ptc_msgs_util.cdr import JointStateReader
+from ptc_msgs_util.joint_map import arm_command_map
 from ptc_msgs_util.ros import qos
-from ptc_msgs_util.ros.publisher_take import PublisherTake, TakenMessage
+from ptc_msgs_util.ros.ingress import Ingress, deserializer
+from ptc_msgs_util.ros.publisher_take import TakenMessage
+from ptc_msgs_util.source_lease import SourceLease
 from ptc_msgs_util.status import FOREIGN_COMMAND
 
 #: A JointState command's one field (position and velocity may be sent too, and are ignored).
 EFFORT_ONLY = ("effort",)
+#: The input labels (counters ``rejected_command``, ``rejected_foreign_command``).
+COMMAND = "command"
 
 
 class CommandInput:
     """The command subscription (raw, taken by :attr:`take`) and its checks.
 
     Args:
-        node: the robot's node.
+        ingress: the robot's input boundary.
+        limits: the command topic's limits (message bytes, names, name length, how far
+            ahead of the newest state a JointState command may be stamped: an honest
+            commander answers a state it got, a clock-stamped one is at most ms ahead).
         baxter_types: JointCommand commands (else JointState).
         lease: who may command the arm.
         names: the command publishers' names.
         plant_time_s: the plant's time now, s (the lease's clock).
+        newest_stamp_ns: the stamp of the newest state the robot published (None: none yet).
         accept: a valid command of the holder: (torque, the stamp it answers or None,
             its arrival on the system clock, ns).
-        reject: (kind, reason) of a command that will not be applied.
     """
 
-    def __init__(self, node: Node, baxter_types: bool, lease: CommanderLease,
-                 names: CommanderNames, plant_time_s: Callable[[], float],
-                 accept: Callable[[np.ndarray, int | None, int], None],
-                 reject: Callable[[str, str], None]) -> None:
+    def __init__(self, ingress: Ingress, limits: Mapping[str, float], baxter_types: bool,
+                 lease: SourceLease, names: CommanderNames, plant_time_s: Callable[[], float],
+                 newest_stamp_ns: Callable[[], int | None],
+                 accept: Callable[[np.ndarray, int | None, int], None]) -> None:
         self.lease = lease
+        self._ingress = ingress
         self._names = names
         self._plant_time_s = plant_time_s
+        self._newest_stamp_ns = newest_stamp_ns
         self._accept_command = accept
-        self._reject = reject
+        self._max_bytes = limits[MESSAGE_BYTES]
+        self._max_names = limits[NAMES]
+        self._stamp_lead_ns = limits[STAMP_LEAD_S] * 1e9
         self._command_map = arm_command_map()
-        self._command_reader = JointStateReader()
+        self._command_reader = JointStateReader(limits[MESSAGE_BYTES], limits[NAMES],
+                                                limits[NAME_CHARS])
         if baxter_types:
             command_type = load_baxter_type("JointCommand")
-            command_callback = self._on_joint_command
+            self._deserialize = deserializer(command_type, limits[MESSAGE_BYTES],
+                                             "a JointCommand")
+            parse = self._parse_joint_command
         else:
-            command_type, command_callback = JointState, self._on_effort_command
-        self._command_type = command_type
-        # Commands are taken as bytes with their publisher's GID (JointState commands are
-        # read from their bytes; JointCommand deserialized).
-        self.subscription = node.create_subscription(
-            command_type, baxter.TOPIC_JOINT_COMMAND, command_callback, qos.LOOP_READER,
-            raw=True)
-        self.take = PublisherTake(self.subscription)
+            command_type, parse = JointState, self._parse_effort_command
+        self.subscription, self.take = ingress.subscribe_taken(
+            command_type, baxter.TOPIC_JOINT_COMMAND, COMMAND, parse, self._deliver,
+            qos.LOOP_READER)
 
-    def _leased(self, taken: TakenMessage) -> bool:
-        """Whether the valid command ``taken`` comes from the commander holding the arm."""
+    def _named(self, taken: TakenMessage) -> str | None:
+        """The sender's node name; a sender not of the required commander's is refused here.
+
+        Returns None when no lookup was needed (the holder, or no lease).
+        """
         gid = taken.publisher_gid
-        if gid == self.lease.holder or not self.lease.enabled:
-            name = None  # no lookup on the hot path: the holder was named when it took it
-        else:
-            name = self._names.known_name(gid)
-        if self.lease.offer(gid, self._plant_time_s(), name):
-            return True
-        if self.lease.required is not None and name != self.lease.required:
-            self._reject(FOREIGN_COMMAND, f"from {self._names.name(gid)}: only "
-                         f"{self.lease.required} may command the arm")
-            return False
-        self._reject(FOREIGN_COMMAND, f"from {self._names.name(taken.publisher_gid)}: "
-                     f"{self._names.name(self.lease.holder)} holds the arm")
-        return False
+        lease = self.lease
+        if gid == lease.holder or not lease.enabled:
+            return None  # no lookup on the hot path: the holder was named when it took it
+        name = self._names.known_name(gid)
+        if lease.required is not None and name != lease.required:
+            lease.refuse(gid)
+            raise InputRejected(f"from {self._names.name(gid)}: only {lease.required} may "
+                                "command the arm", "source", FOREIGN_COMMAND)
+        return name
 
-    def _on_effort_command(self, taken: TakenMessage) -> None:
-        try:
-            stamp_ns, values = self._command_reader.read_joints(
-                taken.data, self._command_map, EFFORT_ONLY, optional=())
-        except (JointMapError, JointStateCdrError) as error:
-            self._reject("command", str(error))
-            return
-        if self._leased(taken):
-            self._accept_command(values[0], stamp_ns, taken.received_timestamp_ns)
+    def _parse_effort_command(self, taken: TakenMessage):
+        name = self._named(taken)
+        stamp_ns, values = self._command_reader.read_joints(
+            taken.data, self._command_map, EFFORT_ONLY, optional=())
+        newest = self._newest_stamp_ns()
+        if stamp_ns and newest is not None and stamp_ns - newest > self._stamp_lead_ns:
+            raise InputRejected(f"stamped {(stamp_ns - newest) * 1e-9:.3f} s ahead of the "
+                                "newest state (it answers no state the robot sent)",
+                                "stamp_ahead")
+        return taken, name, values[0], stamp_ns
 
-    def _on_joint_command(self, taken: TakenMessage) -> None:
-        try:
-            message = deserialize_message(taken.data, self._command_type)
-        except Exception as error:  # noqa: BLE001 - rclpy raises several types for bad bytes
-            self._reject("command", f"undecodable JointCommand: {error}")
-            return
+    def _parse_joint_command(self, taken: TakenMessage):
+        name = self._named(taken)
+        check_size(len(taken.data), self._max_bytes, "a JointCommand")
+        message = self._deserialize(taken.data)
         if message.mode != baxter.TORQUE_MODE:
-            self._reject("command", f"mode {message.mode} is not TORQUE_MODE (3)")
+            raise InputRejected(f"mode {message.mode} is not TORQUE_MODE (3)")
+        if len(message.names) > self._max_names:
+            raise InputRejected(f"{len(message.names)} names, over the limit of "
+                                f"{int(self._max_names)}", "too_large")
+        torque = self._command_map.gather(message.names, message.command, "command")
+        return taken, name, torque, None
+
+    def _deliver(self, parsed) -> None:
+        taken, name, torque, stamp_ns = parsed
+        gid = taken.publisher_gid
+        if self.lease.offer(gid, self._plant_time_s(), name):
+            self._accept_command(torque, stamp_ns, taken.received_timestamp_ns)
             return
-        try:
-            torque = self._command_map.gather(message.names, message.command, "command")
-        except JointMapError as error:
-            self._reject("command", str(error))
-            return
-        if self._leased(taken):
-            self._accept_command(torque, None, taken.received_timestamp_ns)
+        self._ingress.reject(FOREIGN_COMMAND, "second_source",
+                             f"from {self._names.name(gid)}: {self._names.name(self.lease.holder)}"
+                             " holds the arm")

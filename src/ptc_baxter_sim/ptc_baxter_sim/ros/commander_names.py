@@ -10,9 +10,10 @@ import time
 
 from rclpy.node import Node
 
-from ptc_baxter_sim.commander_lease import CommanderLease
 from ptc_msgs_util import baxter
 from ptc_msgs_util.ros.publisher_take import publisher_names
+from ptc_msgs_util.source_lease import SourceLease
+from ptc_msgs_util.status_fields import lease_history
 
 #: A command from a publisher the graph has not named yet makes the robot ask the graph
 #: again, at most this often (the named commander's first commands would be refused else).
@@ -25,7 +26,7 @@ class CommanderNames:
     Kept after a publisher leaves, to name its rejected commands.
     """
 
-    def __init__(self, node: Node, lease: CommanderLease) -> None:
+    def __init__(self, node: Node, lease: SourceLease) -> None:
         self._node = node
         self.lease = lease
         self._commander_names: dict[bytes, str] = {}
@@ -58,15 +59,18 @@ class CommanderNames:
         return f"for {self.lease.required} only" if self.lease.required else \
             "for the first valid commander"
 
-    def lease_status(self, now_s: float) -> dict[str, str]:
+    def lease_status(self, now_s: float) -> dict:
         """The lease's fields of the robot's status at ``now_s`` (names where known)."""
         holder = self.lease.holder_at(now_s)
         return dict(
+            commander_since_s=self.lease.since_s if holder is not None else None,
+            lease_history=lease_history([(self._commander_names.get(gid), gid.hex(), since)
+                                         for gid, since in self.lease.history]),
             commander=("off" if not self.lease.enabled else
                        "none" if holder is None else self.name(holder)),
             commander_policy=self.lease.required or ("first" if self.lease.enabled else "off"),
             lease_holders=",".join(self.name(gid) for gid in self.lease.holders),
             lease_holder_gids=",".join(gid.hex() for gid in self.lease.holders),
             foreign_commanders=",".join(
-                f"{self.name(gid)}: {count}"
+                f"{self.name(gid) if isinstance(gid, bytes) else gid}: {count}"
                 for gid, count in sorted(self.lease.rejected.items(), key=lambda kv: -kv[1])))

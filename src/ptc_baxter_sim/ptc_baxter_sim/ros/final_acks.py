@@ -17,11 +17,20 @@ FINAL_STATE_ACK_TIMEOUT_S = 5.0
 FINAL_ACK_NOTICE_S = 1.0
 
 
-def wait_for_states_acked(publisher: Publisher, logger) -> None:
-    """Let every reliable reader of the joint states (a recorder) get the last of them."""
-    if publisher.wait_for_all_acked(Duration(seconds=FINAL_ACK_NOTICE_S)):
+def wait_for_states_acked(publisher: Publisher, logger,
+                          timeout_s: float = FINAL_STATE_ACK_TIMEOUT_S) -> None:
+    """Let every reliable reader of the joint states (a recorder) get the last of them.
+
+    At most ``timeout_s`` (a robot asked to stop has its shutdown budget's rest only).
+    """
+    notice_s = min(FINAL_ACK_NOTICE_S, timeout_s)
+    if publisher.wait_for_all_acked(Duration(nanoseconds=int(notice_s * 1e9))):
         return
-    rest = FINAL_STATE_ACK_TIMEOUT_S - FINAL_ACK_NOTICE_S
+    rest = timeout_s - notice_s
+    if rest <= 0:
+        logger.warning(f"a reader of {baxter.TOPIC_JOINT_STATES} did not acknowledge the last "
+                       "states before the shutdown's budget ran out")
+        return
     logger.info(
         f"waiting up to {rest:g} s more for the {publisher.get_subscription_count()} "
         f"reader(s) of {baxter.TOPIC_JOINT_STATES} to acknowledge the last states "
@@ -29,4 +38,4 @@ def wait_for_states_acked(publisher: Publisher, logger) -> None:
     if not publisher.wait_for_all_acked(Duration(seconds=rest)):
         logger.warning(
             f"a reader of {baxter.TOPIC_JOINT_STATES} did not acknowledge the last states "
-            f"within {FINAL_STATE_ACK_TIMEOUT_S:g} s: its recording may lack the last ones")
+            f"within {timeout_s:g} s: its recording may lack the last ones")

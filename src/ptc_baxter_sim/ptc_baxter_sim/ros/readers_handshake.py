@@ -27,6 +27,8 @@ from rclpy.publisher import Publisher
 from ptc_baxter_sim.parameters import AUTO_SUBSCRIBERS
 from ptc_msgs_util import baxter
 from ptc_msgs_util.ros import qos
+from ptc_msgs_util.ros.ingress import Ingress
+from ptc_msgs_util.ros.messages import diagnostics_parser
 from ptc_msgs_util.ros.startup import StartupWait
 from ptc_msgs_util.status import CONTROLLER_STATUS, RECORDER_STATUS, readers_matched_states
 
@@ -52,14 +54,17 @@ def subscriber_names(node: Node, topic: str) -> list[str]:
             for e in node.get_subscriptions_info_by_topic(topic)]
 
 
-def wait_for_state_readers(node: Node, state_publisher: Publisher, executor: Executor,
+def wait_for_state_readers(node: Node, ingress: Ingress, max_bytes: float,
+                           state_publisher: Publisher, executor: Executor,
                            stop_requested: Callable[[], bool], wanted: int,
                            startup_timeout_s: float, commander: str | None,
                            command_publishers: Callable[[], list[str]]) -> None:
     """Wait for the readers of the joint states as the module says; returns when done.
 
     Args:
-        node: the robot's node (graph queries, the /diagnostics listener, the log).
+        node: the robot's node (graph queries, the log).
+        ingress: its input boundary (the /diagnostics listener goes through it).
+        max_bytes: the most bytes a /diagnostics message may have.
         state_publisher: the joint states' publisher (its matched readers).
         executor: spins the node's other entities while waiting.
         stop_requested: true once a signal asked the node to stop (the wait ends).
@@ -75,12 +80,8 @@ def wait_for_state_readers(node: Node, state_publisher: Publisher, executor: Exe
     topic = baxter.TOPIC_JOINT_STATES
     statuses: dict[str, dict[str, str]] = {}
 
-    def on_status(message: DiagnosticArray) -> None:
-        for status in message.status:
-            statuses[status.name] = {kv.key: kv.value for kv in status.values}
-
-    listener = node.create_subscription(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS, on_status,
-                                        qos.CONTROL)
+    listener = ingress.subscribe(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS, "diagnostics",
+                                 diagnostics_parser(max_bytes), statuses.update, qos.CONTROL)
     auto = wanted == AUTO_SUBSCRIBERS
     timeout_s = min(startup_timeout_s, AUTO_WAIT_TIMEOUT_S) if auto else startup_timeout_s
     started = time.monotonic()

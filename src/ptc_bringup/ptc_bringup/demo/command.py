@@ -56,6 +56,8 @@ ROBOT_STARTUP_WAIT_S = next(spec.default for spec in ROBOT_PARAMETERS
                             if spec.name == "startup_timeout_s")
 NODE_START_S = 30.0
 PROGRESS_PERIOD_S = 1.0
+#: Once the robot has finished, the demo takes the final statuses it still holds for so long.
+FINAL_STATUS_S = 0.5
 #: What the recorder must be matched to before the robot starts (the robot itself waits for
 #: its own readers: controller and recorder).
 RECORDED_FROM_THE_START = (baxter.TOPIC_JOINT_COMMAND, baxter.TOPIC_REFERENCE_SAMPLE,
@@ -207,6 +209,10 @@ def run(args: argparse.Namespace) -> int:
             print(f"ptc demo: {node.name} exited with code {node.returncode()} "
                   f"(log: {node.log_path})", file=sys.stderr)
             outcome = 1
+    refused = live.refused() if live is not None else None
+    if refused:
+        print(f"ptc demo: note: its own view of /diagnostics refused: {refused}",
+              file=sys.stderr)
     if outcome:
         return outcome
     return report_run(args, run_dir, record, live.latest if live else {}, model)
@@ -252,6 +258,7 @@ def _follow(launch: Launch, live: LiveStatus, duration_s: float, lockstep: bool)
             bar.n, fields = live.progress(duration_s)
             bar.set_description_str(fields)
             if robot.returncode() == 0:
+                live.spin(FINAL_STATUS_S)  # the final statuses it sent before it left
                 return 0
             dead = launch.dead()
             if dead or time.monotonic() - started > wall_budget:

@@ -17,7 +17,10 @@ from ptc_msgs_util import baxter
 from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, use_suite_dds_profile
 from ptc_msgs_util.status import (
     CONTROLLER_STATUS,
+    LIVE_VIEW_STATUS,
+    RECORDER_STATUS,
     ROBOT_STATUS,
+    TRAJECTORY_STATUS,
     ControllerStatus,
     RobotLoopStatus,
 )
@@ -28,8 +31,21 @@ LIVE_LINE = "t = {n:6.2f} / {total:.2f} s |{bar:10}| {desc}"
 WAITING = "waiting for the simulated robot ..."
 
 
+#: Who may report each status the demo reads: a status of that name from any other node
+#: is refused (counted; :attr:`LiveStatus.ingress`).
+STATUS_SOURCES = {ROBOT_STATUS: "/baxter_sim", CONTROLLER_STATUS: "/pt_controller",
+                  RECORDER_STATUS: "/recorder", LIVE_VIEW_STATUS: "/live_view",
+                  TRAJECTORY_STATUS: "/pick_and_place"}
+
+
 class LiveStatus:
-    """Follows /diagnostics (a light node of this process): each node's latest status."""
+    """Follows /diagnostics (a light node of this process): each node's latest status.
+
+    Through an input boundary like every node's: the bytes and the statuses bounded, and a
+    status taken only from the node that reports it (:data:`STATUS_SOURCES`, by the
+    publisher's GID): a forged ``baxter_sim: loop`` from another node never reaches the
+    live line or the verdict.
+    """
 
     def __init__(self, env: dict[str, str]) -> None:
         import rclpy
@@ -37,7 +53,12 @@ class LiveStatus:
         from rclpy.node import Node
         from rclpy.signals import SignalHandlerOptions
 
+        from ptc_msgs_util.input_limits import DIAGNOSTIC_ARRAY_BYTES
         from ptc_msgs_util.ros import qos
+        from ptc_msgs_util.ros.ingress import Ingress
+        from ptc_msgs_util.ros.messages import diagnostics_parser
+        from ptc_msgs_util.ros.sources import PublisherNames
+        from ptc_msgs_util.ros.wait_loop import HotSubscriptions
 
         self._rclpy = rclpy
         # This process joins like a suite node: the nodes' discovery range, the suite profile.
@@ -50,19 +71,46 @@ class LiveStatus:
                    signal_handler_options=SignalHandlerOptions.NO)
         self.node = Node("ptc_demo", context=self._context)
         self.latest: dict[str, dict[str, str]] = {}
-        self.node.create_subscription(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS, self._on_status,
-                                      qos.CONTROL)
+        self.ingress = Ingress(self.node)
+        self._names = PublisherNames(self.node, baxter.TOPIC_DIAGNOSTICS)
+        parse = diagnostics_parser(DIAGNOSTIC_ARRAY_BYTES)
+        subscription, take = self.ingress.subscribe_taken(
+            DiagnosticArray, baxter.TOPIC_DIAGNOSTICS, "diagnostics",
+            lambda taken: (self._names.known_name(taken.publisher_gid), parse(taken.data)),
+            self._keep, qos.CONTROL)
         self._executor = rclpy.executors.SingleThreadedExecutor(context=self._context)
         self._executor.add_node(self.node)
+        self._hot = HotSubscriptions(self.node, [subscription], self._executor, 0.1,
+                                     takers={subscription: take.take})
 
-    def _on_status(self, message) -> None:
-        for status in message.status:
-            self.latest[status.name] = {kv.key: kv.value for kv in status.values}
+    def _keep(self, named) -> None:
+        """The statuses of an array whose publisher is the node that reports them."""
+        node, statuses = named
+        for name, values in statuses.items():
+            source = STATUS_SOURCES.get(name)
+            if source is None:
+                continue  # another node's status: not the demo's business, not kept
+            if node != source:
+                self.ingress.reject("diagnostics", "source",
+                                    f"status {name!r} from {node or 'an unnamed publisher'}, "
+                                    f"not {source}")
+                continue
+            self.latest[name] = values
 
     def spin(self, seconds: float) -> None:
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            self._executor.spin_once(timeout_sec=max(0.0, deadline - time.monotonic()))
+        deadline = time.monotonic_ns() + int(seconds * 1e9)
+        while time.monotonic_ns() < deadline:
+            self._hot.wait(min(deadline - time.monotonic_ns(), 100_000_000))
+            self._hot.service_others(time.monotonic_ns())
+
+    def refused(self) -> str | None:
+        """What the demo's own boundary refused (None: nothing), for its last lines."""
+        details = self.ingress.details
+        if not details:
+            return None
+        return ", ".join(f"{label}: " + ", ".join(f"{kind} {count}" for kind, count in
+                                                  sorted(kinds.items()))
+                         for label, kinds in sorted(details.items()))
 
     def progress(self, duration_s: float) -> tuple[float, str]:
         """The robot's plant time (at most ``duration_s``), s, and the live line's fields."""
@@ -77,8 +125,11 @@ class LiveStatus:
             return format(value if value is not None else math.nan, fmt)
 
         # tqdm drops T from a bar past it (its format would then fail): t is kept within T.
-        return (min(robot.plant_time_s or 0.0, duration_s),
-                f"{robot.mode or '?':6s} | {controller.state or '?':10s} | {error} | "
+        plant_time_s = robot.plant_time_s
+        if plant_time_s is None or not math.isfinite(plant_time_s):
+            plant_time_s = 0.0
+        return (max(0.0, min(plant_time_s, duration_s)),
+                f"{(robot.mode or '?')[:8]:6s} | {(controller.state or '?')[:12]:10s} | {error} | "
                 f"fresh {number(robot.fresh_command_ratio, '7.2%')} | "
                 f"rtt p99 {number(robot.round_trip_p99_ms, '.2f')} ms")
 

@@ -12,10 +12,11 @@ from ptc_bringup.demo.nodes import COMMANDER
 from ptc_controller.parameters import LAW_PARAMETERS
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
+from ptc_msgs_util.loop_summary import LoopSummary
 from ptc_msgs_util.metrics import format_table, law_times
 from ptc_msgs_util.parameters import defaults
 from ptc_msgs_util.recording_sources import format_losses
-from ptc_msgs_util.status import CONTROLLER_STATUS, ControllerStatus, LoopSummary
+from ptc_msgs_util.status import CONTROLLER_STATUS, ControllerStatus
 
 
 def format_live_table(summary: dict) -> str:
@@ -50,7 +51,9 @@ def report_run(args, run_dir: Path, record: bool, statuses: dict, model: ArmMode
         except BagReadError as error:
             print(f"ptc demo: error: {error}", file=sys.stderr)
             return 1
-        statuses = {**statuses, **run_data.extra.get("loop", {})}
+        # The statuses the demo took live, from the nodes that report them (by publisher),
+        # over the bag's (which holds whoever published a status of that name).
+        statuses = {**run_data.extra.get("loop", {}), **statuses}
         recording = summarize_recording(run_data, args.settling_band_deg)
         summary = recording.to_dict()  # as `ptc analyze --json`
         print(format_table(recording.tracking))
@@ -90,7 +93,9 @@ def loop_problems(loop: LoopSummary, min_fresh_ratio: float) -> list[str]:
     The demo's controller must have held the arm: its command publisher's GID (its status)
     among the robot's lease holders, or, where a GID is not reported, a holder of its name
     (a node of its name refused then means another one, left over from an earlier run say,
-    held it).  And at least ``min_fresh_ratio`` of the ticks applied a fresh command.
+    held it); nobody else may have held it at any moment (a takeover: one line naming who,
+    and from when, :meth:`LoopSummary.takeovers`).  And at least ``min_fresh_ratio`` of the
+    ticks applied a fresh command.
     """
     if loop.state_rate_hz is None:
         return ["the robot reported no loop statistics"]
@@ -102,6 +107,7 @@ def loop_problems(loop: LoopSummary, min_fresh_ratio: float) -> list[str]:
         problems.append(f"the demo's controller ({COMMANDER}) never held the arm (the robot "
                         f"let {loop.commander_policy} command it; held by: "
                         f"{', '.join(holders) or 'nobody'}{refused})")
+    problems += loop.takeovers()
     fresh = loop.fresh_command_ratio
     if fresh is None or math.isnan(fresh) or fresh < min_fresh_ratio:
         shown = "n/a" if fresh is None or math.isnan(fresh) else f"{100 * fresh:.2f} %"

@@ -31,7 +31,11 @@ class JointStateCdrError(CdrError):
     """Bytes that are not a well-formed little-endian CDR sensor_msgs/JointState."""
 
 
-
+#: A JointState's limits by default: Baxter publishes 17 names of at most 12 characters
+#: (~800 bytes); a robot with grippers, a head and two arms stays far below these.
+MAX_JOINT_STATE_BYTES = 65536
+MAX_JOINT_NAMES = 64
+MAX_JOINT_NAME_CHARS = 128
 
 _UINT32 = struct.Struct("<I")
 
@@ -105,14 +109,20 @@ class _Placement:
                    for n, offset in zip(self.counts, self.count_offsets, strict=True))
 
 
-def _walk_joint_state(data: bytes) -> _Placement:
-    """Walk a JointState's bytes once (the slow, general path)."""
+def _walk_joint_state(data: bytes, max_names: int, max_name_chars: int) -> _Placement:
+    """Walk a JointState's bytes once (the slow, general path), within the limits."""
     if len(data) < CDR_HEADER or data[:2] != _CDR_LE:
         raise JointStateCdrError("not little-endian CDR (or too short)")
     try:
-        return _Placement.of(walk(JOINT_STATE_FIELDDEFS, JOINT_STATE, data), data)
+        placement = _Placement.of(walk(JOINT_STATE_FIELDDEFS, JOINT_STATE, data,
+                                       max_elements=max_names), data)
     except CdrError as error:
-        raise JointStateCdrError(str(error)) from None
+        raise JointStateCdrError(str(error), error.kind) from None
+    long = [name for name in placement.names if len(name) > max_name_chars]
+    if long:
+        raise JointStateCdrError(f"a joint name of {len(long[0])} characters (at most "
+                                 f"{max_name_chars})", "too_large")
+    return placement
 
 
 @dataclass(frozen=True)
@@ -132,15 +142,27 @@ class JointStateReader:
     The last ``KEPT_LAYOUTS`` layouts are kept, the most recent first: a topic with several
     writers (the robot's states among another node's, or a flood of malformed ones) would
     otherwise re-walk at every change of writer, ~100 us each in the generic walker.
+
+    Its work per message is bounded before anything is read: at most ``max_bytes`` bytes,
+    ``max_names`` names (and values per array), names of ``max_name_chars``.
+
+    Raises (every method): :class:`JointStateCdrError`, kind ``too_large`` past a limit.
     """
 
     KEPT_LAYOUTS = 8
 
-    def __init__(self) -> None:
+    def __init__(self, max_bytes: int = MAX_JOINT_STATE_BYTES, max_names: int = MAX_JOINT_NAMES,
+                 max_name_chars: int = MAX_JOINT_NAME_CHARS) -> None:
+        self.max_bytes = int(max_bytes)
+        self.max_names = int(max_names)
+        self.max_name_chars = int(max_name_chars)
         self._placements: list[_Placement] = []
         self._gathers: dict[tuple[int, int], tuple] = {}
 
     def _placement(self, data: bytes) -> _Placement:
+        if len(data) > self.max_bytes:
+            raise JointStateCdrError(f"a JointState of {len(data)} bytes (at most "
+                                     f"{self.max_bytes})", "too_large")
         if data[:2] == _CDR_LE:
             for index, placement in enumerate(self._placements):
                 if data[placement.section_at] == placement.section and \
@@ -148,7 +170,7 @@ class JointStateReader:
                     if index:
                         self._placements.insert(0, self._placements.pop(index))
                     return placement
-        placement = _walk_joint_state(data)
+        placement = _walk_joint_state(data, self.max_names, self.max_name_chars)
         self._placements.insert(0, placement)
         del self._placements[self.KEPT_LAYOUTS:]
         return placement
@@ -159,6 +181,21 @@ class JointStateReader:
         arrays = [np.frombuffer(data, "<f8", n, offset)
                   for n, offset in zip(placement.counts, placement.data_offsets, strict=True)]
         return DecodedJointState(sec * NANOSECONDS + nanosec, placement.names, *arrays)
+
+    def read_state(self, data: bytes) -> DecodedJointState:
+        """:meth:`read`, and each array empty or one value per name (JointState's contract).
+
+        Raises:
+            JointStateCdrError: malformed bytes, a limit passed, or (kind ``invalid``) an
+                array of another length than the names.
+        """
+        state = self.read(data)
+        for name, values in zip(_ARRAYS, (state.position, state.velocity, state.effort),
+                                strict=True):
+            if len(values) not in (0, len(state.names)):
+                raise JointStateCdrError(f"{name} has {len(values)} values for "
+                                         f"{len(state.names)} names", "invalid")
+        return state
 
     def read_joints(self, data: bytes, joint_map, fields: tuple[str, ...] = _ARRAYS,
                     optional: tuple[str, ...] = ("effort",)) -> tuple[int, np.ndarray]:

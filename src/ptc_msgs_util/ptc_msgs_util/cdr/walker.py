@@ -14,7 +14,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from ptc_msgs_util.errors import MsgsUtilError
+from ptc_msgs_util.boundary import InputRejected
 
 
 class Nodetype(IntEnum):
@@ -45,8 +45,10 @@ NANOSECONDS = 1_000_000_000
 TIME_STRUCT = struct.Struct("<iI")
 
 
-class CdrError(MsgsUtilError, ValueError):
+class CdrError(InputRejected):
     """Bytes that do not hold a message of the type they are read as."""
+
+    kind = "malformed"
 
 
 @dataclass(frozen=True)
@@ -94,20 +96,28 @@ class Layout:
         return np.concatenate([np.arange(start, end) for start, end in self.spans])
 
 
-def walk(fielddefs: Mapping, msgtype: str, raw: bytes | memoryview, cdr: bool = True) -> Layout:
+def walk(fielddefs: Mapping, msgtype: str, raw: bytes | memoryview, cdr: bool = True,
+         max_elements: int | None = None) -> Layout:
     """The layout of the message of type ``msgtype`` serialised in ``raw``.
+
+    The work is linear in ``len(raw)``: a sequence's element count is checked against the
+    bytes left (every element takes at least one) and against ``max_elements`` before any
+    element is read.
 
     Args:
         fielddefs: the definitions of ``msgtype`` and of every type it contains.
         msgtype: the message type, ``pkg/msg/Name``.
         raw: the message's bytes (bytes after its end are ignored).
         cdr: ROS 2 CDR (either byte order); False: ROS 1.
+        max_elements: the most elements any one sequence may have (None: no limit but the
+            bytes').
 
     Raises:
-        CdrError: the bytes do not hold a message of this type.
+        CdrError: the bytes do not hold a message of this type (or a sequence is longer
+            than ``max_elements``: kind ``too_large``).
     """
     try:
-        walker = _Walker(fielddefs, cdr, raw)
+        walker = _Walker(fielddefs, cdr, raw, max_elements)
         walker.message(msgtype, "", None)
     except (struct.error, KeyError) as error:
         raise CdrError(f"not a {msgtype}: {error}") from None
@@ -132,8 +142,10 @@ def serialize(fielddefs: Mapping, msgtype: str, message: Mapping) -> tuple[bytes
 class _Walker:
     """One pass over a definition: reads ``raw``, or (``raw`` None) writes into ``out``."""
 
-    def __init__(self, fielddefs: Mapping, cdr: bool, raw: bytes | memoryview | None) -> None:
+    def __init__(self, fielddefs: Mapping, cdr: bool, raw: bytes | memoryview | None,
+                 max_elements: int | None = None) -> None:
         self._fielddefs = fielddefs
+        self._max_elements = max_elements
         self._cdr = cdr
         self._raw = raw
         self.out = bytearray(ENCAPSULATION_CDR_LE) if raw is None else None
@@ -169,6 +181,8 @@ class _Walker:
             self._align(4)
             self._layout.counts[path] = self._pos
             count = self._uint32_field(0 if value is None else len(value))
+            if self.out is None:
+                self._check_count(path, count)
             self._elements(argument[0], count, path, value)
 
     def _elements(self, desc: tuple, count: int, path: str, values: Sequence | None) -> None:
@@ -181,6 +195,15 @@ class _Walker:
         else:
             for index in range(count):
                 self._field(desc, f"{path}[{index}]", None if values is None else values[index])
+
+    def _check_count(self, path: str, count: int) -> None:
+        """A read sequence's count: within the bytes left and ``max_elements``."""
+        if count > len(self._raw) - self._pos:
+            raise CdrError(f"{path}: {count} elements in the {len(self._raw) - self._pos} "
+                           "bytes left")
+        if self._max_elements is not None and count > self._max_elements:
+            raise CdrError(f"{path}: {count} elements, over the limit of {self._max_elements}",
+                           "too_large")
 
     def _align(self, size: int) -> None:
         if self._cdr:

@@ -13,6 +13,12 @@ loop's publishers would wait for), and it never spins: every ``1 / rate_hz`` s i
 what its readers hold (no wait, no executor wake-up per message), sends one message per
 channel, then sleeps until its next tick.  A slow client loses the oldest of what it has
 not read: the SDK's per-client queue holds ``backlog`` messages.
+
+Every message it shows is a stranger's: each goes through its input boundary (the newest
+of each topic, parsed at its tick within the limits of ``LIMITS``: the arrays of a state
+one per name, a controller point with one value per channel, a reference within its knots
+and span, a gripper state's JSON within its size and depth); what is refused is not shown,
+and counted on ``/diagnostics`` (status ``live_view``, 1 Hz).
 """
 
 from __future__ import annotations
@@ -23,15 +29,31 @@ import threading
 import time
 
 import foxglove
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from ptc_msgs_util import baxter
-from ptc_msgs_util.cdr import CdrError, JointStateReader
+from ptc_msgs_util import baxter, input_limits
+from ptc_msgs_util.boundary import (
+    MESSAGE_BYTES,
+    NAME_CHARS,
+    NAMES,
+    POINTS,
+    SPAN_S,
+    STAMP_LEAD_S,
+    InputRejected,
+    Limits,
+    check_count,
+    check_names,
+    check_size,
+    check_stamp_lead,
+    duration_ns,
+)
+from ptc_msgs_util.cdr import JointStateReader
 from ptc_msgs_util.errors import MsgsUtilError
 from ptc_msgs_util.gripper import TOPIC_GRIPPER_STATE
-from ptc_msgs_util.interfaces import PARAMETERS_TOPIC, SUBSCRIBES, TopicSpec
+from ptc_msgs_util.interfaces import SUBSCRIBES, TopicSpec, status_topics
 from ptc_msgs_util.joint_map import arm_command_map
 from ptc_msgs_util.live_scene import (
     FRAME_TRANSFORMS,
@@ -49,11 +71,12 @@ from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.robot_scene import RobotScene, reference_gripper_path
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.gripper_messages import GripperMessages
-from ptc_msgs_util.ros.messages import nanoseconds
+from ptc_msgs_util.ros.ingress import Ingress, deserializer
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.params import declare
 from ptc_msgs_util.ros.wait_loop import HotSubscriptions, sleep_until
 from ptc_msgs_util.spline import spline_from_trajectory
+from ptc_msgs_util.status import LIVE_VIEW_STATUS, LiveViewStatus
 
 DEFAULT_PORT = 8765
 PARAMETERS = (
@@ -96,8 +119,19 @@ TOPICS = (
               "latched: the reference's knots, drawn as the gripper's path"),
     TopicSpec(TOPIC_GRIPPER_STATE, SUBSCRIBES, "std_msgs/msg/String",
               "the gripper's state", baxter_type="baxter_core_msgs/msg/EndEffectorState"),
-    PARAMETERS_TOPIC,
+    *status_topics(LIVE_VIEW_STATUS),
 )
+#: What the live view reads of each topic (docs/nodes/live_view.md).
+LIMITS = Limits((
+    *input_limits.joint_state_rows(baxter.TOPIC_JOINT_STATES),
+    input_limits.stamp_lead_row(baxter.TOPIC_JOINT_STATES, 1.0,
+                                "a state's stamp ahead of the live view's clock (it stamps "
+                                "what the view shows)"),
+    *input_limits.batch_rows(baxter.TOPIC_CONTROLLER_DIAGNOSTICS),
+    *input_limits.trajectory_rows(baxter.TOPIC_REFERENCE_TRAJECTORY, "a reference drawn"),
+    *input_limits.gripper_json_rows(TOPIC_GRIPPER_STATE, "a gripper state"),
+))
+STATUS_PERIOD_NS = 1_000_000_000
 #: How often the executor (the node's parameter services) gets a turn, s.
 SERVICE_PERIOD_S = 0.1
 #: Channels whose message a client subscribing later must still get (Foxglove's WebSocket
@@ -144,6 +178,11 @@ def start_server(host: str, port: int, backlog: int, assets, listener) -> foxglo
                             ) from None
 
 
+def point_stamp(point: dict) -> int:
+    """The stamp of a live channel's message, ns (its Foxglove timestamp)."""
+    return point["timestamp"]["sec"] * 1_000_000_000 + point["timestamp"]["nsec"]
+
+
 def _channel(topic: str) -> foxglove.Channel:
     name = CHANNELS[topic][0]
     schema = SCHEMAS.get(name, {"type": "object"})
@@ -158,25 +197,42 @@ class LiveViewNode(StoppableNode):
         self.scene = RobotScene(values["urdf_path"] or None)
         self.assets = MeshAssets.for_urdf(self.scene.urdf_path, self.scene.urdf_text)
         self.period_ns = int(1e9 / values["rate_hz"])
-        self._newest: dict[str, object] = {}
+        self._newest: dict[str, bytes] = {}
         self._gripper = GripperMessages(values["command_type"] == "baxter_core_msgs")
-        subscriptions = [
-            self.create_subscription(JointState, baxter.TOPIC_JOINT_STATES,
-                                     self._keep(baxter.TOPIC_JOINT_STATES),
-                                     qos.LIVE_VIEW_READER, raw=True),
-            self.create_subscription(JointTrajectory, baxter.TOPIC_CONTROLLER_DIAGNOSTICS,
-                                     self._keep(baxter.TOPIC_CONTROLLER_DIAGNOSTICS),
-                                     qos.LIVE_VIEW_READER),
-            self.create_subscription(JointTrajectory, baxter.TOPIC_REFERENCE_TRAJECTORY,
-                                     self._keep(baxter.TOPIC_REFERENCE_TRAJECTORY), qos.LATCHED),
-            self.create_subscription(self._gripper.state_type, TOPIC_GRIPPER_STATE,
-                                     self._keep(TOPIC_GRIPPER_STATE), qos.LIVE_VIEW_READER),
-        ]
+        self.ingress = Ingress(self)
+        subscriptions = [self._keep(msg_type, topic) for msg_type, topic in (
+            (JointState, baxter.TOPIC_JOINT_STATES),
+            (JointTrajectory, baxter.TOPIC_CONTROLLER_DIAGNOSTICS),
+            (JointTrajectory, baxter.TOPIC_REFERENCE_TRAJECTORY),
+            (self._gripper.state_type, TOPIC_GRIPPER_STATE))]
+        states = LIMITS.of(baxter.TOPIC_JOINT_STATES)
+        self._state_reader = JointStateReader(states[MESSAGE_BYTES], states[NAMES],
+                                              states[NAME_CHARS])
+        self._state_lead_ns = states[STAMP_LEAD_S] * 1e9
+        self._shown = {
+            baxter.TOPIC_JOINT_STATES: self.ingress.guard(
+                baxter.TOPIC_JOINT_STATES, self._state_reader.read_state, self._send_state),
+            baxter.TOPIC_CONTROLLER_DIAGNOSTICS: self.ingress.guard(
+                baxter.TOPIC_CONTROLLER_DIAGNOSTICS, self._controller_point,
+                lambda point: self._log("/ptc/live/controller", point, point_stamp(point))),
+            baxter.TOPIC_REFERENCE_TRAJECTORY: self.ingress.guard(
+                baxter.TOPIC_REFERENCE_TRAJECTORY, self._reference, self._draw_reference),
+            TOPIC_GRIPPER_STATE: self.ingress.guard(
+                TOPIC_GRIPPER_STATE, self._gripper_state, self._send_gripper),
+        }
+        self._deserialize = {
+            topic: deserializer(msg_type, LIMITS.of(topic)[MESSAGE_BYTES], what)
+            for msg_type, topic, what in (
+                (JointTrajectory, baxter.TOPIC_CONTROLLER_DIAGNOSTICS, "controller diagnostics"),
+                (JointTrajectory, baxter.TOPIC_REFERENCE_TRAJECTORY, "a reference"),
+                (self._gripper.state_type, TOPIC_GRIPPER_STATE, "a gripper state"))}
+        self._status_publisher = self.create_publisher(DiagnosticArray, baxter.TOPIC_DIAGNOSTICS,
+                                                       qos.CONTROL)
+        self._next_status_ns = 0
         self.executor_for_others = SingleThreadedExecutor()
         self.executor_for_others.add_node(self)
         self._hot = HotSubscriptions(self, subscriptions, self.executor_for_others,
                                      SERVICE_PERIOD_S)
-        self._state_reader = JointStateReader()
         self.listener = _Subscribed()
         self.channels = {topic: _channel(topic) for topic in CHANNELS}
         self._latched: dict[str, dict] = {}
@@ -190,10 +246,18 @@ class LiveViewNode(StoppableNode):
         self.get_logger().info(f"live view on ws://{values['host']}:{self.server.port} "
                                f"({values['rate_hz']:g} Hz); open it in Foxglove")
 
-    def _keep(self, topic: str):
-        def keep(message) -> None:
-            self._newest[topic] = message
-        return keep
+    def _keep(self, msg_type, topic: str):
+        """A subscription that keeps the newest message's bytes (parsed at the next tick)."""
+        limit = LIMITS.of(topic)[MESSAGE_BYTES]
+
+        def bounded(data: bytes) -> bytes:
+            check_size(len(data), limit, "a message")
+            return data
+
+        reader = qos.LATCHED if topic == baxter.TOPIC_REFERENCE_TRAJECTORY else \
+            qos.LIVE_VIEW_READER
+        return self.ingress.subscribe(msg_type, topic, topic, bounded,
+                                      lambda data: self._newest.__setitem__(topic, data), reader)
 
     def _log(self, topic: str, message: dict, log_time_ns: int) -> None:
         self.channels[topic].log(message, log_time=log_time_ns)
@@ -209,34 +273,16 @@ class LiveViewNode(StoppableNode):
         newest, self._newest = self._newest, {}
         for topic in self.listener.take() & set(self._latched):
             self._log(topic, self._latched[topic], self._last_state_stamp or 0)
-        data = newest.get(baxter.TOPIC_JOINT_STATES)
-        if data is not None:
-            self._send_state(data)
-        diagnostics = newest.get(baxter.TOPIC_CONTROLLER_DIAGNOSTICS)
-        if diagnostics is not None and diagnostics.points:
-            point, first = diagnostics.points[-1], diagnostics.points[0]
-            stamp_ns = (nanoseconds(diagnostics.header.stamp)
-                        + nanoseconds(point.time_from_start)
-                        - nanoseconds(first.time_from_start))
-            self._log("/ptc/live/controller", controller_message(
-                stamp_ns, diagnostics.joint_names, point.positions), stamp_ns)
-        reference = newest.get(baxter.TOPIC_REFERENCE_TRAJECTORY)
-        if reference is not None:
-            self._draw_reference(reference)
-        gripper = newest.get(TOPIC_GRIPPER_STATE)
-        if gripper is not None:
-            stamp_ns = self._last_state_stamp or 0
-            text = self._gripper.parse_state(gripper).to_json() \
-                if self._gripper.baxter_types else gripper.data  # one form for both types
-            self._log(TOPIC_GRIPPER_STATE, gripper_message(stamp_ns, text), stamp_ns)
+        for topic, data in newest.items():
+            self._shown[topic](data)  # parsed, checked and shown, or refused and counted
 
-    def _send_state(self, data: bytes) -> None:
-        try:
-            state = self._state_reader.read(data)
-        except CdrError:
-            return
+    # --- each topic: parse and check, then show -----------------------------------------
+    def _send_state(self, state) -> None:
         if not self.scene.knows_any(state.names):
-            return
+            raise InputRejected("a state of none of the URDF's joints", "invalid")
+        if len(state.position) != len(state.names):
+            raise InputRejected("a state without positions", "invalid")
+        check_stamp_lead(state.stamp_ns, time.time_ns(), self._state_lead_ns, "a state")
         stamp_ns = state.stamp_ns
         self._last_state_stamp = stamp_ns
         q = self.scene.configuration(state.names, state.position)
@@ -247,15 +293,53 @@ class LiveViewNode(StoppableNode):
         self._log("/ptc/live/torques", torque_message(stamp_ns, state.names, state.effort),
                   stamp_ns)
 
-    def _draw_reference(self, message: JointTrajectory) -> None:
-        try:
-            reference = spline_from_trajectory(message, arm_command_map())
-        except (ValueError, TypeError) as error:
-            self.get_logger().warning(f"reference not drawn: {error}")
-            return
+    def _controller_point(self, data: bytes) -> dict:
+        """The batch's newest point as the controller channel's message."""
+        limits = LIMITS.of(baxter.TOPIC_CONTROLLER_DIAGNOSTICS)
+        batch = self._deserialize[baxter.TOPIC_CONTROLLER_DIAGNOSTICS](data)
+        check_count(len(batch.points), limits[POINTS], "points")
+        if not batch.points:
+            raise InputRejected("a batch without points", "invalid")
+        names = check_names(batch.joint_names, limits[NAMES], 64, "channels")
+        point, first = batch.points[-1], batch.points[0]
+        if len(point.positions) != len(names):
+            raise InputRejected(f"{len(point.positions)} values for {len(names)} channels",
+                                "invalid")
+        stamp_ns = (duration_ns(batch.header.stamp.sec, batch.header.stamp.nanosec, "stamp")
+                    + duration_ns(point.time_from_start.sec, point.time_from_start.nanosec,
+                                  "time_from_start")
+                    - duration_ns(first.time_from_start.sec, first.time_from_start.nanosec,
+                                  "time_from_start"))
+        return controller_message(stamp_ns, names, point.positions)
+
+    def _reference(self, data: bytes):
+        limits = LIMITS.of(baxter.TOPIC_REFERENCE_TRAJECTORY)
+        return spline_from_trajectory(self._deserialize[baxter.TOPIC_REFERENCE_TRAJECTORY](data),
+                                      arm_command_map(), int(limits[POINTS]), limits[SPAN_S])
+
+    def _draw_reference(self, reference) -> None:
         path, knots = reference_gripper_path(self.scene, reference)
         self._latch(baxter.TOPIC_REFERENCE_PATH, reference_path_update(
             0, self.scene.root, path, knots))
+
+    def _gripper_state(self, data: bytes):
+        return self._gripper.parse_state(self._deserialize[TOPIC_GRIPPER_STATE](data))
+
+    def _send_gripper(self, state) -> None:
+        stamp_ns = self._last_state_stamp or 0
+        self._log(TOPIC_GRIPPER_STATE, gripper_message(stamp_ns, state), stamp_ns)
+
+    def _publish_status(self, now_ns: int) -> None:
+        if now_ns < self._next_status_ns:
+            return
+        self._next_status_ns = now_ns + STATUS_PERIOD_NS
+        values = LiveViewStatus(self.sent, len(self.listener.clients), self.ingress.totals,
+                                self.ingress.details)
+        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=LIVE_VIEW_STATUS,
+                                  hardware_id="live_view", message=f"{self.sent} sent",
+                                  values=[KeyValue(key=k, value=v)
+                                          for k, v in values.key_values().items()])
+        self._status_publisher.publish(DiagnosticArray(status=[status]))
 
     def run(self) -> None:
         """Every period: take, send, let the executor run, sleep until the next tick."""
@@ -264,6 +348,7 @@ class LiveViewNode(StoppableNode):
             started = time.monotonic_ns()
             self._tick()
             self._hot.service_others(started)
+            self._publish_status(started)
             next_tick = max(next_tick + self.period_ns, started)
             if not self.stop_requested:
                 sleep_until(next_tick)

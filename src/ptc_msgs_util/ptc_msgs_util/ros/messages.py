@@ -5,11 +5,17 @@ The node layer's only contact with message types.  Stamps are integer nanosecond
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from builtin_interfaces.msg import Duration, Time
+from diagnostic_msgs.msg import DiagnosticArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from ptc_msgs_util.boundary import check_count
 from ptc_msgs_util.gripper import EVENT_JOINT
+from ptc_msgs_util.ros.ingress import deserializer
 from ptc_msgs_util.spline import PiecewiseQuintic
+from ptc_msgs_util.status_fields import MAX_STATUS_VALUES, MAX_STATUSES, status_values
 
 NANOSECONDS = 1_000_000_000
 
@@ -59,3 +65,25 @@ def gripper_events_message(events) -> JointTrajectory:
                                            time_from_start=_duration(event.time_s))
                       for event in events]
     return message
+
+
+def diagnostics_parser(max_bytes: float) -> Callable[[bytes], dict[str, dict[str, str]]]:
+    """A parse step for ``/diagnostics``: status name -> key -> value, within the limits.
+
+    The bytes first (at most ``max_bytes``), then at most MAX_STATUSES statuses of at most
+    MAX_STATUS_VALUES keys, each counted before it is read
+    (:func:`ptc_msgs_util.status.status_values`).
+    """
+    deserialize = deserializer(DiagnosticArray, max_bytes, "a DiagnosticArray")
+
+    def parse(data: bytes) -> dict[str, dict[str, str]]:
+        array = deserialize(data)
+        check_count(len(array.status), MAX_STATUSES, "statuses")
+        statuses = {}
+        for status in array.status:
+            check_count(len(status.values), MAX_STATUS_VALUES, "a status's values")
+            statuses[status.name] = status_values(
+                status.name, [(pair.key, pair.value) for pair in status.values])
+        return statuses
+
+    return parse

@@ -13,6 +13,11 @@ lost (:mod:`ptc_msgs_util.recording_sources`), writes that into the bag
 on ``/diagnostics`` at 1 Hz.  On SIGINT/SIGTERM it drains what has arrived, then writes the
 MCAP summary and metadata.yaml; after a SIGKILL the bag is readable up to its last flushed
 chunk (see :mod:`ptc_msgs_util.bag.writer`).
+
+A recording loses nothing: every message is written as received, whatever it holds.  What
+the recorder reads of them for the scene goes through its input boundary (input ``scene``,
+the limits of ``LIMITS``): a state that is malformed, inconsistent or stamped ahead of its
+arrival, or a reference past its limits, is recorded and not drawn, and counted.
 """
 
 from __future__ import annotations
@@ -25,12 +30,12 @@ from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import serialize_message
 from rclpy.subscription import Subscription
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
-from ptc_msgs_util import baxter
+from ptc_msgs_util import baxter, input_limits
 from ptc_msgs_util.bag.layout import (
     BAXTER_TOPIC_TYPES,
     LATCHED_TOPICS,
@@ -40,7 +45,17 @@ from ptc_msgs_util.bag.layout import (
 )
 from ptc_msgs_util.bag.scene import SceneWriter
 from ptc_msgs_util.bag.writer import BagWriter
-from ptc_msgs_util.cdr import CdrError, JointStateReader, header_stamp_ns
+from ptc_msgs_util.boundary import (
+    MESSAGE_BYTES,
+    NAME_CHARS,
+    NAMES,
+    POINTS,
+    SPAN_S,
+    STAMP_LEAD_S,
+    InputRejected,
+    Limits,
+)
+from ptc_msgs_util.cdr import JointStateReader, header_stamp_ns
 from ptc_msgs_util.errors import ParameterError
 from ptc_msgs_util.interfaces import SUBSCRIBES, TopicSpec, status_topics
 from ptc_msgs_util.joint_map import arm_command_map
@@ -49,6 +64,7 @@ from ptc_msgs_util.parameters import ParameterSpec
 from ptc_msgs_util.recording_sources import RecordingSources
 from ptc_msgs_util.robot_scene import RobotScene
 from ptc_msgs_util.ros import qos
+from ptc_msgs_util.ros.ingress import Ingress, deserializer
 from ptc_msgs_util.ros.node_main import StoppableNode, node_main
 from ptc_msgs_util.ros.parameter_record import PARAMETER_RECORD
 from ptc_msgs_util.ros.params import declare
@@ -84,6 +100,17 @@ TOPICS = (
       for topic, msgtype in RECORDED_TOPIC_TYPES.items()),
     *status_topics(RECORDER_STATUS),
 )
+#: What the recorder reads of what it records (for the scene), per topic; the recording
+#: itself takes every message whole.
+LIMITS = Limits((
+    *input_limits.joint_state_rows(baxter.TOPIC_JOINT_STATES, "a state drawn in the scene"),
+    input_limits.stamp_lead_row(baxter.TOPIC_JOINT_STATES, 1.0,
+                                "a drawn state's stamp ahead of its arrival (one from the "
+                                "future would hold up the scene's /tf for as long)"),
+    *input_limits.trajectory_rows(baxter.TOPIC_REFERENCE_TRAJECTORY, "a reference drawn"),
+))
+#: The recorder's input label of what the scene refused.
+SCENE = "scene"
 #: On a stop, the recorder takes what its readers still hold for up to this long (until
 #: 20 ms bring nothing): a recorder that fell behind catches up instead of losing its backlog.
 DRAIN_ON_STOP_S = 2.0
@@ -102,6 +129,11 @@ def message_class(type_name: str):
     """The rclpy message class of 'pkg/msg/Name' (rosidl_runtime_py is not on PyPI)."""
     package, _, name = type_name.split("/")
     return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+def _as_taken(taken: TakenMessage) -> TakenMessage:
+    """The recorder's parse step: nothing to parse, every message is recorded whole."""
+    return taken
 
 
 def _reader_qos(topic: str):
@@ -126,21 +158,30 @@ class RecorderNode(StoppableNode):
         if unknown:
             raise ParameterError(f"no known type for topics {unknown}; known: {sorted(types)}")
         self.bag = BagWriter(output, values["chunk_kib"] * 1024, values["compression"])
+        self.ingress = Ingress(self)
         self._recorded: dict[str, Subscription] = {}
+        self._taken: dict[str, PublisherTake] = {}
         self.sources = RecordingSources()
         self.scene: SceneWriter | None = None
         if values["scene"] and baxter.TOPIC_JOINT_STATES in values["topics"]:
             period_ns = int(1e9 / values["tf_rate_hz"]) if values["tf_rate_hz"] else 0
             self.scene = SceneWriter(self.bag, RobotScene(values["urdf_path"] or None),
                                      period_ns)
-            self._state_reader = JointStateReader()
+            states = LIMITS.of(baxter.TOPIC_JOINT_STATES)
+            self._state_reader = JointStateReader(states[MESSAGE_BYTES], states[NAMES],
+                                                  states[NAME_CHARS])
+            self._stamp_lead_ns = states[STAMP_LEAD_S] * 1e9
+            reference = LIMITS.of(baxter.TOPIC_REFERENCE_TRAJECTORY)
+            self._reference_limits = reference
+            self._deserialize_reference = deserializer(JointTrajectory, reference[MESSAGE_BYTES],
+                                                       "a reference")
         for topic in values["topics"]:
             latched = topic in LATCHED_TOPICS
             self.bag.add_topic(topic, types[topic], latched=latched or topic == TOPIC_PARAMETERS,
                                depth=PARAMETER_RECORD_DEPTH if topic == TOPIC_PARAMETERS else None)
-            self._recorded[topic] = self.create_subscription(
-                message_class(types[topic]), topic, self._writer_for(topic),
-                _reader_qos(topic), raw=True)
+            self._recorded[topic], self._taken[topic] = self.ingress.subscribe_taken(
+                message_class(types[topic]), topic, topic, _as_taken, self._writer_for(topic),
+                _reader_qos(topic))
         if values["run_info"]:
             self.bag.add_topic(baxter.TOPIC_RUN_INFO, SUITE_TOPIC_TYPES[baxter.TOPIC_RUN_INFO],
                                latched=True)
@@ -150,7 +191,6 @@ class RecorderNode(StoppableNode):
                                                        qos.CONTROL)
         self.executor_for_others = SingleThreadedExecutor()
         self.executor_for_others.add_node(self)
-        self._taken = {topic: PublisherTake(sub) for topic, sub in self._recorded.items()}
         self._hot = HotSubscriptions(
             self, list(self._recorded.values()), self.executor_for_others, SERVICE_PERIOD_S,
             takers={self._recorded[topic]: take.take for topic, take in self._taken.items()})
@@ -175,7 +215,12 @@ class RecorderNode(StoppableNode):
                 publisher.node = self._publisher_name(topic, gid)
             publisher.add(taken.sequence_number)
             if scene:  # a stamp peek: the scene decodes the few it draws, after the takes
-                self.scene.offer(log_time, header_stamp_ns(taken.data), taken.data)
+                stamp = header_stamp_ns(taken.data)
+                if stamp is not None and stamp - log_time > self._stamp_lead_ns:
+                    raise InputRejected(f"a state stamped {(stamp - log_time) * 1e-9:.3f} s "
+                                        "ahead of its arrival: recorded, not drawn",
+                                        "stamp_ahead", SCENE)
+                self.scene.offer(log_time, stamp, taken.data)
             elif reference:
                 self._draw_reference(log_time, taken.data)
 
@@ -199,24 +244,27 @@ class RecorderNode(StoppableNode):
                     account.node = names.get(gid)
 
     def _decode_state(self, data: bytes):
-        """A held state as (stamp ns, names, positions); None if undecodable.
+        """A held state as (stamp ns, names, positions); None if it cannot be drawn.
 
-        An undecodable state is recorded all the same (analysis counts it).
+        Such a state is recorded all the same (analysis counts it); the scene's refusal is
+        counted (input ``scene``).
         """
         try:
-            state = self._state_reader.read(data)
-        except CdrError:
+            state = self._state_reader.read_state(data)
+        except InputRejected as error:
+            self.ingress.reject(SCENE, error.kind, f"a state not drawn: {error}")
             return None
         return state.stamp_ns, state.names, state.position
 
     def _draw_reference(self, log_time: int, data: bytes) -> None:
         """Draw the reference's gripper path in the scene (the reference is recorded)."""
+        limits = self._reference_limits
         try:
-            reference = spline_from_trajectory(deserialize_message(data, JointTrajectory),
-                                               arm_command_map())
-        except (ValueError, TypeError) as error:
-            self.get_logger().warning(f"reference not drawn in the scene: {error}")
-            return
+            reference = spline_from_trajectory(self._deserialize_reference(data),
+                                               arm_command_map(), int(limits[POINTS]),
+                                               limits[SPAN_S])
+        except InputRejected as error:
+            raise InputRejected(f"a reference not drawn: {error}", error.kind, SCENE) from None
         self.scene.add_reference(log_time, reference)
 
     def status(self) -> DiagnosticStatus:
@@ -225,7 +273,8 @@ class RecorderNode(StoppableNode):
             messages=dict(self.bag.counts),
             publishers={topic: subscription.get_publisher_count()
                         for topic, subscription in self._recorded.items()},
-            sources=self.sources.to_json())
+            sources=self.sources.to_json(), rejections=self.ingress.totals,
+            rejection_details=self.ingress.details)
         return DiagnosticStatus(
             level=DiagnosticStatus.OK, name=RECORDER_STATUS, hardware_id=str(self.bag.path),
             message=f"{sum(self.bag.counts.values())} messages",

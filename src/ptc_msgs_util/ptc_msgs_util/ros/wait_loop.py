@@ -23,6 +23,7 @@ This uses rclpy's C extension (``rclpy.impl.implementation_singleton``) the way
 from __future__ import annotations
 
 import time
+import traceback
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -62,6 +63,8 @@ class HotSubscriptions:
         takers: per subscription, a function that takes its next message (None: none left)
             in place of rclpy's take; the callback gets what it returns
             (:class:`~ptc_msgs_util.ros.publisher_take.PublisherTake`).
+        polled: low-rate subscriptions (latched topics) taken with their taker whenever the
+            executor gets its turn (:meth:`service_others`), not waited on.
 
     Build it after the node's services: their responses are taken over
     (:attr:`responses`).
@@ -69,13 +72,15 @@ class HotSubscriptions:
 
     def __init__(self, node: Node, subscriptions: Sequence[Subscription], executor: Executor,
                  service_period_s: float = 0.01,
-                 takers: Mapping[Subscription, Callable[[], Any]] | None = None) -> None:
+                 takers: Mapping[Subscription, Callable[[], Any]] | None = None,
+                 polled: Mapping[Subscription, Callable[[], Any]] | None = None) -> None:
         self._context = node.context
         self.responses = ResponsesToKnownClients.of(node)
         self._takers = dict(takers or {})
+        self._polled = dict(polled or {})
         self._subscriptions = list(subscriptions)
         loop_only = _LoopOnly()
-        for subscription in self._subscriptions:
+        for subscription in [*self._subscriptions, *self._polled]:
             subscription.callback_group = loop_only
             loop_only.add_entity(subscription)
         self._pointers = [subscription.handle.pointer for subscription in self._subscriptions]
@@ -89,6 +94,9 @@ class HotSubscriptions:
         #: Waits that returned early with nothing to take (see the module docstring).
         self.empty_wakeups = 0
         self._empty_in_a_row = 0
+        #: Callbacks of the executor that raised (:meth:`service_others` goes on).
+        self.executor_errors = 0
+        self._logger = node.get_logger()
 
     def wait(self, timeout_ns: int) -> int:
         """Block up to ``timeout_ns`` (0: poll) for messages, dispatch them; returns how many."""
@@ -186,6 +194,18 @@ class HotSubscriptions:
                 return True
 
 
+    def _executor_failed(self, error: Exception) -> None:
+        """A callback of the executor raised: counted, logged, the loop goes on.
+
+        Its inputs are guarded: this is a bug, or rclpy's own take of a request that does
+        not deserialize.
+        """
+        self.executor_errors += 1
+        if self.executor_errors == 1 or self.executor_errors % 1000 == 0:
+            self._logger.error(f"a callback of the node's executor failed ({self.executor_errors}"
+                               f" so far; the loop goes on): "
+                               f"{''.join(traceback.format_exception(error))[-1500:]}")
+
     def service_others(self, now_ns: int) -> bool:
         """Let the executor run ready work (services, parameters, timers).
 
@@ -195,7 +215,12 @@ class HotSubscriptions:
         if now_ns < self._next_service_ns:
             return False
         self._next_service_ns = now_ns + self._service_period_ns
-        self._executor.spin_once(timeout_sec=0.0)
+        for subscription, taker in self._polled.items():
+            self._drain_with(taker, subscription.callback)
+        try:
+            self._executor.spin_once(timeout_sec=0.0)
+        except Exception as error:  # noqa: BLE001 - the loop outlives a failing callback
+            self._executor_failed(error)
         if self.responses.pending:
             self.responses.flush()
         return True
