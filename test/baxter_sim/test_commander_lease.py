@@ -1,4 +1,7 @@
-"""One commander at a time: the lease (pure), and telling publishers apart on ROS."""
+"""One commander at a time on ROS: telling publishers apart.
+
+The lease itself is tested pure in test/msgs_util/test_source_lease.py.
+"""
 
 from __future__ import annotations
 
@@ -7,70 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from ptc_msgs_util.source_lease import SourceLease
-
 TIMEOUT_S = 0.2
-
-
-def test_the_first_commander_holds_and_the_others_are_rejected_and_counted():
-    lease = SourceLease(TIMEOUT_S)
-    assert lease.offer("controller", 0.000)
-    assert not lease.offer("intruder", 0.001)
-    assert lease.offer("controller", 0.002)
-    assert not lease.offer("intruder", 0.003)
-    assert not lease.offer("other", 0.004)
-    assert lease.holder == "controller"
-    assert lease.rejected == {"intruder": 2, "other": 1}
-    assert lease.rejected_total == 3
-    assert lease.handovers == 1
-
-
-def test_a_busy_intruder_never_takes_the_lease_while_the_holder_speaks():
-    lease = SourceLease(TIMEOUT_S)
-    applied = {"controller": 0, "intruder": 0}
-    for tick in range(2000):  # 2 s: the holder at 1 kHz, the intruder at 4 kHz
-        now = tick * 1e-3
-        applied["controller"] += lease.offer("controller", now)
-        for k in range(4):
-            applied["intruder"] += lease.offer("intruder", now + k * 2.5e-4)
-    assert applied == {"controller": 2000, "intruder": 0}
-
-
-def test_the_lease_is_free_once_the_holder_was_silent_for_the_timeout():
-    lease = SourceLease(TIMEOUT_S)
-    assert lease.offer("controller", 1.0)
-    assert not lease.offer("intruder", 1.0 + TIMEOUT_S - 1e-3)  # just within the timeout
-    assert lease.holder_at(1.0 + TIMEOUT_S - 1e-3) == "controller"
-    assert lease.holder_at(1.0 + TIMEOUT_S + 1e-6) is None
-    assert lease.offer("intruder", 1.0 + TIMEOUT_S + 1e-6)  # silent for the timeout: handed
-    assert not lease.offer("controller", 1.0 + TIMEOUT_S + 1e-3)
-    assert lease.holder == "intruder"
-    assert lease.handovers == 2
-
-
-def test_the_holder_resuming_after_silence_is_no_handover():
-    lease = SourceLease(TIMEOUT_S)
-    lease.offer("controller", 0.0)
-    assert lease.offer("controller", 5.0)
-    assert lease.handovers == 1
-
-
-def test_the_lease_follows_the_command_timeout():
-    lease = SourceLease(TIMEOUT_S)
-    lease.offer("controller", 0.0)
-    lease.set_timeout(2.0)
-    assert not lease.offer("intruder", 1.0)
-    for bad in (0.0, -1.0, float("nan")):
-        with pytest.raises(ValueError, match="lease timeout"):
-            lease.set_timeout(bad)
-    assert lease.timeout_s == 2.0
-
-
-def test_disabled_applies_every_command_like_the_real_robot():
-    lease = SourceLease(TIMEOUT_S, enabled=False)
-    assert lease.offer("controller", 0.0)
-    assert lease.offer("intruder", 0.001)
-    assert lease.rejected == {}
 
 
 @pytest.mark.ros

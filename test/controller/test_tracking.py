@@ -17,6 +17,7 @@ from ptc_controller.tracking import (
     TrackingPolicy,
 )
 from ptc_msgs_util.baxter import HOME_POSE_RAD, RIGHT_ARM_JOINTS
+from ptc_msgs_util.gripper import GripperEvent
 from ptc_msgs_util.spline import PiecewiseQuintic
 
 MS = 1_000_000
@@ -130,3 +131,34 @@ def test_offline_an_expired_law_leaves_the_arm_to_the_robots_timeout_and_hold(mo
     assert result.robot.timeouts == 1
     assert result.robot.mode.value == "hold"
     assert result.controller.state is ControllerState.STOPPED
+
+
+def test_a_state_from_the_future_is_refused_and_never_becomes_the_task_clock(model):
+    """A state an hour ahead is not answered, nor taken as the task's clock.
+
+    Issue 22, case 4: it started the task there, sent every gripper event and stopped the
+    suppression for an hour (max error after zeta T 99 deg).
+    """
+    controller = _controller(model, stale_after_ns=5 * MS, future_after_ns=50 * MS)
+    controller.set_gripper_events([GripperEvent(1.0, "grip"), GripperEvent(2.0, "release")])
+    hour = 3600 * 10**9
+    answer = controller.answer(hour, 0, HOME, STILL)
+    assert isinstance(answer, Rejection) and answer.kind == "future_states"
+    assert controller.task_start_ns is None and controller.state is ControllerState.WAITING
+    first = controller.answer(0, 0, HOME, STILL)
+    assert first.task_time_s == 0.0 and first.gripper == ()
+    assert isinstance(controller.answer(hour, MS, HOME, STILL), Rejection)  # mid-task too
+    assert controller.answer(2 * MS, 2 * MS, HOME, STILL).gripper == ()  # no event sent early
+    assert isinstance(controller.answer(50 * MS, 0, HOME, STILL), Command)  # within the lead
+
+
+def test_the_suppression_never_waits_on_a_stamp_that_went_back(model):
+    """A stamp ahead that was answered must not hold back the next requests."""
+    controller = _controller(model)
+    asks = {k: controller.answer(k * MS, k * MS, HOME, STILL).suppress_gravity
+            for k in (0, 1, 150)}
+    assert asks == {0: True, 1: False, 150: True}
+    assert controller.answer(2 * MS, 2 * MS, HOME, STILL).suppress_gravity  # went back: ask
+    later = [k for k in range(3, 200)
+             if controller.answer(k * MS, k * MS, HOME, STILL).suppress_gravity]
+    assert later == [102]  # 100 ms after the last request, not 100 ms after the 150 ms one

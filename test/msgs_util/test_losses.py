@@ -176,3 +176,32 @@ def test_messages_recorded_after_the_last_accounts_are_not_lost(stranger):
     losses = recording_losses(sources_after_kill, {baxter.TOPIC_JOINT_STATES: np.arange(200)},
                               {reporter: {key: "300"}}, [])
     assert losses.lost[baxter.TOPIC_JOINT_STATES] == 100
+
+
+# --- who sent each message: the recorder's index, and the analysis reading its own only ---
+def test_the_index_tells_the_suites_messages_from_a_strangers_whoever_came_first():
+    from ptc_msgs_util.recording_sources import PublisherAccount, PublisherIndex, own_log_times
+
+    topic = baxter.TOPIC_JOINT_STATES
+    for first in ("robot", "stranger"):  # a stranger already publishing when the robot starts
+        index = PublisherIndex()
+        sent = [("robot" if k % 3 else "stranger", 1000 + k) for k in range(30)]
+        sent.sort(key=lambda item: item[0] != first)  # ``first`` is seen first
+        chunks = []
+        for k, (gid, log_time) in enumerate(sent):
+            index.add(topic, gid, log_time)
+            if k % 7 == 0:  # the recorder writes a chunk a second
+                chunks.append(index.take_new())
+        chunks.append(index.take_new())
+        sources = RecordingSources({topic: {"robot": PublisherAccount("/baxter_sim", 20),
+                                            "stranger": PublisherAccount("/fuzz", 10)}})
+        times, keep = own_log_times(PublisherIndex.from_chunks(chunks), sources, topic,
+                                    ["/baxter_sim"])
+        own = {log_time for gid, log_time in sent if gid == "robot"}
+        every = {log_time for _, log_time in sent}
+        assert {t for t in every if (t in times) == keep} == own, first
+    # Nothing to tell apart: no own publisher (a bridge's), or only own ones.
+    alone = RecordingSources({topic: {"bridge": PublisherAccount("/ros_bridge", 5)}})
+    assert own_log_times(PublisherIndex({topic: "bridge"}), alone, topic, ["/baxter_sim"]) is None
+    assert own_log_times(PublisherIndex.from_chunks(["not json", "{}"]), alone, topic,
+                         ["/baxter_sim"]) is None

@@ -302,3 +302,24 @@ def test_the_nodes_a_robot_runs_load_no_recording_or_analysis_library(node):
     loaded = set(result.stdout.split())
     assert f"{node.split('.')[0]}" in loaded  # the probe did import the node
     assert not loaded & RECORDING_AND_ANALYSIS, sorted(loaded & RECORDING_AND_ANALYSIS)
+
+
+#: Creating an input anywhere but the input boundary (:mod:`ptc_msgs_util.ros.ingress`).
+INPUT_CALL = re.compile(r"\.(create_subscription|create_service|add_on_set_parameters_callback)\(")
+
+
+@pytest.mark.parametrize("package", [p for p in PACKAGES if p != TOOLS])
+def test_every_input_goes_through_the_input_boundary(package):
+    """No node makes a subscription, a service or a parameters callback of its own.
+
+    Each goes through ``Ingress`` (parse, check, then hand over; anything raised is a
+    counted refusal), so no input of any node can reach its loop unguarded.  The tools
+    (load generators) are strangers themselves and may.
+    """
+    boundary = ROOT / "src" / GROUND / GROUND / "ros" / "ingress.py"
+    assert INPUT_CALL.search(boundary.read_text(encoding="utf-8")), "the boundary makes none"
+    for path in _sources(package):
+        if path == boundary:
+            continue
+        found = INPUT_CALL.search(path.read_text(encoding="utf-8"))
+        assert not found, f"{path.relative_to(ROOT)}: {found.group(0)} outside the boundary"

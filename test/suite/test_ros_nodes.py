@@ -131,9 +131,13 @@ def _answer(probe, talker, commands, names, q, dq) -> np.ndarray:
     return commands.answer_to(stamp)
 
 
+#: The test's probe stands in for the robot: the controller takes states from it by name.
+AS_THE_ROBOT = ros_args(robot="/probe")
+
+
 def test_controller_maps_joints_by_name_and_answers_a_shuffled_order_the_same(ros):
     ros.nodes.start("pick_and_place", "pick_and_place")
-    ros.nodes.start("pt_controller", "pt_controller")
+    ros.nodes.start("pt_controller", "pt_controller", *AS_THE_ROBOT)
     probe = ros.probe
     talker = FakeRobotTalker(probe, baxter.TOPIC_JOINT_STATES)
     commands = Commands(probe)
@@ -177,7 +181,7 @@ BAD_STATES = {
 
 def test_controller_rejects_and_counts_bad_states_and_never_answers_them(ros):
     ros.nodes.start("pick_and_place", "pick_and_place")
-    ros.nodes.start("pt_controller", "pt_controller")
+    ros.nodes.start("pt_controller", "pt_controller", *AS_THE_ROBOT)
     probe = ros.probe
     talker = FakeRobotTalker(probe, baxter.TOPIC_JOINT_STATES)
     commands = Commands(probe)
@@ -201,7 +205,7 @@ def test_controller_rejects_and_counts_bad_states_and_never_answers_them(ros):
     assert not set(sent) & set(commands.stamps)  # none answered
     assert ros.nodes.alive("pt_controller")
     warnings = [line for line in ros.nodes.log("pt_controller").splitlines()
-                if "rejected states" in line]
+                if f"refused on {baxter.TOPIC_JOINT_STATES}" in line]
     assert 1 <= len(warnings) <= 5  # logged, at a bounded rate (once a second)
     # Still serving: a good state is answered.
     good = talker.joint_state(names, q, [0.0] * len(names))
@@ -241,5 +245,5 @@ def test_robot_rejects_bad_commands_and_never_applies_them(ros):
     assert moved < np.radians(0.05)
     assert ros.nodes.alive("baxter_sim")
     warnings = [line for line in ros.nodes.log("baxter_sim").splitlines()
-                if "rejected command" in line]
+                if f"refused on {baxter.TOPIC_JOINT_COMMAND}" in line]
     assert 1 <= len(warnings) <= 5

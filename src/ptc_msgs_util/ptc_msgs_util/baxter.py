@@ -79,6 +79,8 @@ TOPIC_RUN_INFO = "/ptc/run_info"
 #: Who published what the recording holds: per topic and publisher, counts and sequence gaps
 #: (std_msgs/String JSON, written into the bag by the recorder; recording_sources.py).
 TOPIC_RECORDING_SOURCES = "/ptc/recording/sources"
+#: The recorder's index of which publisher sent each message (std_msgs/String, JSON chunks).
+TOPIC_RECORDING_PUBLISHERS = "/ptc/recording/publishers"
 #: The URDF (std_msgs/String, latched), as robot_state_publisher offers it.
 TOPIC_ROBOT_DESCRIPTION = "/robot_description"
 #: tf2's transform topics (tf2_msgs/TFMessage): moving joints, and fixed ones (latched).

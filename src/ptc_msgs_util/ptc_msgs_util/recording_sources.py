@@ -14,12 +14,19 @@ never another's messages subtracted from it, and never negative:
   count is known (the suite's nodes report theirs on /diagnostics), else unknown.
 
 The accounts go into the bag (``/ptc/recording/sources``, JSON) every second and at the
-end, so a recording killed mid-run keeps them up to its last second.  No ROS here.
+end, so a recording killed mid-run keeps them up to its last second.
+
+Which publisher sent each message is in the bag too (:class:`PublisherIndex`,
+``/ptc/recording/publishers``): per topic, the log times of every publisher's messages but
+the first publisher's (usually the suite's own, so the index holds only the strangers').  An
+analysis then reads the suite's own messages only (:func:`own_log_times`): a stranger's
+well-formed joint state never becomes a row of the run.  No ROS here.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 
 
@@ -117,6 +124,70 @@ class RecordingSources:
                 name = account.node or f"publisher {gid}"
                 foreign[name] = foreign.get(name, 0) + account.recorded
         return (accounts[own_gid] if own_gid is not None else None), foreign
+
+
+@dataclass
+class PublisherIndex:
+    """Per topic: the first publisher seen (not indexed), the others' messages' log times.
+
+    The recorder adds every message (:meth:`add`) and writes what is new every second
+    (:meth:`take_new`, a JSON chunk); an analysis joins the chunks (:meth:`from_chunks`).
+    """
+
+    unindexed: dict[str, str] = field(default_factory=dict)
+    log_times: dict[str, dict[str, list[int]]] = field(default_factory=dict)
+    _new: dict[str, dict[str, list[int]]] = field(default_factory=dict)
+
+    def add(self, topic: str, gid: str, log_time_ns: int) -> None:
+        first = self.unindexed.setdefault(topic, gid)
+        if gid != first:
+            self._new.setdefault(topic, {}).setdefault(gid, []).append(int(log_time_ns))
+
+    def take_new(self) -> str:
+        """The chunk of what was added since the last call, as JSON (then forgotten here)."""
+        chunk = json.dumps({"unindexed": self.unindexed, "log_times": self._new})
+        self._new = {}
+        return chunk
+
+    @classmethod
+    def from_chunks(cls, chunks: Iterable[str]) -> PublisherIndex:
+        """The index of a bag's chunks, in order (malformed ones are skipped)."""
+        index = cls()
+        for text in chunks:
+            try:
+                chunk = json.loads(text)
+                unindexed, new = dict(chunk["unindexed"]), dict(chunk["log_times"])
+            except (json.JSONDecodeError, TypeError, KeyError, ValueError):
+                continue
+            index.unindexed.update({str(t): str(g) for t, g in unindexed.items()})
+            for topic, by_gid in new.items():
+                if isinstance(by_gid, dict):
+                    for gid, times in by_gid.items():
+                        index.log_times.setdefault(topic, {}).setdefault(gid, []).extend(
+                            int(t) for t in times if isinstance(t, int))
+        return index
+
+
+def own_log_times(index: PublisherIndex, sources: RecordingSources, topic: str,
+                  own_nodes: Iterable[str]) -> tuple[set[int], bool] | None:
+    """Which of ``topic``'s messages are the suite's own (its publishers are ``own_nodes``).
+
+    Returns (log times, keep): with ``keep`` True, the own messages are exactly those log
+    times; with False, every message but those.  None where there is nothing to tell apart:
+    the topic has no accounts, every publisher is the suite's, or none is (a real robot's
+    states through a bridge: every message kept, as without an index).
+    """
+    accounts = sources.topics.get(topic)
+    first = index.unindexed.get(topic)
+    if not accounts or first is None:
+        return None
+    own = {gid for gid, account in accounts.items() if account.node in set(own_nodes)}
+    if not own or own >= set(accounts):
+        return None
+    indexed = index.log_times.get(topic, {})
+    if first in own:  # the usual case: only strangers indexed, their messages left out
+        return {t for gid, times in indexed.items() if gid not in own for t in times}, False
+    return {t for gid, times in indexed.items() if gid in own for t in times}, True
 
 
 def format_accounts(sources: RecordingSources) -> list[str]:

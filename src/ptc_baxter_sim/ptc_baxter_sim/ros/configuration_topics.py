@@ -59,6 +59,7 @@ class ConfigurationTopics:
         timeout_s = within(message.data, *COMMAND_TIMEOUT_RANGE_S, "command timeout", " s")
         self._robot.arm.set_command_timeout(timeout_s)
         self._robot.lease.set_timeout(timeout_s)
+        self._robot.get_logger().info(f"command timeout set to {timeout_s:g} s")
 
     def _on_enable(self, message: Bool) -> None:
         if not self._robot.arm.set_enabled(bool(message.data)):
@@ -78,3 +79,5 @@ class ConfigurationTopics:
         """A new joint-state rate, within :data:`STATE_RATE_RANGE_HZ` (else refused)."""
         rate_hz = within(message.data, *STATE_RATE_RANGE_HZ, "joint state rate", " Hz")
         self._robot.publish_every = ticks_per_state(rate_hz)
+        self._robot.get_logger().info(
+            f"joint states at {1000.0 / self._robot.publish_every:g} Hz (asked: {rate_hz:g})")

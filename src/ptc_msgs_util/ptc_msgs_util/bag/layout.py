@@ -51,6 +51,7 @@ from ptc_msgs_util.baxter import (
     TOPIC_DIAGNOSTICS,
     TOPIC_JOINT_COMMAND,
     TOPIC_JOINT_STATES,
+    TOPIC_RECORDING_PUBLISHERS,
     TOPIC_RECORDING_SOURCES,
     TOPIC_REFERENCE_PATH,
     TOPIC_REFERENCE_SAMPLE,
@@ -116,7 +117,8 @@ SCENE_TOPIC_TYPES: dict[str, str] = {
 RECORDED_TOPIC_TYPES: dict[str, str] = {**SUITE_TOPIC_TYPES, **PARAMETER_TOPIC_TYPES}
 
 #: What the recorder writes about the recording itself.
-RECORDER_TOPIC_TYPES: dict[str, str] = {TOPIC_RECORDING_SOURCES: STRING_TYPE}
+RECORDER_TOPIC_TYPES: dict[str, str] = {TOPIC_RECORDING_SOURCES: STRING_TYPE,
+                                        TOPIC_RECORDING_PUBLISHERS: STRING_TYPE}
 
 #: Message types a reader accepts on each topic: the suite's, and Baxter's own command type.
 ACCEPTED_TYPES: dict[str, tuple[str, ...]] = {

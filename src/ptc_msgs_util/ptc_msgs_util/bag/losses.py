@@ -21,12 +21,16 @@ from rosbags.serde import SerdeError
 from ptc_msgs_util.bag.source import RawBag, open_bag
 from ptc_msgs_util.baxter import (
     TOPIC_CONTROLLER_DIAGNOSTICS,
+    TOPIC_DIAGNOSTICS,
     TOPIC_JOINT_COMMAND,
     TOPIC_JOINT_STATES,
+    TOPIC_RECORDING_PUBLISHERS,
     TOPIC_RECORDING_SOURCES,
     TOPIC_REFERENCE_SAMPLE,
+    TOPIC_REFERENCE_TRAJECTORY,
 )
-from ptc_msgs_util.recording_sources import RecordingSources
+from ptc_msgs_util.gripper import TOPIC_GRIPPER_EVENTS
+from ptc_msgs_util.recording_sources import PublisherIndex, RecordingSources, own_log_times
 from ptc_msgs_util.status import PUBLISHED_COUNTS
 
 
@@ -52,6 +56,48 @@ def stamp_gaps(stamps_ns: np.ndarray) -> int:
 OWN_PUBLISHERS = {TOPIC_JOINT_STATES: "/baxter_sim", TOPIC_JOINT_COMMAND: "/pt_controller",
                   TOPIC_REFERENCE_SAMPLE: "/pt_controller",
                   TOPIC_CONTROLLER_DIAGNOSTICS: "/pt_controller"}
+
+
+#: Whose messages of each topic a run's analysis reads: the suite's own nodes (a
+#: stranger's well-formed message is left out, where the recording says who sent it).
+OWN_SOURCES = {**{topic: (node,) for topic, node in OWN_PUBLISHERS.items()},
+               TOPIC_REFERENCE_TRAJECTORY: ("/pick_and_place",),
+               TOPIC_GRIPPER_EVENTS: ("/pick_and_place",),
+               TOPIC_DIAGNOSTICS: ("/baxter_sim", "/pt_controller", "/recorder", "/live_view",
+                                   "/pick_and_place")}
+
+
+def leave_out_strangers(bag: RawBag) -> dict[str, int]:
+    """Drop other publishers' messages of :data:`OWN_SOURCES`'s topics from ``bag``.
+
+    By the recorder's index of who sent each message (``/ptc/recording/publishers``) and
+    its accounts' node names; a bag without them (older, or not the suite's) is left as it
+    is.  Returns per topic how many messages were left out.
+    """
+    sources = recording_sources(bag)
+    chunks = bag.messages(TOPIC_RECORDING_PUBLISHERS)
+    if sources is None or chunks is None:
+        return {}
+    texts = []
+    for raw in chunks.raw:
+        try:
+            texts.append(bag.deserialize(raw, chunks.msgtype).data)
+        except (ValueError, TypeError, struct.error, SerdeError):
+            continue
+    index = PublisherIndex.from_chunks(texts)
+    left_out = {}
+    for topic, nodes in OWN_SOURCES.items():
+        recorded = bag.messages(topic)
+        decided = own_log_times(index, sources, topic, nodes)
+        if recorded is None or decided is None:
+            continue
+        times, keep = decided
+        kept = [i for i, t in enumerate(recorded.log_time_ns) if (t in times) == keep]
+        if len(kept) < len(recorded.raw):
+            left_out[topic] = len(recorded.raw) - len(kept)
+            recorded.raw = [recorded.raw[i] for i in kept]
+            recorded.log_time_ns = [recorded.log_time_ns[i] for i in kept]
+    return left_out
 
 
 #: Topics whose publisher's final count is one per message (the batched ones are not).

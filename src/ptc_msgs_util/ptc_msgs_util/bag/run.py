@@ -41,7 +41,7 @@ from rosbags.serde import SerdeError
 
 from ptc_msgs_util.bag.decode import Skipped
 from ptc_msgs_util.bag.layout import STRING_TYPE
-from ptc_msgs_util.bag.losses import recording_losses, stamp_gaps
+from ptc_msgs_util.bag.losses import leave_out_strangers, recording_losses, stamp_gaps
 from ptc_msgs_util.bag.provenance import (
     law_params,
     loop_statistics,
@@ -259,12 +259,14 @@ def read_run(path: str | Path, waypoints: PiecewiseQuintic | None = None,
     """
     path = Path(path)
     bag = open_bag(path)
+    left_out = leave_out_strangers(bag)  # a stranger's well-formed state is no row of the run
     for topic in REQUIRED_TOPICS:
         if bag.messages(topic) is None:
             where = "has no messages on" if topic in bag.topics else "has no topic"
             raise BagReadError(f"{path}: the bag {where} {topic} (it records "
                                f"{sorted(t for t, r in bag.topics.items() if r.raw) or 'none'})")
-    notes = list(bag.notes)
+    notes = list(bag.notes) + [f"{topic}: {count} messages of other publishers left out"
+                               for topic, count in left_out.items()]
     skipped = Skipped()
     states = joint_states(bag, skipped)
     torque, command_stamps = command_torque(bag, states, notes, skipped)

@@ -37,8 +37,13 @@ PARAMETERS_LABEL = "parameters"
 UNEXPECTED = "unexpected"
 
 
+#: The encapsulations a ROS 2 message may have (XCDR1: CDR big and little endian); rclpy
+#: deserializes bytes with any other header as if it were one of these.
+ENCAPSULATIONS = (b"\x00\x00", b"\x00\x01")
+
+
 def deserializer(msg_type: Any, max_bytes: float, what: str) -> Callable[[bytes], Any]:
-    """A parse step: at most ``max_bytes`` bytes, then rclpy's deserialization.
+    """A parse step: at most ``max_bytes`` bytes, a CDR encapsulation, rclpy's deserialization.
 
     rclpy (Fast CDR) checks each sequence's count against the bytes left before it
     allocates, so the work is bounded by the size checked first.
@@ -46,6 +51,9 @@ def deserializer(msg_type: Any, max_bytes: float, what: str) -> Callable[[bytes]
 
     def parse(data: bytes) -> Any:
         check_size(len(data), max_bytes, what)
+        if data[:2] not in ENCAPSULATIONS:
+            raise InputRejected(f"{what}: not CDR (encapsulation {bytes(data[:2]).hex()})",
+                                "malformed")
         try:
             return deserialize_message(data, msg_type)
         except Exception as error:  # noqa: BLE001 - rclpy raises several types for bad bytes

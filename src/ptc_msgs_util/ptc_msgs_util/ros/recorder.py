@@ -61,7 +61,7 @@ from ptc_msgs_util.interfaces import SUBSCRIBES, TopicSpec, status_topics
 from ptc_msgs_util.joint_map import arm_command_map
 from ptc_msgs_util.parameter_history import PARAMETER_RECORD_DEPTH, TOPIC_PARAMETERS
 from ptc_msgs_util.parameters import ParameterSpec
-from ptc_msgs_util.recording_sources import RecordingSources
+from ptc_msgs_util.recording_sources import PublisherIndex, RecordingSources
 from ptc_msgs_util.robot_scene import RobotScene
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.ingress import Ingress, deserializer
@@ -162,6 +162,7 @@ class RecorderNode(StoppableNode):
         self._recorded: dict[str, Subscription] = {}
         self._taken: dict[str, PublisherTake] = {}
         self.sources = RecordingSources()
+        self.index = PublisherIndex()
         self.scene: SceneWriter | None = None
         if values["scene"] and baxter.TOPIC_JOINT_STATES in values["topics"]:
             period_ns = int(1e9 / values["tf_rate_hz"]) if values["tf_rate_hz"] else 0
@@ -195,14 +196,15 @@ class RecorderNode(StoppableNode):
             self, list(self._recorded.values()), self.executor_for_others, SERVICE_PERIOD_S,
             takers={self._recorded[topic]: take.take for topic, take in self._taken.items()})
         self._next_name_lookup_ns = 0
-        self.bag.add_topic(baxter.TOPIC_RECORDING_SOURCES,
-                           RECORDER_TOPIC_TYPES[baxter.TOPIC_RECORDING_SOURCES])
+        for topic in (baxter.TOPIC_RECORDING_SOURCES, baxter.TOPIC_RECORDING_PUBLISHERS):
+            self.bag.add_topic(topic, RECORDER_TOPIC_TYPES[topic])
         self.get_logger().info(f"recording {len(self._recorded)} topics into {output}")
 
     def _writer_for(self, topic: str):
         """The callback recording ``topic``'s taken messages (:class:`TakenMessage`)."""
         write = self.bag.write_serialized
         account = self.sources.account
+        index = self.index.add
         scene = topic == baxter.TOPIC_JOINT_STATES and self.scene is not None
         reference = topic == baxter.TOPIC_REFERENCE_TRAJECTORY and self.scene is not None
 
@@ -210,6 +212,7 @@ class RecorderNode(StoppableNode):
             log_time = taken.received_timestamp_ns or time.time_ns()
             write(topic, log_time, taken.data)
             gid = taken.publisher_gid.hex()
+            index(topic, gid, log_time)
             publisher = account(topic, gid)
             if publisher.recorded == 0:
                 publisher.node = self._publisher_name(topic, gid)
@@ -281,9 +284,15 @@ class RecorderNode(StoppableNode):
             values=[KeyValue(key=k, value=v) for k, v in values.key_values().items()])
 
     def _write_sources(self) -> None:
-        """The per-publisher accounts into the bag (the newest is what analysis reads)."""
-        self.bag.write_serialized(baxter.TOPIC_RECORDING_SOURCES, time.time_ns(),
+        """The per-publisher accounts and who sent each message since the last write.
+
+        The newest accounts are what analysis reads; the index's chunks are joined.
+        """
+        now = time.time_ns()
+        self.bag.write_serialized(baxter.TOPIC_RECORDING_SOURCES, now,
                                   serialize_message(String(data=self.sources.to_json())))
+        self.bag.write_serialized(baxter.TOPIC_RECORDING_PUBLISHERS, now,
+                                  serialize_message(String(data=self.index.take_new())))
 
     def run(self) -> None:
         """Record until asked to stop, then drain briefly and close the bag.

@@ -26,6 +26,10 @@ Kinds:
   joint-state and command topics (wrong lengths, NaN efforts, unknown names, duplicates).
 - ``every-topic``: an empty message of the right type on every topic the recorder records,
   ``--rate`` a second on each (a second publisher everywhere).
+- ``fuzz``: mutated copies of valid serialized messages on every topic the suite subscribes
+  to (``--rate`` in all, ``--seed``), through raw publishers
+  (:mod:`~ptc_tools.visitors.fuzz`); ``crafted --case NAME``: one of the messages a user
+  found to break the suite (a deep JSON, a huge span, a state from the future, a takeover).
 
 The ROS domain and discovery range come from the environment.  Every visitor selects the
 suite's Fast DDS profile first, as the suite's processes do (``--fastdds-defaults``: keep
@@ -37,7 +41,8 @@ visits, and one at exit (``"final": true``) with what it received or sent.
 For tests and benchmarks: :func:`start_visitor`, :func:`stop_visitor`, :func:`read_reports`
 (:mod:`~ptc_tools.visitors.control`).  A module a kind: :mod:`~ptc_tools.visitors.readers`
 (the two readers), :mod:`~ptc_tools.visitors.graph`, :mod:`~ptc_tools.visitors.commander`,
-:mod:`~ptc_tools.visitors.floods` (the malformed flood, every topic); what their processes
+:mod:`~ptc_tools.visitors.floods` (the malformed flood, every topic),
+:mod:`~ptc_tools.visitors.fuzz` (fuzz, crafted); what their processes
 share (stop signal, reports, a participant) is :mod:`~ptc_tools.visitors.process`, the
 command line ``__main__``.
 """

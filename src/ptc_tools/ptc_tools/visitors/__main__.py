@@ -13,6 +13,7 @@ from collections.abc import Callable
 from ptc_tools.visitors.commander import run_commander
 from ptc_tools.visitors.control import DUMP_SIGNAL, KINDS
 from ptc_tools.visitors.floods import run_every_topic, run_malformed_flood
+from ptc_tools.visitors.fuzz import CASES, run_crafted, run_fuzz
 from ptc_tools.visitors.graph import run_graph_visitor
 from ptc_tools.visitors.process import STOP, report
 from ptc_tools.visitors.readers import run_best_effort_reader, run_slow_reader
@@ -24,6 +25,8 @@ RUNNERS: dict[str, Callable[[argparse.Namespace], dict]] = {
     "commander": run_commander,
     "malformed-flood": run_malformed_flood,
     "every-topic": run_every_topic,
+    "fuzz": run_fuzz,
+    "crafted": run_crafted,
 }
 
 
@@ -53,7 +56,8 @@ def parser() -> argparse.ArgumentParser:
                        help="wait for the parameter service, s (default %(default)s)")
     writers = command.add_argument_group("commander and malformed-flood")
     writers.add_argument("--rate", type=float, default=None,
-                         help="messages a second (commander 170, malformed-flood 4000)")
+                         help="messages a second (commander 170, malformed-flood 4000, fuzz "
+                              "2000, crafted 50)")
     writers.add_argument("--effort", type=float, default=5.0,
                          help="commander: Nm on each joint (default %(default)s)")
     writers.add_argument("--command-type", choices=("joint_state", "baxter_core_msgs"),
@@ -62,19 +66,26 @@ def parser() -> argparse.ArgumentParser:
                          help="commander: seconds to stay in the graph after publishing, "
                               "silent (default 0)")
     writers.add_argument("--node-name", default=None,
-                         help="commander: the node's name (default: commander_<pid>)")
+                         help="commander, fuzz, crafted: the node's name (default: "
+                              "<kind>_<pid>; crafted --case takeover: pt_controller)")
     writers.add_argument("--start-after", type=float, default=0.0,
                          help="wait this long before publishing, s")
     writers.add_argument("--wait-match", type=float, default=0.0,
-                         help="commander: first wait up to this long for a reader of the "
-                              "command topic to match, s (default 0: publish at once)")
+                         help="commander, crafted: first wait up to this long for a reader of "
+                              "the topic to match, s (default 0: publish at once)")
+    strangers = command.add_argument_group("fuzz and crafted")
+    strangers.add_argument("--seed", type=int, default=0,
+                           help="fuzz: seed of the mutations (default %(default)s)")
+    strangers.add_argument("--case", choices=CASES, default=None,
+                           help="crafted: which message (one class at a time)")
     return command
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.rate is None:
-        args.rate = 4000.0 if args.kind == "malformed-flood" else 170.0
+        args.rate = {"malformed-flood": 4000.0, "fuzz": 2000.0, "crafted": 50.0}.get(
+            args.kind, 170.0)
     if args.rate <= 0 or args.duration < 0:
         print("visitors: error: --rate must be > 0 and --duration >= 0", file=sys.stderr)
         return 2

@@ -15,7 +15,7 @@ from ptc_bringup.launcher import stop_process
 #: ``python -m`` this.
 MODULE = "ptc_tools.visitors"
 KINDS = ("slow-reader", "best-effort-reader", "graph-visitor", "commander", "malformed-flood",
-         "every-topic")
+         "every-topic", "fuzz", "crafted")
 
 
 def visitor_command(kind: str, **options) -> list[str]:
