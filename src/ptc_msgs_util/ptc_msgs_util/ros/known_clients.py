@@ -28,10 +28,13 @@ import time
 from collections import deque
 from collections.abc import Callable
 
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 
 #: How long a response waits for the graph to list its client's reader, s.
 UNKNOWN_CLIENT_TIMEOUT_S = 3.0
+#: The type of rclpy's request header (its pybind11 binding of ``rmw_service_info_t``).
+_RCLPY_SERVICE_INFO = _rclpy.rmw_service_info_t
 #: rmw_fastrtps marks an entity id as a reader by this bit of its kind byte.
 _READER_KIND_BIT = 0x04
 
@@ -45,9 +48,13 @@ def client_reader_gid(header) -> bytes | None:
     """The GUID of the client's response reader in rclpy's request header (None: unknown).
 
     pybind11 keeps a bound C++ value's pointer right after the Python object's header; the
-    struct is ``rmw_service_info_t``.  None when the sequence number read there is not the
-    one rclpy reports (another layout), or the GUID is not a reader's.
+    struct is ``rmw_service_info_t``.  None for any other object (its memory is never read:
+    what lies after another object's header is no pointer, and reading through it could end
+    the process), when the sequence number read there is not the one rclpy reports
+    (another layout), or when the GUID is not a reader's.
     """
+    if type(header) is not _RCLPY_SERVICE_INFO:
+        return None
     try:
         pointer = ctypes.c_void_p.from_address(id(header) + object.__basicsize__).value
         if not pointer:
