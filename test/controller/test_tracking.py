@@ -162,3 +162,16 @@ def test_the_suppression_never_waits_on_a_stamp_that_went_back(model):
     later = [k for k in range(3, 200)
              if controller.answer(k * MS, k * MS, HOME, STILL).suppress_gravity]
     assert later == [102]  # 100 ms after the last request, not 100 ms after the 150 ms one
+
+
+def test_the_controllers_limits_table_says_what_its_policy_does():
+    from ptc_controller.node import PrescribedTimeControllerNode
+    from ptc_controller.parameters import LIMITS, PARAMETERS
+    from ptc_msgs_util.boundary import STAMP_LAG_S, STAMP_LEAD_S
+    from ptc_msgs_util.parameters import defaults
+
+    values = defaults(PARAMETERS)
+    policy = PrescribedTimeControllerNode._policy(values)
+    states = LIMITS.of("/robot/joint_states")
+    assert policy.stale_after_ns == pytest.approx(states[STAMP_LAG_S] * 1e9)
+    assert policy.future_after_ns == pytest.approx(states[STAMP_LEAD_S] * 1e9)

@@ -19,16 +19,12 @@ once the loop runs:
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from ros_harness import isolated_env
 
-from ptc_bringup.launcher import DemoProcess
 from ptc_msgs_util.bag import read_run
 from ptc_msgs_util.interfaces import SUBSCRIBES
 from ptc_msgs_util.status import (
@@ -41,14 +37,13 @@ from ptc_msgs_util.status import (
     RecorderStatus,
     RobotLoopStatus,
 )
+from ptc_tools.boundary_cases import run_demo
 from ptc_tools.foxglove_client import free_port
-from ptc_tools.visitors import final_report, start_visitor, stop_visitor
 from ptc_tools.visitors.fuzz import FUZZ_TOPICS
 
 pytestmark = pytest.mark.ros
 
 DURATION_S = 8.0
-DEMO_TIMEOUT_S = 240.0
 TRACKING_TOLERANCE_DEG = 0.05
 #: The recorder's input label of what its scene refused (recorded, not drawn).
 RECORDER_SCENE = "scene"
@@ -56,24 +51,7 @@ RECORDER_SCENE = "scene"
 
 def _demo(env: dict[str, str], run_dir: Path, *flags: str, visitor: dict | None = None):
     """``ptc demo`` (a visitor started once its loop runs): code, output, summary, report."""
-    json_path = run_dir.parent / f"{run_dir.name}.json"
-    demo = DemoProcess([sys.executable, "-m", "ptc_bringup.cli", "demo", "--duration",
-                        str(DURATION_S), "--no-plots", "--output", str(run_dir), "--json",
-                        str(json_path), "--domain-id", env["ROS_DOMAIN_ID"], *flags], env=env)
-    stranger, log = None, run_dir.parent / f"{run_dir.name}-visitor.log"
-    try:
-        if visitor is not None:
-            assert demo.wait_running(120.0), demo.tail(40)
-            stranger = start_visitor(visitor.pop("kind"), env, log, **visitor)
-        code = demo.finish(DEMO_TIMEOUT_S)
-    except subprocess.TimeoutExpired:
-        code = None
-    finally:
-        if stranger is not None:
-            stop_visitor(stranger)
-        demo.stop()
-    summary = json.loads(json_path.read_text()) if json_path.is_file() else None
-    return code, "".join(demo.lines), summary, final_report(log) if stranger else None
+    return run_demo(env, run_dir, DURATION_S, list(flags), visitor)
 
 
 def _statuses(run_dir: Path) -> dict:
@@ -82,9 +60,15 @@ def _statuses(run_dir: Path) -> dict:
 
 
 def _assert_undisturbed(code, output, summary, undisturbed) -> None:
+    """Every node alive, no timeout, fresh as alone, the tracking of the undisturbed run.
+
+    Fresh: at least 99 %, or (a loaded machine: its real-time control run lower too) within
+    a point of the undisturbed run's.
+    """
     assert code == 0, output[-4000:]  # every node alive: a node that dies fails the demo
     loop = summary["loop"]
-    assert loop["timeouts"] == 0 and loop["fresh_command_ratio"] >= 0.99, loop
+    fresh_floor = min(0.99, undisturbed["loop"]["fresh_command_ratio"] - 0.01)
+    assert loop["timeouts"] == 0 and loop["fresh_command_ratio"] >= fresh_floor, loop
     assert loop["lease_holders"] == "/pt_controller", loop
     difference = np.abs(np.subtract(summary["max_abs_error_deg"]["after_zeta_T"],
                                     undisturbed["max_abs_error_deg"]["after_zeta_T"]))

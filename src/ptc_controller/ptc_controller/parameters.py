@@ -64,6 +64,10 @@ LIMITS = Limits((
                                 "a state's stamp ahead of the controller's clock (more is "
                                 "refused, never the task's clock; clocks of two machines must "
                                 "agree within ms anyway: a state 5 ms old is stale)"),
+    input_limits.stamp_lag_row(baxter.TOPIC_JOINT_STATES, 0.005,
+                               "a state's age on the controller's clock past which it is not "
+                               "answered: stale_after_periods x state_period_s (parameters; "
+                               "their defaults give this)"),
     *input_limits.trajectory_rows(baxter.TOPIC_REFERENCE_TRAJECTORY),
     *input_limits.gripper_event_rows(TOPIC_GRIPPER_EVENTS),
     *input_limits.fixed_rows("/clock", "rosgraph_msgs/Clock (simulated time)"),

@@ -85,6 +85,8 @@ JSON_DEPTH = "json_depth"
 POINTS = "points"
 SPAN_S = "span_s"
 STAMP_LEAD_S = "stamp_lead_s"
+STAMP_LAG_S = "stamp_lag_s"
+JSON_INTEGER_DIGITS = "json_integer_digits"
 STATUSES = "statuses"
 VALUES = "values"
 

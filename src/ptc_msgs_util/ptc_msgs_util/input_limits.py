@@ -13,11 +13,14 @@ from __future__ import annotations
 from ptc_msgs_util import gripper, spline, status_fields
 from ptc_msgs_util.boundary import (
     JSON_DEPTH,
+    JSON_INTEGER_DIGITS,
+    MAX_INTEGER_DIGITS,
     MESSAGE_BYTES,
     NAME_CHARS,
     NAMES,
     POINTS,
     SPAN_S,
+    STAMP_LAG_S,
     STAMP_LEAD_S,
     STATUSES,
     TEXT_CHARS,
@@ -57,6 +60,11 @@ def stamp_lead_row(topic: str, lead_s: float, why: str) -> InputLimit:
     return InputLimit(topic, STAMP_LEAD_S, lead_s, "s", why)
 
 
+def stamp_lag_row(topic: str, lag_s: float, why: str) -> InputLimit:
+    """How far behind the node's clock a stamp may be."""
+    return InputLimit(topic, STAMP_LAG_S, lag_s, "s", why)
+
+
 def fixed_rows(topic: str, what: str) -> tuple[InputLimit, ...]:
     """A message of fixed size: only its bytes are bounded (its values by their ranges)."""
     return (InputLimit(topic, MESSAGE_BYTES, FIXED_MESSAGE_BYTES, "bytes", what),)
@@ -94,6 +102,9 @@ def gripper_json_rows(topic: str, what: str) -> tuple[InputLimit, ...]:
                    "the JSON text (baxter_interface sends a flat object of a few numbers)"),
         InputLimit(topic, JSON_DEPTH, gripper.MAX_JSON_DEPTH, "levels",
                    "JSON nesting, measured before the text is parsed"),
+        InputLimit(topic, JSON_INTEGER_DIGITS, MAX_INTEGER_DIGITS, "digits",
+                   "an integer's digits (int64's); a float beyond a float's range, NaN or "
+                   "Infinity is refused too"),
     )
 
 
