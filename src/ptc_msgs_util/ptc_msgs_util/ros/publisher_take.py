@@ -16,8 +16,9 @@ commander lease checks the GIDs against the graph.
 from __future__ import annotations
 
 import ctypes
-from dataclasses import dataclass
+import struct
 from pathlib import Path
+from typing import NamedTuple
 
 from rclpy.subscription import Subscription
 
@@ -79,9 +80,9 @@ class _Libraries:
     def __init__(self) -> None:
         rcl = _loaded_library("librcl.so")
         rcutils = _loaded_library("librcutils.so")
-        self.take = rcl.rcl_take_serialized_message
-        self.take.argtypes = [ctypes.c_void_p, ctypes.POINTER(_Uint8Array),
-                              ctypes.POINTER(_MessageInfo), ctypes.c_void_p]
+        # No argtypes: every argument is passed as a ctypes object made once per taker (the
+        # conversions argtypes would do cost ~2 us a call on the loops' path).
+        self.take = rcl["rcl_take_serialized_message"]
         self.take.restype = ctypes.c_int
         self.reset_error = rcutils.rcutils_reset_error
         self.reset_error.restype = None
@@ -110,9 +111,8 @@ class _Libraries:
         return cls._instance
 
 
-@dataclass(frozen=True)
-class TakenMessage:
-    """A serialized message and where it came from.
+class TakenMessage(NamedTuple):
+    """A serialized message and where it came from (a tuple: built once per message).
 
     Attributes:
         data: the CDR bytes (with the encapsulation header), as a raw subscription gets them.
@@ -129,8 +129,20 @@ class TakenMessage:
     received_timestamp_ns: int = 0
 
 
+#: Where rmw_message_info_t's fields lie: its timestamps and sequence number, then the GID.
+_INFO_NUMBERS = struct.Struct("<qqQ")
+_GID_START = _MessageInfo.publisher_gid.offset + _Gid.data.offset
+_GID_END = _GID_START + RMW_GID_STORAGE_SIZE
+#: rcutils_uint8_array_t's first fields: the buffer's address and the length used.
+_BUFFER = struct.Struct("<QQ")
+
+
 class PublisherTake:
     """Takes the messages of one subscription with their publisher's GID (see module).
+
+    The loops take every message through this: the call's arguments are made once, the
+    info and the buffer's address are read through views of their bytes, the message is a
+    tuple (a 17-joint state: ~13 us a take here, rclpy's own raw take without the GID ~8.5).
 
     Raises:
         OSError: librcl or librcutils cannot be found (the take is then unavailable).
@@ -144,6 +156,13 @@ class PublisherTake:
                                 ctypes.byref(self._lib.allocator)) != RCL_RET_OK:
             raise OSError("could not allocate the take buffer")
         self._info = _MessageInfo()
+        self._array_ref = ctypes.byref(self._array)
+        self._info_ref = ctypes.byref(self._info)
+        self._info_bytes = memoryview(self._info).cast("B")
+        self._array_bytes = memoryview(self._array).cast("B")
+        self._take = self._lib.take
+        # The rcl subscription's address (it never moves while the subscription lives).
+        self._pointer = ctypes.c_void_p(subscription.handle.pointer)
 
     def __del__(self) -> None:
         if getattr(self, "_array", None) is not None and self._array.buffer:
@@ -155,20 +174,18 @@ class PublisherTake:
         Raises:
             RuntimeError: rcl failed for another reason than an empty queue.
         """
-        handle = self._subscription.handle
-        with handle:  # keeps the rcl subscription alive during the call
-            ret = self._lib.take(handle.pointer, ctypes.byref(self._array),
-                                 ctypes.byref(self._info), None)
-        if ret == RCL_RET_SUBSCRIPTION_TAKE_FAILED:
+        with self._subscription.handle:  # keeps the rcl subscription alive during the call
+            ret = self._take(self._pointer, self._array_ref, self._info_ref, None)
+        if ret:
             self._lib.reset_error()
-            return None
-        if ret != RCL_RET_OK:
-            self._lib.reset_error()
+            if ret == RCL_RET_SUBSCRIPTION_TAKE_FAILED:
+                return None
             raise RuntimeError(f"rcl_take_serialized_message failed with code {ret}")
-        info = self._info
-        return TakenMessage(ctypes.string_at(self._array.buffer, self._array.buffer_length),
-                            bytes(info.publisher_gid.data), info.publication_sequence_number,
-                            info.source_timestamp, info.received_timestamp)
+        info = self._info_bytes
+        source, received, sequence = _INFO_NUMBERS.unpack_from(info, 0)
+        buffer, length = _BUFFER.unpack_from(self._array_bytes, 0)  # rmw may have grown it
+        return TakenMessage(ctypes.string_at(buffer, length),
+                            info[_GID_START:_GID_END].tobytes(), sequence, source, received)
 
 
 def publisher_gid(publisher) -> bytes | None:
