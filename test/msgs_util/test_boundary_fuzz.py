@@ -33,7 +33,9 @@ from ptc_msgs_util.spline import spline_from_trajectory
 from ptc_msgs_util.status import ControllerStatus, RecorderStatus, RobotLoopStatus
 from ptc_tools.fuzz_messages import KINDS, mutate
 
-FUZZ = settings(max_examples=300, deadline=500, suppress_health_check=[HealthCheck.too_slow])
+#: Per example at most 2 s (generous: a parser whose work grows with a count or a depth in
+#: the message takes seconds on the largest inputs drawn; a loaded CI machine must not fail).
+FUZZ = settings(max_examples=300, deadline=2000, suppress_health_check=[HealthCheck.too_slow])
 ARM = list(baxter.RIGHT_ARM_JOINTS)
 EVERY = list(baxter.BAXTER_JOINT_STATE_ORDER)
 

@@ -112,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{loop['fresh_command_ratio']:>8.2%} {loop['timeouts']!s:>8} {sent!s:>6}  "
               f"{_refusals(work / case)}")
         for line in lines.splitlines():
-            if line.startswith("ptc demo: error") or "held the arm" in line:
+            if line.startswith(("ptc demo: error", "ptc demo: note: its own view")):
                 print(f"{'':<26} {line}")
     return 0
 
