@@ -197,8 +197,7 @@ class HotSubscriptions:
     def _executor_failed(self, error: Exception) -> None:
         """A callback of the executor raised: counted, logged, the loop goes on.
 
-        Its inputs are guarded: this is a bug, or rclpy's own take of a request that does
-        not deserialize.
+        Its inputs are guarded: this is a bug (or rclpy raising where it would drop).
         """
         self.executor_errors += 1
         if self.executor_errors == 1 or self.executor_errors % 1000 == 0:
