@@ -83,6 +83,9 @@ SERVICE_SLACK_NS = 700_000
 #: ... but at least this often, slack or not: ticks slower than 0.3 ms (the plant on its
 #: joint stops while disabled takes ~0.4 ms) left the robot deaf to enable and reset.
 SERVICE_MAX_GAP_NS = 100_000_000
+#: Asked to stop: the share of the shutdown budget the final status's readers get (the
+#: joint states' readers, a recorder behind, the rest).
+STATUS_ACK_SHARE = 0.3
 
 
 class BaxterSimNode(StoppableNode):
@@ -247,7 +250,8 @@ class BaxterSimNode(StoppableNode):
         if self.stop_requested:
             deadline = Deadline(time.monotonic())
             self._diagnostics_publisher.wait_for_all_acked(
-                Duration(nanoseconds=int(deadline.left_s(time.monotonic()) * 0.3e9)))
+                Duration(nanoseconds=int(deadline.left_s(time.monotonic())
+                                         * STATUS_ACK_SHARE * 1e9)))
             wait_for_states_acked(self._states.publisher, self.get_logger(),
                                   deadline.left_s(time.monotonic()))
         else:

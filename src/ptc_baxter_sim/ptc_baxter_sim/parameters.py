@@ -10,7 +10,7 @@ from typing import Any
 from ptc_baxter_sim.plant import Disturbance
 from ptc_msgs_util import baxter, input_limits, realtime
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
-from ptc_msgs_util.boundary import MESSAGE_BYTES, NAMES, InputLimit, Limits
+from ptc_msgs_util.boundary import InputLimit, Limits
 from ptc_msgs_util.errors import ParameterError
 from ptc_msgs_util.gripper import TOPIC_GRIPPER_COMMAND, TOPIC_GRIPPER_STATE
 from ptc_msgs_util.interfaces import PUBLISHES, SUBSCRIBES, TopicSpec, status_topics
@@ -129,17 +129,13 @@ TOPICS = (
 )
 
 
-_COMMAND_ROWS = input_limits.joint_state_rows(baxter.TOPIC_JOINT_COMMAND, "a torque command")
 #: The robot's input limits, per topic (docs/nodes/baxter_sim.md): what each message may
 #: hold before it is read, and the ranges of the configuration topics.
 LIMITS = Limits((
     # A command is 7 names and 7 efforts (~250 bytes); a stranger's long list is refused
     # before it is walked.
-    InputLimit(baxter.TOPIC_JOINT_COMMAND, MESSAGE_BYTES, 4096, "bytes",
-               "a torque command: 7 names and efforts take ~250 bytes"),
-    InputLimit(baxter.TOPIC_JOINT_COMMAND, NAMES, 32, "names",
-               "names of a command (the right arm has 7), counted before any is read"),
-    *(row for row in _COMMAND_ROWS if row.name not in (MESSAGE_BYTES, NAMES)),
+    *input_limits.joint_state_rows(baxter.TOPIC_JOINT_COMMAND, "a torque command", 4096, 32,
+                                   "7 names and efforts take ~250 bytes", "the right arm has 7"),
     input_limits.stamp_lead_row(baxter.TOPIC_JOINT_COMMAND, 1.0,
                                 "a JointState command's stamp ahead of the newest state "
                                 "(it answers a state; unstamped, 0, is taken as the newest)"),

@@ -43,13 +43,15 @@ DIAGNOSTIC_ARRAY_BYTES = 4 * 1024 * 1024
 GRIPPER_MESSAGE_BYTES = 16384
 
 
-def joint_state_rows(topic: str, what: str = "a joint state") -> tuple[InputLimit, ...]:
-    """A sensor_msgs/JointState (states, or torque commands of one)."""
+def joint_state_rows(topic: str, what: str = "a joint state",
+                     max_bytes: int = MAX_JOINT_STATE_BYTES, max_names: int = MAX_JOINT_NAMES,
+                     sizes: str = "Baxter's 17 joints take ~800 bytes",
+                     names: str = "Baxter has 17") -> tuple[InputLimit, ...]:
+    """A sensor_msgs/JointState (states, or torque commands of one: smaller limits)."""
     return (
-        InputLimit(topic, MESSAGE_BYTES, MAX_JOINT_STATE_BYTES, "bytes",
-                   f"{what}: Baxter's 17 joints take ~800 bytes"),
-        InputLimit(topic, NAMES, MAX_JOINT_NAMES, "names",
-                   "names (and values per array), counted before any is read; Baxter has 17"),
+        InputLimit(topic, MESSAGE_BYTES, max_bytes, "bytes", f"{what}: {sizes}"),
+        InputLimit(topic, NAMES, max_names, "names",
+                   f"names (and values per array), counted before any is read; {names}"),
         InputLimit(topic, NAME_CHARS, MAX_JOINT_NAME_CHARS, "characters",
                    "a joint name (Baxter's are up to 12)"),
     )

@@ -40,26 +40,26 @@ def mutate(data: bytes, kind: str, position: int, value: int) -> bytes:
         index = position % size
         return data[:index] + bytes([data[index] ^ ((value % 255) + 1)]) + data[index + 1:]
     if kind == "count":
-        body = max(0, size - CDR_HEADER - 4)
-        offset = CDR_HEADER + 4 * ((position % (body // 4 + 1)) if body else 0)
-        if offset + 4 > size:
-            return data + _UINT32.pack(EXTREME_COUNTS[value % len(EXTREME_COUNTS)])
-        out = bytearray(data)
-        _UINT32.pack_into(out, offset, EXTREME_COUNTS[value % len(EXTREME_COUNTS)])
-        return bytes(out)
+        count = EXTREME_COUNTS[value % len(EXTREME_COUNTS)]
+        return _overwrite(data, position, _UINT32.pack(count))
     if kind == "extreme_float":
-        offset = CDR_HEADER + 8 * (position % max(1, (size - CDR_HEADER) // 8))
-        if offset + 8 > size:
-            return data + _FLOAT64.pack(EXTREME_FLOATS[value % len(EXTREME_FLOATS)])
-        out = bytearray(data)
-        _FLOAT64.pack_into(out, offset, EXTREME_FLOATS[value % len(EXTREME_FLOATS)])
-        return bytes(out)
+        number = EXTREME_FLOATS[value % len(EXTREME_FLOATS)]
+        return _overwrite(data, position, _FLOAT64.pack(number))
     if kind == "append":
         return data + bytes((position + i) & 0xFF for i in range(value % 4096 + 1))
     if kind == "repeat_tail":
         tail = data[position % size:]
         return data + tail * (value % 64 + 1)
     raise ValueError(f"unknown mutation {kind!r} (one of {', '.join(KINDS)})")
+
+
+def _overwrite(data: bytes, position: int, field: bytes) -> bytes:
+    """``field`` written over the aligned slot ``position`` picks (appended where none fits)."""
+    width = len(field)
+    offset = CDR_HEADER + width * (position % max(1, (len(data) - CDR_HEADER) // width))
+    if offset + width > len(data):
+        return data + field
+    return data[:offset] + field + data[offset + width:]
 
 
 def random_mutation(rng: random.Random, data: bytes) -> tuple[str, bytes]:

@@ -23,17 +23,16 @@ from ptc_baxter_sim.ros.commander_names import CommanderNames
 from ptc_msgs_util import baxter
 from ptc_msgs_util.boundary import (
     MESSAGE_BYTES,
-    NAME_CHARS,
     NAMES,
     STAMP_LEAD_S,
     InputRejected,
-    check_size,
 )
 from ptc_msgs_util.cdr import JointStateReader
 from ptc_msgs_util.joint_map import arm_command_map
 from ptc_msgs_util.ros import qos
 from ptc_msgs_util.ros.ingress import Ingress, deserializer
 from ptc_msgs_util.ros.publisher_take import TakenMessage
+from ptc_msgs_util.ros.sources import NamedSource
 from ptc_msgs_util.source_lease import SourceLease
 from ptc_msgs_util.status import FOREIGN_COMMAND
 
@@ -65,17 +64,15 @@ class CommandInput:
                  newest_stamp_ns: Callable[[], int | None],
                  accept: Callable[[np.ndarray, int | None, int], None]) -> None:
         self.lease = lease
-        self._ingress = ingress
-        self._names = names
+        # A stranger's command is refused before it is read, a second commander's after.
+        self._source = NamedSource(names, lease.required, lease, FOREIGN_COMMAND)
         self._plant_time_s = plant_time_s
         self._newest_stamp_ns = newest_stamp_ns
         self._accept_command = accept
-        self._max_bytes = limits[MESSAGE_BYTES]
         self._max_names = limits[NAMES]
         self._stamp_lead_ns = limits[STAMP_LEAD_S] * 1e9
         self._command_map = arm_command_map()
-        self._command_reader = JointStateReader(limits[MESSAGE_BYTES], limits[NAMES],
-                                                limits[NAME_CHARS])
+        self._command_reader = JointStateReader.within(limits)
         if baxter_types:
             command_type = load_baxter_type("JointCommand")
             self._deserialize = deserializer(command_type, limits[MESSAGE_BYTES],
@@ -87,24 +84,8 @@ class CommandInput:
             command_type, baxter.TOPIC_JOINT_COMMAND, COMMAND, parse, self._deliver,
             qos.LOOP_READER)
 
-    def _named(self, taken: TakenMessage) -> str | None:
-        """The sender's node name; a sender not of the required commander's is refused here.
-
-        Returns None when no lookup was needed (the holder, or no lease).
-        """
-        gid = taken.publisher_gid
-        lease = self.lease
-        if gid == lease.holder or not lease.enabled:
-            return None  # no lookup on the hot path: the holder was named when it took it
-        name = self._names.known_name(gid)
-        if lease.required is not None and name != lease.required:
-            lease.refuse(gid)
-            raise InputRejected(f"from {self._names.name(gid)}: only {lease.required} may "
-                                "command the arm", "source", FOREIGN_COMMAND)
-        return name
-
     def _parse_effort_command(self, taken: TakenMessage):
-        name = self._named(taken)
+        name = self._source.check(taken.publisher_gid)
         stamp_ns, values = self._command_reader.read_joints(
             taken.data, self._command_map, EFFORT_ONLY, optional=())
         newest = self._newest_stamp_ns()
@@ -115,9 +96,8 @@ class CommandInput:
         return taken, name, values[0], stamp_ns
 
     def _parse_joint_command(self, taken: TakenMessage):
-        name = self._named(taken)
-        check_size(len(taken.data), self._max_bytes, "a JointCommand")
-        message = self._deserialize(taken.data)
+        name = self._source.check(taken.publisher_gid)
+        message = self._deserialize(taken.data)  # its size checked first
         if message.mode != baxter.TORQUE_MODE:
             raise InputRejected(f"mode {message.mode} is not TORQUE_MODE (3)")
         if len(message.names) > self._max_names:
@@ -128,10 +108,5 @@ class CommandInput:
 
     def _deliver(self, parsed) -> None:
         taken, name, torque, stamp_ns = parsed
-        gid = taken.publisher_gid
-        if self.lease.offer(gid, self._plant_time_s(), name):
-            self._accept_command(torque, stamp_ns, taken.received_timestamp_ns)
-            return
-        self._ingress.reject(FOREIGN_COMMAND, "second_source",
-                             f"from {self._names.name(gid)}: {self._names.name(self.lease.holder)}"
-                             " holds the arm")
+        self._source.hold(taken.publisher_gid, name, self._plant_time_s())
+        self._accept_command(torque, stamp_ns, taken.received_timestamp_ns)

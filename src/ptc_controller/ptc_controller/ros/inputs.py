@@ -28,8 +28,6 @@ from trajectory_msgs.msg import JointTrajectory
 from ptc_msgs_util import baxter
 from ptc_msgs_util.boundary import (
     MESSAGE_BYTES,
-    NAME_CHARS,
-    NAMES,
     POINTS,
     SPAN_S,
     Limits,
@@ -72,10 +70,9 @@ class ControllerInputs:
                  on_state: Callable, on_reference: Callable, on_gripper_events: Callable
                  ) -> None:
         states = limits.of(baxter.TOPIC_JOINT_STATES)
-        self.state_source = NamedSource(node, baxter.TOPIC_JOINT_STATES, robot,
-                                        STATE_SOURCE_TIMEOUT_S)
-        self._state_reader = JointStateReader(states[MESSAGE_BYTES], states[NAMES],
-                                              states[NAME_CHARS])
+        self.state_source = NamedSource.of(node, baxter.TOPIC_JOINT_STATES, robot,
+                                           STATE_SOURCE_TIMEOUT_S)
+        self._state_reader = JointStateReader.within(states)
         self._state_map = arm_state_map()
         self.state_subscription, state_take = ingress.subscribe_taken(
             JointState, baxter.TOPIC_JOINT_STATES, STATES, self._parse_state, on_state,
@@ -86,9 +83,9 @@ class ControllerInputs:
         if simulated_time:
             self._take_over_clock(node, ingress, limits.of(CLOCK_TOPIC), robot)
 
-        self._reference_source = NamedSource(node, baxter.TOPIC_REFERENCE_TRAJECTORY,
-                                             trajectory)
-        self._events_source = NamedSource(node, TOPIC_GRIPPER_EVENTS, trajectory)
+        self._reference_source = NamedSource.of(node, baxter.TOPIC_REFERENCE_TRAJECTORY,
+                                                trajectory)
+        self._events_source = NamedSource.of(node, TOPIC_GRIPPER_EVENTS, trajectory)
         self._reference_limits = limits.of(baxter.TOPIC_REFERENCE_TRAJECTORY)
         self._events_limits = limits.of(TOPIC_GRIPPER_EVENTS)
         self._reference_map = JointMap(baxter.RIGHT_ARM_JOINTS)
@@ -137,7 +134,7 @@ class ControllerInputs:
         time_source = node._time_source  # rclpy 7.1: the node's TimeSource (pinned in the lock)
         if time_source._clock_sub is not None:
             node.destroy_subscription(time_source._clock_sub)
-        source = NamedSource(node, CLOCK_TOPIC, robot)
+        source = NamedSource.of(node, CLOCK_TOPIC, robot)
         deserialize = deserializer(Clock, limits[MESSAGE_BYTES], "a Clock")
 
         def parse(taken: TakenMessage) -> Clock:

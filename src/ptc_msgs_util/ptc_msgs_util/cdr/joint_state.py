@@ -9,11 +9,12 @@ array lengths change.
 from __future__ import annotations
 
 import struct
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from ptc_msgs_util.boundary import MESSAGE_BYTES, NAME_CHARS, NAMES
 from ptc_msgs_util.cdr.definitions import JOINT_STATE, JOINT_STATE_FIELDDEFS
 from ptc_msgs_util.cdr.walker import (
     CDR_HEADER,
@@ -158,6 +159,11 @@ class JointStateReader:
         self.max_name_chars = int(max_name_chars)
         self._placements: list[_Placement] = []
         self._gathers: dict[tuple[int, int], tuple] = {}
+
+    @classmethod
+    def within(cls, limits: Mapping[str, float]) -> JointStateReader:
+        """A reader within a topic's row of a node's limits table (bytes, names, name length)."""
+        return cls(limits[MESSAGE_BYTES], limits[NAMES], limits[NAME_CHARS])
 
     def _placement(self, data: bytes) -> _Placement:
         if len(data) > self.max_bytes:

@@ -37,7 +37,6 @@ from trajectory_msgs.msg import JointTrajectory
 from ptc_msgs_util import baxter, input_limits
 from ptc_msgs_util.boundary import (
     MESSAGE_BYTES,
-    NAME_CHARS,
     NAMES,
     POINTS,
     SPAN_S,
@@ -206,8 +205,7 @@ class LiveViewNode(StoppableNode):
             (JointTrajectory, baxter.TOPIC_REFERENCE_TRAJECTORY),
             (self._gripper.state_type, TOPIC_GRIPPER_STATE))]
         states = LIMITS.of(baxter.TOPIC_JOINT_STATES)
-        self._state_reader = JointStateReader(states[MESSAGE_BYTES], states[NAMES],
-                                              states[NAME_CHARS])
+        self._state_reader = JointStateReader.within(states)
         self._state_lead_ns = states[STAMP_LEAD_S] * 1e9
         self._shown = {
             baxter.TOPIC_JOINT_STATES: self.ingress.guard(

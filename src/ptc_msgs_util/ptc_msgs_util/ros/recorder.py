@@ -47,8 +47,6 @@ from ptc_msgs_util.bag.scene import SceneWriter
 from ptc_msgs_util.bag.writer import BagWriter
 from ptc_msgs_util.boundary import (
     MESSAGE_BYTES,
-    NAME_CHARS,
-    NAMES,
     POINTS,
     SPAN_S,
     STAMP_LEAD_S,
@@ -169,8 +167,7 @@ class RecorderNode(StoppableNode):
             self.scene = SceneWriter(self.bag, RobotScene(values["urdf_path"] or None),
                                      period_ns)
             states = LIMITS.of(baxter.TOPIC_JOINT_STATES)
-            self._state_reader = JointStateReader(states[MESSAGE_BYTES], states[NAMES],
-                                                  states[NAME_CHARS])
+            self._state_reader = JointStateReader.within(states)
             self._stamp_lead_ns = states[STAMP_LEAD_S] * 1e9
             reference = LIMITS.of(baxter.TOPIC_REFERENCE_TRAJECTORY)
             self._reference_limits = reference

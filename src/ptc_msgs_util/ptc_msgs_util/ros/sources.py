@@ -72,41 +72,52 @@ class NamedSource:
     """One input taken from the node ``required`` only, one publisher at a time.
 
     Args:
-        node: the node taking the input (graph queries).
-        topic: the input's topic.
+        names: the input's publishers, named by the graph.
         required: the node name it must come from (``/baxter_sim``); None: any node.
-        lease_timeout_s: with a lease, the holder's silence after which another publisher
-            of that name may take over, s; None: no lease (every publisher of that name).
+        lease: with one, a single publisher of that name at a time (another may take over
+            once the holder has been silent for its timeout; a disabled lease takes every
+            message, unnamed); None: every publisher of that name.
+        label: the input counter its refusals go to (None: the input's own).
     """
 
-    def __init__(self, node: Node, topic: str, required: str | None,
-                 lease_timeout_s: float | None = None) -> None:
+    def __init__(self, names: PublisherNames, required: str | None,
+                 lease: SourceLease | None = None, label: str | None = None) -> None:
         self.required = required
-        self.names = PublisherNames(node, topic)
-        self.lease = SourceLease(lease_timeout_s, required=required) \
+        self.names = names
+        self.lease = lease
+        self.label = label
+
+    @classmethod
+    def of(cls, node: Node, topic: str, required: str | None,
+           lease_timeout_s: float | None = None) -> NamedSource:
+        """The source of ``topic``'s messages; with ``lease_timeout_s``, leased."""
+        lease = SourceLease(lease_timeout_s, required=required) \
             if lease_timeout_s is not None else None
+        return cls(PublisherNames(node, topic), required, lease)
 
     def check(self, gid: bytes) -> str | None:
         """The sender's name, if it may send this input; else a ``source`` refusal.
 
         The lease's holder passes without a lookup.  Returns None when nothing was looked up.
         """
-        if self.lease is not None and gid == self.lease.holder:
-            return None
+        lease = self.lease
+        if lease is not None and (gid == lease.holder or not lease.enabled):
+            return None  # no lookup on the hot path: the holder was named when it took it
         if self.required is None:
             return None
         name = self.names.known_name(gid)
         if name != self.required:
-            if self.lease is not None:
-                self.lease.refuse(gid)
-            raise InputRejected(f"from {self.names.name(gid)}, not {self.required}", "source")
+            if lease is not None:
+                lease.refuse(gid)
+            raise InputRejected(f"from {self.names.name(gid)}, not {self.required}", "source",
+                                self.label)
         return name
 
     def hold(self, gid: bytes, name: str | None, now_s: float) -> None:
         """The valid message of ``gid`` at ``now_s`` (s) is taken, or a ``second_source``."""
         if self.lease is not None and not self.lease.offer(gid, now_s, name):
             raise InputRejected(f"from {self.names.name(gid)}: {self.names.name(self.lease.holder)}"
-                                " is the source", "second_source")
+                                " is the source", "second_source", self.label)
 
     def holder(self) -> str | None:
         """The name (or GID) of the publisher holding the input; None if none does."""
