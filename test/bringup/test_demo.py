@@ -79,3 +79,22 @@ def test_a_node_that_dies_is_reported_and_the_demo_fails(tmp_path):
     assert demo.returncode == 1
     assert "pt_controller died" in output
     assert _nodes_on_domain(domain) == {}
+
+
+def test_a_run_that_does_not_finish_names_what_each_node_said_last(tmp_path):
+    from ptc_bringup.demo.command import _last_words
+    from ptc_msgs_util.status import CONTROLLER_STATUS
+
+    class Node:
+        def __init__(self, name: str, log: str) -> None:
+            self.name, self.log_path = name, tmp_path / f"{name}.log"
+            self.log_path.write_text(log)
+
+    robot = Node("baxter_sim", "[INFO] started\n[WARN] lock-step: no command has answered\n")
+    controller = Node("pt_controller", "[WARN] no reference on /ptc/reference_trajectory yet\n")
+    latest = {CONTROLLER_STATUS: {"state": "waiting", "counts": "{}"}}
+    said = _last_words(robot, latest)
+    assert "baxter_sim: no status on /diagnostics" in said and "no command has answered" in said
+    assert "[INFO]" not in said
+    said = _last_words(controller, latest)
+    assert "pt_controller: state waiting" in said and "no reference" in said

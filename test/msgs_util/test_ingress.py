@@ -103,3 +103,115 @@ def test_the_first_parse_step_bounds_the_bytes_before_rclpy_reads_them():
         assert refused.value.kind == kind, data
     with pytest.raises(InputRejected):
         deserializer(Float64, 64, "a Float64")(serialize_message(Float64(data=1.0))[:9])
+
+
+class _NamesLate:
+    """A graph that names publishers only after ``delay_s`` (discovery on a loaded machine)."""
+
+    def __init__(self, names, delay_s: float) -> None:
+        import time
+
+        self._names = names
+        self._until = time.monotonic() + delay_s
+        names.refresh = self._refresh
+        self._refresh_now = type(names).refresh.__get__(names)
+
+    def _refresh(self):
+        import time
+
+        return self._refresh_now() if time.monotonic() >= self._until else {}
+
+
+def _latched_reception(node, latched: bool, required: str, delay_s: float):
+    """One latched String published by node ``/latched_talker``, taken by ``node``.
+
+    The graph names the talker only ``delay_s`` after the subscription is made; returns
+    what was delivered and the ingress.
+    """
+    import time
+
+    from rclpy.node import Node
+    from std_msgs.msg import String
+
+    from ptc_msgs_util.ros import qos
+    from ptc_msgs_util.ros.ingress import Ingress, deserializer
+    from ptc_msgs_util.ros.sources import NamedSource, PublisherNames
+
+    talker = Node("latched_talker", context=node.context)
+    publisher = talker.create_publisher(String, "/latched_input", qos.LATCHED)
+    publisher.publish(String(data="the task"))
+    ingress = Ingress(node)
+    names = PublisherNames(node, "/latched_input", lookup_period_ns=1_000_000)
+    _NamesLate(names, delay_s)
+    source = NamedSource(names, required)
+    parse_string = deserializer(String, 1024, "a String")
+
+    def parse(taken):
+        source.check(taken.publisher_gid)
+        return parse_string(taken.data).data
+
+    delivered = []
+    subscription, take = ingress.subscribe_taken(String, "/latched_input", "task", parse,
+                                                 delivered.append, qos.LATCHED, latched=latched)
+    deadline = time.monotonic() + delay_s + 3.0
+    while time.monotonic() < deadline and not delivered:
+        while (message := take.take()) is not None:
+            subscription.callback(message)
+        time.sleep(0.005)
+    talker.destroy_node()
+    return delivered, ingress
+
+
+def test_a_latched_message_that_comes_before_its_publishers_name_is_kept_until_named(node):
+    # It comes once: refused for a name the graph had not shown yet, it would be lost.
+    delivered, ingress = _latched_reception(node, True, "/latched_talker", delay_s=0.5)
+    assert delivered == ["the task"]
+    assert ingress.details == {}
+    # The same message on an input that does not keep it: refused, counted, lost.
+    delivered, ingress = _latched_reception(node, False, "/latched_talker", delay_s=0.5)
+    assert delivered == []
+    assert ingress.details["task"]["source"] >= 1
+
+
+def test_a_latched_message_of_another_node_is_refused_at_once_not_kept(node):
+    delivered, ingress = _latched_reception(node, True, "/pick_and_place", delay_s=0.0)
+    assert delivered == []
+    assert ingress.details == {"task": {"source": 1}}
+
+
+class _Source:
+    def __init__(self, messages):
+        self.messages = list(messages)
+
+    def take(self):
+        return self.messages.pop(0) if self.messages else None
+
+
+def test_a_kept_message_is_offered_again_then_refused_past_the_hold():
+    import time
+
+    from ptc_msgs_util.ros.ingress import MAX_HELD_PUBLISHERS, HeldUntilNamed
+    from ptc_msgs_util.ros.publisher_take import TakenMessage
+
+    def message(gid: int) -> TakenMessage:
+        return TakenMessage(b"", bytes([gid]) * 16, 1, 0, 0)
+
+    held = HeldUntilNamed(hold_s=0.2, retry_ns=10_000_000)
+    first = message(1)
+    held.source = _Source([first])
+    assert held.take() is first and held.hold(first)
+    assert held.take() is None  # not due again yet: a drain of the taker ends
+    time.sleep(0.015)
+    assert held.take() is first and held.hold(first)  # offered again, kept again
+    time.sleep(0.2)
+    assert held.take() is first and not held.hold(first)  # past the hold: refused
+    assert held.held == 0
+    # A newer message of the same publisher replaces the kept one; the publishers are bounded.
+    newer = message(1)
+    held.source = _Source([first, newer])
+    assert held.take() is first and held.hold(first)
+    assert held.take() is newer and held.held == 0
+    others = [message(gid) for gid in range(2, 3 + MAX_HELD_PUBLISHERS)]
+    held.source = _Source(others)
+    kept = [held.hold(held.take()) for _ in others]
+    assert kept == [True] * MAX_HELD_PUBLISHERS + [False]

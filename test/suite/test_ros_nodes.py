@@ -247,3 +247,21 @@ def test_robot_rejects_bad_commands_and_never_applies_them(ros):
     warnings = [line for line in ros.nodes.log("baxter_sim").splitlines()
                 if f"refused on {baxter.TOPIC_JOINT_COMMAND}" in line]
     assert 1 <= len(warnings) <= 5
+
+
+def test_a_lockstep_robot_nobody_answers_reports_its_status_and_says_what_it_waits_for(ros):
+    # Its first state unanswered, the robot is alive: its status comes at 1 Hz, and its
+    # log names the commander it waits for (a demo that gives up can quote it).
+    statuses = Statuses(ros.probe)
+    ros.nodes.start("baxter_sim", "baxter_sim", *ros_args(
+        clock_mode="lockstep", wait_for_subscribers=0, commander="/pt_controller",
+        startup_timeout_s=0.5))
+    ros.probe.wait_for(lambda: statuses.robot("plant_time_s", "") != "", timeout_s=20.0,
+                       what="the robot's status while nobody answers")
+    assert float(statuses.robot("round_trips", "0")) == 0
+    ros.probe.wait_for(lambda: "no command has answered the state" in
+                       ros.nodes.log("baxter_sim"), timeout_s=25.0,
+                       what="the robot's warning")
+    warning = next(line for line in ros.nodes.log("baxter_sim").splitlines()
+                   if "no command has answered" in line)
+    assert "/pt_controller" in warning and baxter.TOPIC_JOINT_COMMAND in warning

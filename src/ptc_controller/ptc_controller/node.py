@@ -147,6 +147,7 @@ class PrescribedTimeControllerNode(StoppableNode):
         self._cpu = CpuShare()
         self._last_state_ns = time.monotonic_ns()
         self._next_silence_warning_ns = 0
+        self._next_reference_warning_ns = time.monotonic_ns() + int(SILENCE_WARNING_S * 1e9)
         self.get_logger().info(
             f"prescribed-time controller: {self.controller.law.params}, commands as "
             f"{self.values['command_type']}, auto_start={self.values['auto_start']}")
@@ -296,8 +297,13 @@ class PrescribedTimeControllerNode(StoppableNode):
         self._status_publisher.publish(message)
 
     def _warn_if_silent(self) -> None:
-        """Say so (every SILENCE_WARNING_S at most) when no joint state came for that long."""
+        """Say so (every SILENCE_WARNING_S at most) when no state or no reference came."""
         now = time.monotonic_ns()
+        if self.controller.reference is None and now >= self._next_reference_warning_ns:
+            self._next_reference_warning_ns = now + int(SILENCE_WARNING_S * 1e9)
+            self.get_logger().warn(
+                f"no reference on {baxter.TOPIC_REFERENCE_TRAJECTORY} yet "
+                f"({self.inputs.reference_publishers()}); the task waits for one")
         silent_s = (now - self._last_state_ns) * 1e-9
         if silent_s >= SILENCE_WARNING_S and now >= self._next_silence_warning_ns:
             self._next_silence_warning_ns = now + int(SILENCE_WARNING_S * 1e9)

@@ -57,6 +57,18 @@ class InputRejected(MsgsUtilError, ValueError):
             self.label = label
 
 
+
+class SourceNotYetNamed(InputRejected):
+    """A message whose publisher the graph has not named yet: a ``source`` refusal.
+
+    Unlike a sender named otherwise, it may still be the right one: a node's name reaches
+    the others on its own discovery topic, after the endpoints have matched.  A latched
+    input keeps such a message instead (:class:`~ptc_msgs_util.ros.ingress.HeldUntilNamed`).
+    """
+
+    kind = "source"
+
+
 @dataclass(frozen=True)
 class InputLimit:
     """One row of a node's limits table: the most it accepts of one thing on one topic.

@@ -32,11 +32,16 @@ class AnswerWait:
         timeout_ns: the wall time a tick waits once the loop has closed, ns.
         pending_answer: the stamp the command waiting to be applied answers (-1: no command
             waits; None: an unstamped JointCommand, taken to answer the newest state).
+        unanswered: called each time the state is sent again before the loop has closed,
+            with its stamp and the wall time waited, s (the node says what it waits for).
     """
 
     def __init__(self, node: StoppableNode, hot: HotSubscriptions, states: JointStateOutput,
                  stats: LoopStatistics, timeout_ns: int,
-                 pending_answer: Callable[[], int | None]) -> None:
+                 pending_answer: Callable[[], int | None],
+                 unanswered: Callable[[int, float], None] = lambda stamp, waited_s: None
+                 ) -> None:
+        self._unanswered = unanswered
         self._node = node
         self._hot = hot
         self._states = states
@@ -46,7 +51,8 @@ class AnswerWait:
 
     def await_answer(self, stamp: int) -> None:
         """Dispatch commands until one answers ``stamp`` (or time out)."""
-        deadline = time.monotonic_ns() + self._timeout_ns
+        started = time.monotonic_ns()
+        deadline = started + self._timeout_ns
         while not self._node.stop_requested and self._node.context.ok():
             answer = self._pending_answer()
             if answer == stamp or answer is None:  # None: an unstamped (JointCommand) answer
@@ -59,5 +65,6 @@ class AnswerWait:
                 deadline = now + RESEND_WHILE_WAITING_NS  # nobody answers yet: ask again
                 self._states.publish_again(stamp)
                 self._stats.state_published(time.monotonic_ns())  # a publication like any other
+                self._unanswered(stamp, (now - started) * 1e-9)
             self._hot.wait(min(deadline - now, 1_000_000))
             self._hot.service_others(now)

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from ptc_baxter_sim.parameters import PARAMETERS as ROBOT_PARAMETERS
 from ptc_bringup import launcher
-from ptc_bringup.demo.live_status import LIVE_LINE, WAITING, LiveStatus
+from ptc_bringup.demo.live_status import LIVE_LINE, STATUS_SOURCES, WAITING, LiveStatus
 from ptc_bringup.demo.nodes import COMMANDER, demo_nodes, node_processes, run_plan
 from ptc_bringup.demo.report import report_run
 from ptc_bringup.launcher import Launch
@@ -270,5 +270,29 @@ def _follow(launch: Launch, live: LiveStatus, duration_s: float, lockstep: bool)
             print("".join(node.log_path.read_text(errors="replace").splitlines(True)[-10:]),
                   file=sys.stderr)
         return 1
-    print(f"ptc demo: the run did not finish within {wall_budget:.0f} s", file=sys.stderr)
+    print(f"ptc demo: the run did not finish within {wall_budget:.0f} s; what each node "
+          "said last:", file=sys.stderr)
+    for node in launch.nodes:
+        print(_last_words(node, live.latest), file=sys.stderr)
     return 1
+
+
+#: A node's log lines quoted when the run did not finish (its latest warnings or errors).
+LAST_WORDS_LINES = 3
+STATUS_SOURCES_BY_NODE = {node: status for status, node in STATUS_SOURCES.items()}
+
+
+def _last_words(node, statuses: dict) -> str:
+    """A node's latest status message (or that none came) and its log's last warnings."""
+    status = STATUS_SOURCES_BY_NODE.get(f"/{node.name}")
+    said = statuses.get(status, {}) if status else {}
+    state = ("no status on /diagnostics" if status and not said else
+             ", ".join(f"{key} {said[key]}" for key in ("mode", "state", "plant_time_s")
+                       if key in said) or "status seen")
+    try:
+        lines = node.log_path.read_text(errors="replace").splitlines()
+    except OSError:
+        lines = []
+    warnings = [line for line in lines if "[WARN]" in line or "[ERROR]" in line]
+    quoted = "".join(f"\n    {line[:300]}" for line in warnings[-LAST_WORDS_LINES:])
+    return f"  {node.name}: {state} (log: {node.log_path}){quoted}"

@@ -9,7 +9,9 @@
   ``trajectory`` only, the bytes bounded, deserialized, then checked
   (:func:`~ptc_msgs_util.spline.spline_from_trajectory`,
   :func:`~ptc_msgs_util.gripper.events_from_trajectory`).  Inputs ``references``,
-  ``gripper_events``; taken when the executor gets its turn.
+  ``gripper_events``; taken when the executor gets its turn; a message whose publisher the
+  graph has not named yet is kept until it does
+  (:class:`~ptc_msgs_util.ros.ingress.HeldUntilNamed`: it would not come again).
 - ``/clock`` in simulated time: rclpy's own subscription (which would end the node on a
   message that does not deserialize) is replaced by one through the boundary, from
   ``robot`` only, served with the states (first) so that the clock a state's stamp is
@@ -95,12 +97,21 @@ class ControllerInputs:
                                     "gripper events")
         reference, reference_take = ingress.subscribe_taken(
             JointTrajectory, baxter.TOPIC_REFERENCE_TRAJECTORY, REFERENCES,
-            self._parse_reference, on_reference, qos.LATCHED)
+            self._parse_reference, on_reference, qos.LATCHED, latched=True)
         events, events_take = ingress.subscribe_taken(
             JointTrajectory, TOPIC_GRIPPER_EVENTS, GRIPPER_EVENTS, self._parse_events,
-            on_gripper_events, qos.LATCHED)
+            on_gripper_events, qos.LATCHED, latched=True)
         #: Taken when the executor gets its turn (latched, low rate).
         self.polled = {reference: reference_take.take, events: events_take.take}
+        self._reference_take = reference_take
+
+    def reference_publishers(self) -> str:
+        """What the graph shows of the reference's publishers, for a warning."""
+        names = sorted(set(self._reference_source.names.refresh().values()))
+        held = self._reference_take.held
+        return (f"publishers on the graph: {names or 'none'}, the reference is taken from "
+                f"{self._reference_source.required or 'any node'}" +
+                (f"; {held} kept until the graph names its publisher" if held else ""))
 
     # --- the states (the hot path) ---------------------------------------------------------
     def _parse_state(self, taken: TakenMessage):

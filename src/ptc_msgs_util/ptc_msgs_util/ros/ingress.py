@@ -14,10 +14,14 @@ propagates, nothing reaches the node's loop.
 The work per message is the parser's: each is bounded by a size checked first (the
 ``message_bytes`` of the node's limits table before anything is decoded, then the counts,
 spans and depths of :mod:`ptc_msgs_util.boundary`).
+
+A latched input's message whose publisher the graph has not named yet is kept, not refused
+(:class:`HeldUntilNamed`): it comes once, and the name may follow it.
 """
 
 from __future__ import annotations
 
+import time
 import traceback
 from collections.abc import Callable
 from typing import Any
@@ -26,7 +30,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
-from ptc_msgs_util.boundary import InputRejected, check_size
+from ptc_msgs_util.boundary import InputRejected, SourceNotYetNamed, check_size
 from ptc_msgs_util.ros.publisher_take import PublisherTake, TakenMessage
 from ptc_msgs_util.ros.rejections import RejectionLog
 from ptc_msgs_util.status_fields import rejection_values
@@ -35,6 +39,74 @@ from ptc_msgs_util.status_fields import rejection_values
 PARAMETERS_LABEL = "parameters"
 #: The kind of an exception that is not a refusal of the boundary's own (a parser's bug).
 UNEXPECTED = "unexpected"
+
+
+#: How long a latched message whose publisher the graph has not named is kept, s, and how
+#: often it is offered again meanwhile, ns (discovery here names a node in 0.5 to 3 s).
+UNNAMED_HOLD_S = 10.0
+UNNAMED_RETRY_NS = 20_000_000
+#: The most publishers a latched input keeps a message of (the newest each) meanwhile.
+MAX_HELD_PUBLISHERS = 4
+
+
+class HeldUntilNamed:
+    """A latched input's taker that keeps a message the graph cannot attribute yet.
+
+    A transient-local message comes once, when the subscription matches its publisher; the
+    publisher's node name reaches this node on its own discovery topic, possibly later.
+    Refused then (:class:`~ptc_msgs_util.boundary.SourceNotYetNamed`), it would be lost for
+    the run (seen: a controller that never got its reference, and a lock-step robot that
+    waited for its first command until the demo gave up).  Kept instead: the newest message
+    of each of at most :data:`MAX_HELD_PUBLISHERS` publishers, offered again (:meth:`take`)
+    every :data:`UNNAMED_RETRY_NS` until the graph names its sender, for at most
+    :data:`UNNAMED_HOLD_S`; then it is a counted ``source`` refusal.
+
+    Attributes:
+        source: the subscription's own taker (:class:`PublisherTake`), set once it exists.
+    """
+
+    def __init__(self, hold_s: float = UNNAMED_HOLD_S,
+                 retry_ns: int = UNNAMED_RETRY_NS) -> None:
+        self.source: PublisherTake | None = None
+        self._hold_ns = int(hold_s * 1e9)
+        self._retry_ns = retry_ns
+        #: GID -> (message, first held at ns, next offered at ns).
+        self._held: dict[bytes, tuple[TakenMessage, int, int]] = {}
+        self._offered: tuple[TakenMessage, int] | None = None
+
+    @property
+    def held(self) -> int:
+        """Messages kept until their publishers are named."""
+        return len(self._held)
+
+    def take(self) -> TakenMessage | None:
+        """The next new message; else a kept one due to be offered again; else None."""
+        self._offered = None
+        message = self.source.take()
+        if message is not None:
+            self._held.pop(message.publisher_gid, None)  # its publisher's newer message
+            return message
+        if not self._held:
+            return None
+        now = time.monotonic_ns()
+        for gid, (kept, since, due) in self._held.items():
+            if due <= now:
+                del self._held[gid]
+                self._offered = (kept, since)
+                return kept
+        return None
+
+    def hold(self, message: TakenMessage) -> bool:
+        """Keep ``message``, refused as not named yet; False once it is kept no longer."""
+        now = time.monotonic_ns()
+        offered, self._offered = self._offered, None
+        since = offered[1] if offered is not None and offered[0] is message else now
+        gid = message.publisher_gid
+        if now - since >= self._hold_ns or (
+                gid not in self._held and len(self._held) >= MAX_HELD_PUBLISHERS):
+            return False
+        self._held[gid] = (message, since, now + self._retry_ns)
+        return True
 
 
 #: The encapsulations a ROS 2 message may have (XCDR1: CDR big and little endian); rclpy
@@ -109,15 +181,20 @@ class Ingress:
 
     # --- callbacks -----------------------------------------------------------------------
     def guard(self, label: str, parse: Callable[[Any], Any],
-              deliver: Callable[[Any], None]) -> Callable[[Any], None]:
+              deliver: Callable[[Any], None],
+              held: HeldUntilNamed | None = None) -> Callable[[Any], None]:
         """The callback: ``deliver(parse(message))``; whatever is raised, a counted refusal.
 
-        ``deliver`` may refuse too (raise :class:`InputRejected`): a lease, say.
+        ``deliver`` may refuse too (raise :class:`InputRejected`): a lease, say.  With
+        ``held``, a message whose sender the graph has not named yet is kept there instead.
         """
 
         def callback(message: Any) -> None:
             try:
                 deliver(parse(message))
+            except SourceNotYetNamed as error:
+                if held is None or not held.hold(message):
+                    self.reject(error.label or label, error.kind, str(error))
             except InputRejected as error:
                 self.reject(error.label or label, error.kind, str(error))
             except Exception as error:  # noqa: BLE001 - a stranger's message never ends the node
@@ -126,25 +203,33 @@ class Ingress:
         return callback
 
     def subscribe(self, msg_type: Any, topic: str, label: str, parse: Callable[[bytes], Any],
-                  deliver: Callable[[Any], None], qos, **options):
+                  deliver: Callable[[Any], None], qos, held: HeldUntilNamed | None = None,
+                  **options):
         """A raw subscription whose messages go through :meth:`guard`.
 
         ``parse`` gets the serialized bytes (:func:`deserializer` makes the usual first step).
         """
         self._topics[label] = topic
-        return self._node.create_subscription(msg_type, topic, self.guard(label, parse, deliver),
-                                              qos, raw=True, **options)
+        return self._node.create_subscription(
+            msg_type, topic, self.guard(label, parse, deliver, held), qos, raw=True, **options)
 
     def subscribe_taken(self, msg_type: Any, topic: str, label: str,
                         parse: Callable[[TakenMessage], Any], deliver: Callable[[Any], None],
-                        qos) -> tuple[Any, PublisherTake]:
+                        qos, latched: bool = False
+                        ) -> tuple[Any, PublisherTake | HeldUntilNamed]:
         """A raw subscription taken with its publisher's GID (:class:`PublisherTake`).
 
         Returns the subscription and its taker; a loop takes with the taker and calls the
-        subscription's (guarded) callback with each :class:`TakenMessage`.
+        subscription's (guarded) callback with each :class:`TakenMessage`.  ``latched``: the
+        taker keeps the messages of publishers not named yet (:class:`HeldUntilNamed`).
         """
-        subscription = self.subscribe(msg_type, topic, label, parse, deliver, qos)
-        return subscription, PublisherTake(subscription)
+        held = HeldUntilNamed() if latched else None
+        subscription = self.subscribe(msg_type, topic, label, parse, deliver, qos, held)
+        take = PublisherTake(subscription)
+        if held is None:
+            return subscription, take
+        held.source = take
+        return subscription, held
 
     def serve(self, srv_type: Any, name: str, label: str,
               handler: Callable[[Any, Any], Any]):

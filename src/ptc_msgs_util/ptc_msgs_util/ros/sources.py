@@ -18,7 +18,7 @@ import time
 
 from rclpy.node import Node
 
-from ptc_msgs_util.boundary import InputRejected
+from ptc_msgs_util.boundary import InputRejected, SourceNotYetNamed
 from ptc_msgs_util.ros.publisher_take import publisher_names
 from ptc_msgs_util.source_lease import SourceLease
 
@@ -98,6 +98,9 @@ class NamedSource:
     def check(self, gid: bytes) -> str | None:
         """The sender's name, if it may send this input; else a ``source`` refusal.
 
+        A sender the graph has not named yet is a :class:`SourceNotYetNamed` (a latched
+        input keeps its message until the graph names it).
+
         The lease's holder passes without a lookup.  Returns None when nothing was looked up.
         """
         lease = self.lease
@@ -109,8 +112,10 @@ class NamedSource:
         if name != self.required:
             if lease is not None:
                 lease.refuse(gid)
-            raise InputRejected(f"from {self.names.name(gid)}, not {self.required}", "source",
-                                self.label)
+            if name is None:
+                raise SourceNotYetNamed(f"from {self.names.name(gid)} (not named by the graph "
+                                        f"yet), not {self.required}", label=self.label)
+            raise InputRejected(f"from {name}, not {self.required}", "source", self.label)
         return name
 
     def hold(self, gid: bytes, name: str | None, now_s: float) -> None:
