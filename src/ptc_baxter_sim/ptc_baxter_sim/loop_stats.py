@@ -24,6 +24,10 @@ class LoopStatistics:
         self.missed_ticks = 0
         self.rejected_commands = 0
         self.states_published = 0
+        #: Valid commands applied without a stamp (JointState stamp 0) or with a stamp of no
+        #: state the robot sent: their round trip and freshness cannot be measured.
+        self.unstamped_commands = 0
+        self.unmatched_commands = 0
         self._first_state_ns: int | None = None
         self._last_state_ns = 0
         self._rtt_histogram = np.zeros(RTT_BINS, dtype=np.int64)
@@ -97,4 +101,6 @@ class LoopStatistics:
             "timeouts": timeouts,
             "rejected_commands": self.rejected_commands,
             "states_published": self.states_published,
+            "unstamped_commands": self.unstamped_commands,
+            "unmatched_commands": self.unmatched_commands,
         }

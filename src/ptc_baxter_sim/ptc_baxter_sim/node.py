@@ -41,13 +41,14 @@ from ptc_baxter_sim.plant import ArmPlant
 from ptc_baxter_sim.robot import ArmMode, RobotConfig, SimulatedRightArm
 from ptc_baxter_sim.ros.assembly_state import AssemblyStateOutput
 from ptc_baxter_sim.ros.command_input import CommandInput
+from ptc_baxter_sim.ros.commander_log import CommanderLog
 from ptc_baxter_sim.ros.commander_names import CommanderNames
 from ptc_baxter_sim.ros.configuration_topics import ConfigurationTopics
 from ptc_baxter_sim.ros.final_acks import FINAL_ACK_TIMEOUT, wait_for_states_acked
 from ptc_baxter_sim.ros.gravity_output import GravityOutput
 from ptc_baxter_sim.ros.gripper_topics import GripperTopics
 from ptc_baxter_sim.ros.joint_state_output import JointStateOutput
-from ptc_baxter_sim.ros.lockstep import RESEND_WHILE_WAITING_NS, AnswerWait
+from ptc_baxter_sim.ros.lockstep import AnswerWait, Unanswered
 from ptc_baxter_sim.ros.readers_handshake import wait_for_state_readers
 from ptc_baxter_sim.ros.robot_description import publish_robot_description
 from ptc_baxter_sim.ros.robot_status import robot_diagnostics
@@ -71,8 +72,6 @@ from ptc_msgs_util.status import FOREIGN_COMMAND, RobotLoopStatus
 
 STEP_PERIOD_NS = int(round(1e9 / baxter.MOTOR_LOOP_RATE_HZ))  # Baxter's motor loop
 STATISTICS_PERIOD_NS = 1_000_000_000
-#: Lock-step, before the loop has closed: how often a warning says what the robot waits for.
-UNANSWERED_WARNING_S = 10.0
 GRAVITY_TOPIC_PERIOD_NS = 10_000_000  # 100 Hz
 #: Gripper state and /robot/state: every this many steps of plant time (100 Hz).
 STATE_TOPICS_EVERY_STEPS = 10
@@ -148,9 +147,12 @@ class BaxterSimNode(StoppableNode):
             takers={self._commands.subscription: self._commands.take.take})
         self._answer_wait = AnswerWait(
             self, self._hot, self._states, self.stats, int(values["lockstep_timeout_s"] * 1e9),
-            lambda: self._pending[1] if self._pending is not None else -1, self._unanswered)
-        self._next_unanswered_status_ns = 0
-        self._next_unanswered_warning_s = UNANSWERED_WARNING_S
+            lambda: self._pending[1] if self._pending is not None else -1,
+            Unanswered(self.get_logger(), self._publish_statistics, lambda: (
+                f"{self.lease.required or 'a commander'} on {baxter.TOPIC_JOINT_COMMAND} "
+                f"(publishers: {self._command_publishers or 'none'})")))
+        self._commander_log = CommanderLog(self.get_logger(), self.lease, self._commanders,
+                                           values["command_type"] == "baxter_core_msgs")
         self.step_index = 0
         self.scheduling = LoopScheduling(self, values, "robot", real_time=not self.lockstep)
         self._realtime_threads = 0
@@ -172,6 +174,10 @@ class BaxterSimNode(StoppableNode):
         sent = self._sent.sent_time_ns(answered_stamp if answered_stamp is not None
                                        else self._last_state_stamp)
         self.stats.command_received(received_ns - sent if sent is not None else None)
+        if answered_stamp == 0:
+            self.stats.unstamped_commands += 1
+        elif sent is None and answered_stamp is not None:
+            self.stats.unmatched_commands += 1
 
     def _apply_gripper_commands(self) -> None:
         """The gripper commands received since the last step, in order, and the payload."""
@@ -270,27 +276,10 @@ class BaxterSimNode(StoppableNode):
     def _publish_statistics(self, stamp: int) -> None:
         # The graph names the command publishers (a query of ~0.1 ms: once a second).
         self._command_publishers = self._commanders.command_publisher_names()
+        self._commander_log.say(self.plant_time_s, self.stats)
         self._realtime_threads = self.scheduling.realtime_threads()
         self._cpu.update()
         self._diagnostics_publisher.publish(robot_diagnostics(self.statistics_status(), stamp))
-
-    def _unanswered(self, stamp: int, waited_s: float) -> None:
-        """Lock-step, no command answered yet: the status at 1 Hz, a warning now and then.
-
-        The warning (every UNANSWERED_WARNING_S) names what the robot waits for.
-        """
-        now = time.monotonic_ns()
-        if now >= self._next_unanswered_status_ns:
-            self._next_unanswered_status_ns = now + STATISTICS_PERIOD_NS
-            self._publish_statistics(stamp)
-        if waited_s >= self._next_unanswered_warning_s:
-            self._next_unanswered_warning_s = waited_s + UNANSWERED_WARNING_S
-            self.get_logger().warn(
-                f"lock-step: no command has answered the state of t = {self.plant_time_s:.3f} s "
-                f"for {waited_s:.0f} s (sent again every "
-                f"{RESEND_WHILE_WAITING_NS * 1e-9:g} s); waiting for "
-                f"{self.lease.required or 'a commander'} on {baxter.TOPIC_JOINT_COMMAND} "
-                f"(publishers: {self._command_publishers or 'none'})")
 
     def _wait_for_subscribers(self) -> None:
         """The readers' handshake (:mod:`ptc_baxter_sim.ros.readers_handshake`)."""
@@ -393,7 +382,9 @@ class BaxterSimNode(StoppableNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return node_main(BaxterSimNode, "baxter_sim", argv)
+    from ptc_baxter_sim import parameters as tables
+
+    return node_main(BaxterSimNode, "baxter_sim", argv, tables)
 
 
 if __name__ == "__main__":

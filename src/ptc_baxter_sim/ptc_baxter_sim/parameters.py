@@ -28,6 +28,11 @@ COMMAND_TIMEOUT_RANGE_S = (1e-3, 60.0)
 #: "up to 800 reliably"; the motor loop's 1 kHz is the most there is).
 STATE_RATE_RANGE_HZ = (100.0, 1000.0)
 
+#: What the node is (its --help and docs/nodes page begin with it).
+SUMMARY = ("The simulated right arm of Baxter at 1 kHz, on the real robot's topics: eq. (1) "
+           "integrated by RK4 with the paper's disturbance, Baxter's command timeout, gravity "
+           "compensation and its suppression, enable, E-stop, the electric gripper.")
+
 PARAMETERS = realtime.PARAMETERS + (
     ParameterSpec("joint_state_rate_hz", 1000.0, "rate of /robot/joint_states at start, Hz "
                   "(at run time: the robot's joint_state_publish_rate topic)", *STATE_RATE_RANGE_HZ,

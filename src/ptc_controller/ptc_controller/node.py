@@ -349,7 +349,9 @@ class PrescribedTimeControllerNode(StoppableNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return node_main(PrescribedTimeControllerNode, "pt_controller", argv)
+    from ptc_controller import parameters as tables
+
+    return node_main(PrescribedTimeControllerNode, "pt_controller", argv, tables)
 
 
 if __name__ == "__main__":

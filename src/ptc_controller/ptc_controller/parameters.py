@@ -29,6 +29,10 @@ LAW_PARAMETERS = (
                   "or fixed mu1 = 1 (a PD baseline)", choices=tuple(s.value for s in GainSchedule)),
 )
 #: Every parameter of the node.
+#: What the node is (its --help and docs/nodes page begin with it).
+SUMMARY = ("The clipped prescribed-time law (eq. 46) with Pinocchio dynamics: answers each joint "
+           "state with a torque command, by joint name.")
+
 PARAMETERS = LAW_PARAMETERS + realtime.PARAMETERS + (
     ParameterSpec("command_type", "joint_state", "message type of the torque command",
                   choices=("joint_state", "baxter_core_msgs"), read_only=True),

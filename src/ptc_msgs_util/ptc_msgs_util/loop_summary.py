@@ -38,6 +38,8 @@ class LoopSummary:
     timeouts: int | None = None
     rejected_commands: int | None = None
     states_published: int | None = None
+    unstamped_commands: int | None = None
+    unmatched_commands: int | None = None
     missed_wakeups: int | None = None
     scheduling: str | None = None
     cpu_share: float | None = None
@@ -85,6 +87,8 @@ class LoopSummary:
                                   "max": self.round_trip_max_ms},
                 "timeouts": self.timeouts, "rejected_commands": self.rejected_commands,
                 "states_published": self.states_published,
+                "unstamped_commands": self.unstamped_commands,
+                "unmatched_commands": self.unmatched_commands,
                 "missed_wakeups": self.missed_wakeups,
                 "commander": self.commander, "commander_policy": self.commander_policy,
                 "lease_holders": self.lease_holders,

@@ -107,6 +107,8 @@ class RobotLoopStatus:
     timeouts: int | None = None
     rejected_commands: int | None = None
     states_published: int | None = None
+    unstamped_commands: int | None = None
+    unmatched_commands: int | None = None
     round_trip_p50_ms: float | None = None
     round_trip_p99_ms: float | None = None
     round_trip_max_ms: float | None = None

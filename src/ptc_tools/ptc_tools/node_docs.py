@@ -33,34 +33,21 @@ class NodeDoc:
     name: str
     package: str
     executable: str
-    tables: str  # module holding PARAMETERS, TOPICS and LIMITS
+    tables: str  # module holding SUMMARY, PARAMETERS, TOPICS and LIMITS
     source: str  # the node's module, relative to the repository
-    summary: str
 
 
 NODES = (
     NodeDoc("baxter_sim", "ptc_baxter_sim", "baxter_sim", "ptc_baxter_sim.parameters",
-            "src/ptc_baxter_sim/ptc_baxter_sim/node.py",
-            "The simulated right arm of Baxter at 1 kHz, on the real robot's topics: eq. (1) "
-            "integrated by RK4 with the paper's disturbance, Baxter's command timeout, "
-            "gravity compensation and its suppression, enable, E-stop, the electric gripper."),
+            "src/ptc_baxter_sim/ptc_baxter_sim/node.py"),
     NodeDoc("pt_controller", "ptc_controller", "pt_controller", "ptc_controller.parameters",
-            "src/ptc_controller/ptc_controller/node.py",
-            "The clipped prescribed-time law (eq. 46) with Pinocchio dynamics: answers each "
-            "joint state with a torque command, by joint name."),
+            "src/ptc_controller/ptc_controller/node.py"),
     NodeDoc("pick_and_place", "ptc_trajectory", "pick_and_place", "ptc_trajectory.node",
-            "src/ptc_trajectory/ptc_trajectory/node.py",
-            "The pick-and-place reference as C2 quintic knots, and the task's gripper events."),
+            "src/ptc_trajectory/ptc_trajectory/node.py"),
     NodeDoc("recorder", "ptc_msgs_util", "recorder", "ptc_msgs_util.ros.recorder",
-            "src/ptc_msgs_util/ptc_msgs_util/ros/recorder.py",
-            "Every suite topic into a rosbag2 MCAP bag, crash-safe, with each message's "
-            "publisher counted."),
+            "src/ptc_msgs_util/ptc_msgs_util/ros/recorder.py"),
     NodeDoc("live_view", "ptc_msgs_util", "live_view", "ptc_msgs_util.ros.live_view",
-            "src/ptc_msgs_util/ptc_msgs_util/ros/live_view.py",
-            "The run, live, in Foxglove: an in-process Foxglove WebSocket server with the robot "
-            "description, /tf from the recorder's kinematics, the joint states, the "
-            "reference's gripper path, errors, mu1, torques and the gripper; outside the "
-            "loop, at 30 Hz."),
+            "src/ptc_msgs_util/ptc_msgs_util/ros/live_view.py"),
 )
 
 
@@ -99,7 +86,7 @@ def generated_head(node: NodeDoc) -> str:
     tables = importlib.import_module(node.tables)
     parameters: tuple[ParameterSpec, ...] = tables.PARAMETERS
     topics: tuple[TopicSpec, ...] = tables.TOPICS
-    lines = [f"# `{node.name}`", "", node.summary, "",
+    lines = [f"# `{node.name}`", "", tables.SUMMARY, "",
              "```bash", f"ros2 run {node.package} {node.executable} --ros-args -p name:=value",
              "```", "", f"Source: [`{node.source}`](../../{node.source}); tables: "
              f"`{node.tables}` (`PARAMETERS`, `TOPICS`, `LIMITS`).", "", "## Parameters", "",

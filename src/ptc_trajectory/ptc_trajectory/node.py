@@ -37,6 +37,9 @@ from ptc_msgs_util.status import TRAJECTORY_STATUS, InputStatus
 from ptc_trajectory.pick_and_place import check_admissible, pick_and_place_task
 from ptc_trajectory.waypoints import MAX_WAYPOINT_FILE_BYTES, Task, load_task
 
+#: What the node is (its --help and docs/nodes page begin with it).
+SUMMARY = "The pick-and-place reference as C2 quintic knots, and the task's gripper events."
+
 PARAMETERS = (
     ParameterSpec("waypoints_file", "", "waypoint YAML file (empty: the built-in pick-and-place)"),
     ParameterSpec("torque_margin", 0.8, "warn when the reference needs more than this fraction "
@@ -129,7 +132,7 @@ class PickAndPlaceNode(StoppableNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return node_main(PickAndPlaceNode, "pick_and_place", argv)
+    return node_main(PickAndPlaceNode, "pick_and_place", argv, sys.modules[__name__])
 
 
 if __name__ == "__main__":

@@ -78,6 +78,11 @@ from ptc_msgs_util.spline import spline_from_trajectory
 from ptc_msgs_util.status import LIVE_VIEW_STATUS, LiveViewStatus
 
 DEFAULT_PORT = 8765
+#: What the node is (its --help and docs/nodes page begin with it).
+SUMMARY = ("The run, live, in Foxglove: an in-process Foxglove WebSocket server with the robot "
+           "description, /tf from the recorder's kinematics, the joint states, the reference's "
+           "gripper path, errors, mu1, torques and the gripper; outside the loop, at 30 Hz.")
+
 PARAMETERS = (
     ParameterSpec("host", "127.0.0.1", "address the Foxglove WebSocket server listens on "
                   "(0.0.0.0: every interface)", read_only=True),
@@ -363,7 +368,7 @@ class LiveViewNode(StoppableNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return node_main(LiveViewNode, "live_view", argv)
+    return node_main(LiveViewNode, "live_view", argv, sys.modules[__name__])
 
 
 if __name__ == "__main__":

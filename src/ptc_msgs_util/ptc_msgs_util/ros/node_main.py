@@ -20,13 +20,20 @@ import signal
 import sys
 import traceback
 from collections.abc import Callable
+from types import ModuleType
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from ptc_msgs_util.errors import PtcError
+from ptc_msgs_util.errors import ParameterError, PtcError
+from ptc_msgs_util.node_help import (
+    command_line_parameters,
+    node_help,
+    unknown_parameters,
+    wants_help,
+)
 from ptc_msgs_util.ros.dds_profile import use_suite_dds_profile
 from ptc_msgs_util.ros.parameter_record import ParameterRecord
 
@@ -50,8 +57,17 @@ class StoppableNode(Node):
 
 
 def node_main(factory: Callable[[], StoppableNode], name: str,
-              argv: list[str] | None = None) -> int:
-    """Build the node, run it until a signal asks it to stop, and clean up."""
+              argv: list[str] | None = None, tables: ModuleType | None = None) -> int:
+    """Build the node, run it until a signal asks it to stop, and clean up.
+
+    With the node's ``tables`` (the module of its ``SUMMARY``, ``PARAMETERS``, ``TOPICS``,
+    ``LIMITS``): ``-h``/``--help`` prints them and returns 0 before ROS starts
+    (:mod:`ptc_msgs_util.node_help`), and a ``-p`` naming no parameter of the node is refused.
+    """
+    arguments = list(sys.argv if argv is None else argv)
+    if tables is not None and wants_help(arguments):
+        print(node_help(name, tables), end="")
+        return 0
     use_suite_dds_profile()
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
@@ -72,6 +88,8 @@ def node_main(factory: Callable[[], StoppableNode], name: str,
     try:
         try:
             node = factory()
+            if tables is not None:
+                _refuse_unknown_parameters(node, arguments)
         except CONSTRUCTION_ERRORS as error:
             print(f"{name}: error: {error}", file=sys.stderr)
             return 2
@@ -95,3 +113,20 @@ def node_main(factory: Callable[[], StoppableNode], name: str,
         if rclpy.ok():
             rclpy.shutdown()
     return code
+
+
+def _refuse_unknown_parameters(node: Node, argv: list[str]) -> None:
+    """Refuse a ``-p`` naming no declared parameter of ``node`` (rclpy ignores it).
+
+    Names from a ``--params-file`` are not refused (a shared ``/**`` section holds other
+    nodes' parameters too), but each one the node does not declare is logged once.
+    """
+    declared = node.list_parameters([], 0).names
+    given = command_line_parameters(argv, node.get_name())
+    refused = unknown_parameters(given, declared)
+    if refused:
+        raise ParameterError("; ".join(refused))
+    from_files = [n for n in getattr(node, "_parameter_overrides", {}) if n not in given]
+    for line in unknown_parameters(from_files, declared):
+        node.get_logger().warn(line.replace("given with -p", "in a parameter file") +
+                               " - ignored")

@@ -17,10 +17,12 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ptc_msgs_util.errors import ParameterError
+from ptc_msgs_util.node_help import type_hint
 from ptc_msgs_util.parameters import ParameterSpec
 
 
@@ -59,6 +61,11 @@ def declare(node: Node, specs: Sequence[ParameterSpec]) -> dict[str, Any]:
     for spec in specs:
         try:
             parameter = node.declare_parameter(spec.name, spec.default, descriptor(spec))
+        except InvalidParameterTypeException as error:
+            given = getattr(node, "_parameter_overrides", {}).get(spec.name)  # rclpy 7.1
+            hint = type_hint(spec, given.value) if given is not None else ""
+            raise ParameterError(f"parameter '{spec.name}': {error}"
+                                 f"{'; ' + hint if hint else ''}") from None
         except Exception as error:  # rclpy raises several exception types here
             raise ParameterError(f"parameter '{spec.name}': {error}") from None
         values[spec.name] = parameter.value

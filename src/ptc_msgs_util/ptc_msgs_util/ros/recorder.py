@@ -71,6 +71,10 @@ from ptc_msgs_util.ros.wait_loop import HotSubscriptions, sleep_until
 from ptc_msgs_util.spline import spline_from_trajectory
 from ptc_msgs_util.status import RECORDER_STATUS, RecorderStatus
 
+#: What the node is (its --help and docs/nodes page begin with it).
+SUMMARY = ("Every suite topic into a rosbag2 MCAP bag, crash-safe, with each message's publisher "
+           "counted.")
+
 PARAMETERS = (
     ParameterSpec("output_dir", "", "bag directory to create (default bags/run-<time>)",
                   read_only=True),
@@ -334,7 +338,7 @@ class RecorderNode(StoppableNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return node_main(RecorderNode, "recorder", argv)
+    return node_main(RecorderNode, "recorder", argv, sys.modules[__name__])
 
 
 if __name__ == "__main__":
