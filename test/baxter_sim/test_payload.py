@@ -37,9 +37,15 @@ from ptc_msgs_util.gripper import (
     state_from_json,
 )
 from ptc_msgs_util.metrics import summarize
+from ptc_msgs_util.spline import PiecewiseQuintic
 from ptc_trajectory.errors import WaypointFileError
 from ptc_trajectory.pick_and_place import pick_and_place_task
-from ptc_trajectory.waypoints import parse_task
+from ptc_trajectory.waypoints import (
+    AT_REST_ACCELERATION_RAD_S2,
+    AT_REST_SPEED_RAD_S,
+    moving_event_warnings,
+    parse_task,
+)
 
 MASS_KG = 1.0
 G = 9.81
@@ -195,11 +201,38 @@ def test_bad_event_sequences_name_the_line(rows, match):
         parse_task(HEAD + "".join(f"  - {row}\n" for row in rows), "task.yaml")
 
 
-def test_an_event_while_moving_gets_a_warning():
+def test_a_grip_where_two_rest_to_rest_segments_meet_is_not_warned_of():
+    """Between two different waypoints, but the reference rests there: dq_r = ddq_r = 0."""
     task = parse_task(HEAD + f"  - {{t: 0.0, q: {A}}}\n  - {{t: 2.0, q: {B}, gripper: grip}}\n"
-                      f"  - {{t: 4.0, q: {A}}}\n", "task.yaml")
-    assert len(task.warnings) == 1 and "task.yaml:4" in task.warnings[0]
-    assert "moving" in task.warnings[0]
+                      f"  - {{t: 4.0, q: {A}, gripper: release}}\n", "task.yaml")
+    assert task.warnings == ()
+    sample = task.reference.sample(2.0)
+    assert np.abs(sample.velocity).max() == 0.0 and np.abs(sample.acceleration).max() == 0.0
+
+
+def test_an_event_while_the_reference_moves_gets_a_warning():
+    reference = parse_task(HEAD + f"  - {{t: 0.0, q: {A}}}\n  - {{t: 2.0, q: {B}}}\n",
+                           "task.yaml").reference
+    mid_motion = moving_event_warnings(reference, [GripperEvent(1.0, GRIP)], ["task.yaml:4"])
+    assert len(mid_motion) == 1 and mid_motion[0].startswith(
+        "task.yaml:4: grip at t = 1.0 s while the arm is moving: the reference's right_s0 has "
+        "dq_r = 0.281 rad/s")
+    assert moving_event_warnings(reference, [GripperEvent(2.0, GRIP)]) == []  # at rest
+    # Just inside and just outside the stated tolerances, at a knot that carries them.
+    times, positions = np.array([0.0, 1.0, 2.0]), np.zeros((3, 7))
+    for velocity, acceleration, warned in (
+            (0.9 * AT_REST_SPEED_RAD_S, 0.9 * AT_REST_ACCELERATION_RAD_S2, False),
+            (1.1 * AT_REST_SPEED_RAD_S, 0.0, True),
+            (0.0, 1.1 * AT_REST_ACCELERATION_RAD_S2, True)):  # about to move: not at rest
+        knots = np.zeros((3, 7))
+        velocities, accelerations = knots.copy(), knots.copy()
+        velocities[1, 3], accelerations[1, 3] = velocity, acceleration
+        turning = PiecewiseQuintic(baxter.RIGHT_ARM_JOINTS, times, positions, velocities,
+                                   accelerations)
+        found = moving_event_warnings(turning, [GripperEvent(1.0, RELEASE)])
+        assert len(found) == int(warned), (velocity, acceleration)
+        if warned:
+            assert "reference's right_e1" in found[0]
 
 
 def test_the_built_in_task_grips_at_the_pick_and_releases_at_the_place():

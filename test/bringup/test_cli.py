@@ -113,10 +113,10 @@ def test_bag_reads_back_through_rosbags_and_mcap(simulated):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--zeta", "1.2"], "zeta must be in (0, 1)"),
-    (["--terminal-time", "0"], "terminal_time_s must be > 0"),
-    (["--delay-ticks", "-2"], "delay_ticks"),
-    (["--mass-scale", "-1"], "mass_scale"),
+    (["--zeta", "1.2"], "--zeta 1.2: must be in (0, 1)"),
+    (["--terminal-time", "0"], "--terminal-time 0: must be > 0"),
+    (["--delay-ticks", "-2"], "--delay-ticks -2: must be an integer >= 0"),
+    (["--mass-scale", "-1"], "--mass-scale -1: must be > 0"),
     (["--waypoints", "/nonexistent.yaml"], "cannot read"),
 ])
 def test_bad_parameters_are_clear_errors(argv, message, capsys):
@@ -143,12 +143,18 @@ def test_waypoints_file_drives_the_simulation(tmp_path, capsys):
 
 
 def test_the_unclipped_law_stops_commanding_at_t_and_the_summary_says_so(tmp_path, capsys):
-    """Eq. (9) is undefined at t = T: offline as in the node, commanding stops there."""
+    """Eq. (9) is undefined at t = T: offline as in the node, commanding stops there.
+
+    Its last torques, under a gain that grew without bound, throw the arm onto its stops
+    before the robot's command timeout: the run fails (exit 1 but for --allow-divergence).
+    """
     summary_path = tmp_path / "unclipped.json"
     assert main(["simulate", "--gain-schedule", "unclipped", "--duration", "7",
-                 "--json", str(summary_path)]) == 0
-    notes = json.loads(summary_path.read_text())["notes"]
-    assert len(notes) == 1 and "stopped commanding at T" in notes[0]
+                 "--json", str(summary_path), "--allow-divergence"]) == 0
+    summary = json.loads(summary_path.read_text())
+    notes = summary["notes"]
+    assert "stopped commanding at T" in notes[0] and notes[1:] == summary["problems"]
+    assert any(problem.startswith("diverged: ") for problem in summary["problems"])
     assert "note: the unclipped law (9)" in capsys.readouterr().out
     clipped_path = tmp_path / "clipped.json"
     assert main(["simulate", "--duration", "7", "--json", str(clipped_path)]) == 0

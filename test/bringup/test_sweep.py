@@ -148,7 +148,25 @@ def test_a_row_of_the_sweep_is_ptc_simulate_with_the_same_inputs(tmp_path):
     expected = max(settled) if len(settled) == len(joints) else math.nan
     assert row["settling_time_s"] == pytest.approx(expected, nan_ok=True)
     assert row["plant_limit_hits"] == simulated["plant_limit_hits"]
+    assert row["problems"] == "; ".join(simulated["problems"])  # one rule
     assert row["e_norm_0_deg"] == pytest.approx(15.0 * math.sqrt(7), rel=1e-9)
+
+
+def test_a_sweep_marks_a_run_that_diverged_and_still_exits_0(tmp_path, capsys):
+    """The fixed-gain baseline with 20 % heavier links falls onto its stops after ~4.5 s."""
+    spec = tmp_path / "heavy.yaml"
+    spec.write_text("duration_s: 6\nfixed: {gain_schedule: fixed}\n"
+                    "grid: {mass_scale: [1.0, 1.2]}\n")
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out"), "--workers", "1",
+                 "--no-figures"]) == 0
+    printed = capsys.readouterr()
+    exact, heavy = pq.read_table(tmp_path / "out" / "runs.parquet").to_pylist()
+    assert exact["problems"] == ""
+    assert heavy["plant_limit_hits"] > 0 and "diverged: max |e| after zeta T" in \
+        heavy["problems"] and "ended on a joint stop" in heavy["problems"]
+    assert "note: 1 of 2 runs failed (left the joint range, diverged or saturated): run 1;" \
+        in printed.out
+    assert "warning" not in printed.err  # 6 s: T is reached
 
 
 SMALL_SPEC = """

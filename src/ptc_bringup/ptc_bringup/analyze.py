@@ -1,8 +1,9 @@
 """``ptc analyze``: the summary, figures and series of recorded runs (bags), without ROS.
 
 Reads rosbag2 (MCAP, sqlite3) bags and ROS 1 ``.bag`` files (a real Baxter's: joints by
-name, ``baxter_core_msgs/JointCommand`` torques); see ``ptc_msgs_util.bag.run``.  A bag
-without a reference (a real robot's) needs ``--waypoints FILE`` and ``--task-start S``.
+name, ``baxter_core_msgs/JointCommand`` torques); see ``ptc_msgs_util.bag.run``.  A run
+directory (``ptc demo --output DIR``) is read through its ``bag/``.  A bag without a
+reference (a real robot's) needs ``--waypoints FILE`` and ``--task-start S``.
 The law's parameters come from the bag (the controller's ``/ptc/parameters`` record, with
 its mid-run changes), else ``--terminal-time``, ``--zeta``, ... or ``--params FILE`` (which
 also override the bag's), else the controller's defaults, said to be assumed; the summary
@@ -30,6 +31,8 @@ from typing import Any
 
 import numpy as np
 
+from ptc_bringup.bag_args import BAG_HELP, bag_argument
+from ptc_bringup.scenario_args import flag_error
 from ptc_controller.parameters import LAW_PARAMETERS, law_params
 from ptc_msgs_util.bag import BagReadError, read_run
 from ptc_msgs_util.loop_summary import LoopSummary
@@ -48,8 +51,7 @@ from ptc_trajectory.waypoints import load_waypoints
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("bags", nargs="+", metavar="BAG",
-                        help="rosbag2 directory (or its .mcap/.db3), or ROS 1 .bag file")
+    parser.add_argument("bags", nargs="+", metavar="BAG", help=BAG_HELP)
     source = parser.add_argument_group("reference (for bags that record none)")
     source.add_argument("--waypoints", metavar="FILE",
                         help="the task's waypoint YAML (see ptc simulate --waypoints)")
@@ -206,11 +208,12 @@ def run(args: argparse.Namespace) -> int:
         runs, read_times = [], []
         for bag, label in zip(args.bags, _labels(args.bags), strict=True):
             started = time.perf_counter()
-            runs.append(read_run(bag, waypoints, args.task_start, label,
-                                 law_defaults=defaults(LAW_PARAMETERS), law_overrides=overrides))
+            runs.append(read_run(bag_argument(bag, "analyze"), waypoints, args.task_start,
+                                 label, law_defaults=defaults(LAW_PARAMETERS),
+                                 law_overrides=overrides))
             read_times.append(time.perf_counter() - started)
     except (BagReadError, WaypointFileError, ValueError) as error:
-        print(f"ptc analyze: error: {error}", file=sys.stderr)
+        print(f"ptc analyze: error: {flag_error(error, args)}", file=sys.stderr)
         return 2
     summaries = [summarize_recording(recorded, args.settling_band_deg) for recorded in runs]
     takeovers = []

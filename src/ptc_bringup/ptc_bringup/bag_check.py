@@ -1,11 +1,13 @@
 """``ptc bag check BAG [--repair]`` and ``ptc bag scene BAG --output OUT``.
 
-``check``: the command line of :mod:`ptc_msgs_util.bag.check`.  Prints the report (and,
-with ``--repair``, what was repaired and the report after it), then the messages analysis
-would skip (:func:`ptc_msgs_util.bag.rejected_messages`), and exits 0 complete, 1
-incomplete or truncated, 2 unreadable.  ``scene``: a copy of the bag with
-``/robot_description``, ``/tf_static`` and ``/tf`` (:mod:`ptc_msgs_util.bag.scene`).  See
-``ptc bag --help``.
+``check``: is the bag complete, truncated (a recorder killed) or unreadable, and which of
+its messages would analysis skip; ``--repair`` rewrites what a killed recorder left into a
+complete bag (originals kept as ``*.orig``).  Exits 0 complete, 1 incomplete or truncated,
+2 unreadable (:mod:`ptc_msgs_util.bag.check`).  ``scene``: a copy of the bag with
+``/robot_description``, ``/tf_static`` and ``/tf`` added, for Foxglove's 3D panel or RViz
+(:mod:`ptc_msgs_util.bag.scene`).  BAG may also be a run directory (``ptc demo --output
+DIR``): its ``bag/`` is read.  Each command's own help: ``ptc bag check --help``,
+``ptc bag scene --help``.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ptc_bringup.bag_args import BAG_HELP, bag_argument
 from ptc_msgs_util.bag import BagReadError, publisher_accounts, rejected_messages
 from ptc_msgs_util.bag.check import (
     COMPLETE,
@@ -70,7 +73,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     check = commands.add_parser("check", help="say whether a bag is complete; --repair fixes it",
                                 description=CHECK_DESCRIPTION,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    check.add_argument("bag", metavar="BAG", help="rosbag2 directory (or ROS 1 .bag file)")
+    check.add_argument("bag", metavar="BAG", help=BAG_HELP)
     check.add_argument("--repair", action="store_true",
                        help="rewrite truncated .mcap files and rebuild metadata.yaml "
                             "(originals kept as *.orig)")
@@ -78,7 +81,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                                 "and /tf added (to view it in Foxglove or RViz)",
                                 description=SCENE_DESCRIPTION,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    scene.add_argument("bag", metavar="BAG", help="rosbag2 directory (or its .mcap/.db3)")
+    scene.add_argument("bag", metavar="BAG", help=BAG_HELP)
     scene.add_argument("--output", "-o", required=True, metavar="DIR",
                        help="the new bag's directory (must not exist)")
     scene.add_argument("--urdf", metavar="FILE", help="the robot's URDF (default: "
@@ -120,7 +123,12 @@ def _print_report(text: str, path: Path | None) -> None:
 
 
 def run_scene(args: argparse.Namespace) -> int:
-    source, destination = Path(args.bag), Path(args.output)
+    destination = Path(args.output)
+    try:
+        source = bag_argument(args.bag, "bag scene")
+    except BagReadError as error:
+        print(f"ptc bag scene: error: {error}", file=sys.stderr)
+        return 2
     if destination.exists():
         print(f"ptc bag scene: error: {destination} exists; the copy never overwrites one",
               file=sys.stderr)
@@ -151,9 +159,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def run_check(args: argparse.Namespace) -> int:
-    path = Path(args.bag)
-    if not path.exists():
-        print(f"ptc bag check: error: {path}: no such bag", file=sys.stderr)
+    try:
+        path = bag_argument(args.bag, "bag check")
+    except BagReadError as error:
+        print(f"ptc bag check: error: {error}", file=sys.stderr)
         return 2
     if path.is_file() and path.suffix == ".mcap":
         path = path.parent

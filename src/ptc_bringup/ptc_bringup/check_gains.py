@@ -16,7 +16,7 @@ import math
 import sys
 from pathlib import Path
 
-from ptc_bringup.scenario_args import add_gain_arguments, gain_params
+from ptc_bringup.scenario_args import add_gain_arguments, flag_error, gain_params
 from ptc_controller.gain_conditions import check_gains, estimate_lambda_m
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
 
@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
         sampled = estimate_lambda_m(plant, estimate, args.samples, args.seed)
         result = check_gains(params, sampled.lambda_m)
     except ValueError as error:
-        print(f"ptc check-gains: error: {error}", file=sys.stderr)
+        print(f"ptc check-gains: error: {flag_error(error, args)}", file=sys.stderr)
         return 2
     print(f"lambda_M (25) = {sampled.lambda_m:.6f}: sampled over {sampled.samples} "
           f"configurations inside the joint limits (seed {sampled.seed}; the true minimum can "

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ptc_bringup.scenario_args import add_gain_arguments, gain_params
+from ptc_bringup.scenario_args import add_gain_arguments, flag_error, gain_params
 from ptc_controller.sampled_data import zeta_limit
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
 
@@ -54,6 +54,10 @@ def inertia_scales(mismatch: ModelMismatch, samples: int, seed: int = 0) -> np.n
 
 def run(args: argparse.Namespace) -> int:
     periods = args.period or [0.001, 0.00125, 0.01]
+    for period in periods:
+        if not 0.0 < period < float("inf"):
+            print(f"ptc check-rate: error: --period {period:g}: must be > 0 (s)", file=sys.stderr)
+            return 2
     try:
         params = gain_params(args)
         scales = inertia_scales(ModelMismatch(args.mass_scale, args.rotor_inertia),
@@ -62,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
                                      (float(scales.min()), float(scales.max())))
                   for period in periods}
     except ValueError as error:
-        print(f"ptc check-rate: error: {error}", file=sys.stderr)
+        print(f"ptc check-rate: error: {flag_error(error, args)}", file=sys.stderr)
         return 2
     print(f"k + theta = {params.k_plus_theta:g}, alpha = {params.alpha:g}, "
           f"T = {params.terminal_time_s:g} s, delay {args.delay_ticks} tick(s); M^-1 M_hat "

@@ -16,7 +16,11 @@ Other packages add commands through the ``ptc.commands`` entry point group (a mo
 from __future__ import annotations
 
 import argparse
+import difflib
+import os
+import re
 import sys
+import textwrap
 from importlib.metadata import entry_points
 
 from ptc_bringup import analyze, bag_check, check_gains, check_rate, simulate
@@ -57,14 +61,105 @@ def _commands() -> dict:
     return commands
 
 
+#: A Sphinx role (``:mod:`x```, ``:func:`~a.b```, ``:class:`name <target>```) in a docstring.
+_ROLE = re.compile(r":[a-z]+(?::[a-z]+)?:`(~?)([^`<]+?)\s*(?:<[^>]*>)?`")
+#: reST inline literal text.
+_LITERAL = re.compile(r"``(.+?)``", re.DOTALL)
+
+
+def plain_text(text: str | None) -> str | None:
+    """A docstring as a terminal shows it: roles as their names, literals as their text.
+
+    ``:mod:`~a.b``` as Sphinx shows it (``b``), ``:func:`a.b``` as ``a.b``, double backticks
+    dropped.
+    """
+    if text is None:
+        return None
+    text = _ROLE.sub(lambda m: m[2].rsplit(".", 1)[-1] if m[1] else m[2], text)
+    return _LITERAL.sub(r"\1", text)
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """argparse's formatter, keeping a description's paragraphs, lists and tables.
+
+    A paragraph is refilled to the terminal's width; one with an indented line or a bullet
+    (a list, a table) is kept as written.
+    """
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        paragraphs = re.split(r"\n\s*\n", textwrap.dedent(text).strip())
+        return "\n\n".join(
+            "\n".join(indent + line for line in paragraph.splitlines())
+            if re.search(r"^(\s|[*-] )", paragraph, re.MULTILINE)
+            else textwrap.fill(" ".join(paragraph.split()), width, initial_indent=indent,
+                               subsequent_indent=indent)
+            for paragraph in paragraphs)
+
+
+class CommandParser(argparse.ArgumentParser):
+    """``ptc``'s parsers: a mistyped option or command is answered with the nearest one.
+
+    An unknown option is reported by the (sub)command it was given to, with that command's
+    usage and the closest of its options (``did you mean --duration?``); an unknown command
+    or choice with the closest name.
+    """
+
+    def parse_args(self, args=None, namespace=None):
+        namespace, extras = self.parse_known_args(args, namespace)
+        if extras:
+            parser = self._chosen(namespace)
+            parser.error(parser.unrecognized(extras))
+        return namespace
+
+    def _chosen(self, namespace: argparse.Namespace) -> argparse.ArgumentParser:
+        """The innermost (sub)command ``namespace`` was parsed by."""
+        parser: argparse.ArgumentParser = self
+        while True:
+            commands = next((action for action in parser._actions
+                             if isinstance(action, argparse._SubParsersAction)), None)
+            chosen = commands.choices.get(getattr(namespace, commands.dest, None)) \
+                if commands else None
+            if chosen is None:
+                return parser
+            parser = chosen
+
+    def unrecognized(self, extras: list[str]) -> str:
+        """What to say of arguments this parser does not know: the nearest options."""
+        options = [option for action in self._actions for option in action.option_strings]
+        hints = {}
+        for word in extras:
+            if word.startswith("-"):
+                near = difflib.get_close_matches(word.split("=", 1)[0], options, n=1)
+                if near:
+                    hints[word] = near[0]
+        text = f"unrecognized arguments: {' '.join(extras)}"
+        if len(hints) == 1:
+            return f"{text}; did you mean {next(iter(hints.values()))}?"
+        if hints:
+            return text + "; did you mean " + ", ".join(
+                f"{near} (for {word})" for word, near in hints.items()) + "?"
+        return text
+
+    def _check_value(self, action: argparse.Action, value) -> None:
+        if action.choices is not None and value not in action.choices:
+            names = [str(choice) for choice in action.choices]
+            near = difflib.get_close_matches(str(value), names, n=1)
+            if near:
+                raise argparse.ArgumentError(
+                    action, f"invalid choice: {value!r}; did you mean {near[0]!r}? "
+                            f"(choose from {', '.join(names)})")
+        super()._check_value(action, value)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="ptc",
+    parser = CommandParser(
+        prog="ptc", formatter_class=HelpFormatter,
         description="Prescribed-time trajectory tracking for Baxter's right arm: simulate, "
                     "run the ROS 2 demo, analyse recordings.")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, (module, help_text) in _commands().items():
-        sub = subparsers.add_parser(name, help=help_text, description=module.__doc__)
+        sub = subparsers.add_parser(name, help=help_text, formatter_class=HelpFormatter,
+                                    description=plain_text(module.__doc__))
         module.add_arguments(sub)
         sub.set_defaults(handler=module.run)
     return parser
@@ -77,6 +172,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("ptc: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `ptc analyze RUN | head`: the reader left; no traceback
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":

@@ -129,13 +129,23 @@ class TickGrid:
     times_s: np.ndarray
     reference: GridSampledReference
 
+    @staticmethod
+    def count(scenario: Scenario, reference: PiecewiseQuintic) -> tuple[int, int]:
+        """(step in ns, ticks) of the run: its duration (the reference's end if None) at dt."""
+        duration = scenario.duration_s if scenario.duration_s is not None else \
+            reference.end_time_s
+        return int(round(scenario.dt_s * NS_PER_S)), int(round(duration / scenario.dt_s)) + 1
+
+    @classmethod
+    def end_s(cls, scenario: Scenario, reference: PiecewiseQuintic) -> float:
+        """The task time of the run's last tick, s (without sampling the reference)."""
+        dt_ns, num_ticks = cls.count(scenario, reference)
+        return (num_ticks - 1) * dt_ns * 1e-9
+
     @classmethod
     def of(cls, scenario: Scenario, reference: PiecewiseQuintic) -> TickGrid:
         """The run's ticks: its duration (the reference's end if None) at ``dt_s``."""
-        duration = scenario.duration_s if scenario.duration_s is not None else \
-            reference.end_time_s
-        dt_ns = int(round(scenario.dt_s * NS_PER_S))
-        num_ticks = int(round(duration / scenario.dt_s)) + 1
+        dt_ns, num_ticks = cls.count(scenario, reference)
         stamps = np.arange(num_ticks, dtype=np.int64) * dt_ns
         times = stamps * 1e-9
         return cls(dt_ns, stamps, times, GridSampledReference(reference, times))

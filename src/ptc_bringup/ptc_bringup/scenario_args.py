@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import re
 import sys
 
 from ptc_baxter_sim.plant import Disturbance
@@ -23,6 +24,18 @@ from ptc_trajectory.waypoints import Task, load_task
 #: The controller node's defaults (the paper's Sec. 6): the flags start where the node does.
 _LAW = defaults(LAW_PARAMETERS)
 _DISTURBANCE = Disturbance()
+#: The flag of each range-checked field of a scenario, the law, the plant's mismatch or a
+#: command's sampling (the names their ValueErrors give: ``duration_s must be > 0, got -1``).
+FIELD_FLAGS = {
+    "terminal_time_s": "--terminal-time", "k_plus_theta": "--k-theta", "eta": "--eta",
+    "alpha": "--alpha", "zeta": "--zeta", "amplitude_nm": "--amplitude",
+    "frequency_rad_s": "--frequency", "bias_nm": "--bias", "mass_scale": "--mass-scale",
+    "rotor_inertia_kg_m2": "--rotor-inertia", "coulomb_friction_nm": "--coulomb",
+    "payload_mass_kg": "--payload-kg", "initial_offset_deg": "--offset-deg", "dt_s": "--dt",
+    "delay_ticks": "--delay-ticks", "duration_s": "--duration", "samples": "--samples",
+}
+#: A field's range error: ``<field> must ...[, got <value>]``.
+_FIELD_ERROR = re.compile(r"(?P<field>\w+) (?P<rule>must .*?)(?:, got .*)?")
 
 
 def add_gain_arguments(group) -> None:
@@ -114,6 +127,27 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     )
 
 
+def flag_error(error: Exception, args: argparse.Namespace) -> str:
+    """The message of a range error, naming the flag and the value typed, not the field.
+
+    ``duration_s must be > 0, got -1.0`` -> ``--duration -1: must be > 0``; any other message
+    (or a field no flag of ``args`` set) unchanged.  The flag's value is ``args``' attribute
+    of the flag's name (``--duration``: ``duration``) or of the field's (``ptc analyze``'s
+    ``--terminal-time``: ``terminal_time_s``).
+    """
+    text = str(error)
+    match = _FIELD_ERROR.fullmatch(text)
+    flag = FIELD_FLAGS.get(match["field"]) if match else None
+    if flag is None:
+        return text
+    value = next((getattr(args, name) for name in (flag[2:].replace("-", "_"), match["field"])
+                  if getattr(args, name, None) is not None), None)
+    if value is None:
+        return text
+    return f"{flag} {value:g}: {match['rule']}" if isinstance(value, float) else \
+        f"{flag} {value}: {match['rule']}"
+
+
 def task_from_args(args: argparse.Namespace, model: ArmModel) -> tuple[Task, list[str]]:
     """The task (reference and gripper events) and the warnings about it.
 
@@ -140,7 +174,7 @@ def prepare_run(args: argparse.Namespace, command: str
         scenario = dataclasses.replace(scenario, gripper_events=task.gripper_events)
         reference = task.reference
     except (ValueError, FileNotFoundError) as error:
-        print(f"ptc {command}: error: {error}", file=sys.stderr)
+        print(f"ptc {command}: error: {flag_error(error, args)}", file=sys.stderr)
         return None
     for warning in warnings:
         print(f"ptc {command}: warning: reference: {warning}", file=sys.stderr)

@@ -7,7 +7,13 @@ import json
 import sys
 from pathlib import Path
 
-from ptc_bringup.offline_loop import OfflineResult, run_offline
+from ptc_bringup.offline_loop import OfflineResult, TickGrid, run_offline
+from ptc_bringup.run_checks import (
+    add_allow_argument,
+    failed_exit_code,
+    short_run_warning,
+    tracking_problems,
+)
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
 from ptc_controller.law import GainSchedule
 from ptc_msgs_util.bag import write_offline_bag
@@ -30,6 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="write the run as a rosbag2 MCAP bag in the ROS suite's layout")
     out.add_argument("--settling-band-deg", type=float, default=DEFAULT_SETTLING_BAND_DEG,
                      help="band of the settling time, deg (default %(default)s)")
+    add_allow_argument(parser.add_argument_group("checks"))
 
 
 def run_notes(result: OfflineResult) -> list[str]:
@@ -44,9 +51,15 @@ def run_notes(result: OfflineResult) -> list[str]:
 
 
 def result_summary(result: OfflineResult, tracking: TrackingSummary) -> dict:
-    """The ``--json`` document of an offline run."""
+    """The ``--json`` document of an offline run.
+
+    ``notes``: :func:`run_notes`, then why the run failed (:func:`tracking_problems`), also
+    under ``problems``.
+    """
+    problems = tracking_problems(tracking, result.run, result.plant_limit_hits)
     return {**tracking.to_dict(), "real_time_factor": result.real_time_factor,
-            "plant_limit_hits": result.plant_limit_hits, "notes": run_notes(result)}
+            "plant_limit_hits": result.plant_limit_hits,
+            "notes": run_notes(result) + problems, "problems": problems}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -58,6 +71,10 @@ def run(args: argparse.Namespace) -> int:
     if prepared is None:
         return 2
     scenario, model, reference = prepared
+    short = short_run_warning(TickGrid.end_s(scenario, reference), reference.end_time_s,
+                              scenario.law.terminal_time_s, scenario.law.clip_time_s)
+    if short:
+        print(f"ptc simulate: warning: {short}", file=sys.stderr)
     result = run_offline(scenario, reference, model)
     tracking = summarize(result.run, *law_times(result.run), args.settling_band_deg)
     summary = result_summary(result, tracking)
@@ -90,4 +107,4 @@ def run(args: argparse.Namespace) -> int:
                                    scene=RobotScene(model.urdf_path),
                                    gripper_events=scenario.gripper_events)
         print(f"bag: {args.bag} ({sum(counts.values())} messages)")
-    return 0
+    return failed_exit_code(summary["problems"], args.allow_divergence, "simulate")

@@ -5,20 +5,25 @@ are joined by rest-to-rest quintic, i.e. minimum-jerk, segments; a repeated q is
 
     joints: [right_s0, right_s1, right_e0, right_e1, right_w0, right_w1, right_w2]
     waypoints:
-      - {t: 0.0, q: [0.0, -0.55, 0.0, 1.2, 0.0, 0.9, 0.0]}
-      - {t: 3.0, q: [0.5, -0.35, 0.2, 1.0, -0.2, 1.0, 0.3]}
+      - {t: 0.0, q: [0.092, -1.381, 0.038, 1.731, -0.008, 1.221, 0.132]}
+      - {t: 3.0, q: [0.358, -0.895, -0.013, 1.815, 0.013, 0.650, 0.336], gripper: grip}
+      - {t: 4.0, q: [0.358, -0.895, -0.013, 1.815, 0.013, 0.650, 0.336]}
+      - {t: 8.0, q: [0.845, -1.269, 0.191, 1.946, -0.072, 0.900, 1.074], gripper: release}
 
 ``joints`` may list the seven right-arm joints in any order; columns are mapped by name.
 A waypoint may carry a gripper event, ``gripper: grip`` or ``gripper: release``, which
-happens at that waypoint's ``t``, instantly.  Grips and releases alternate, a grip first;
-an event where the arm is moving (the waypoint is neither end of a dwell: its q differs from
-both neighbours') is allowed with a warning.  Every fault raises :class:`WaypointFileError`
-naming the file and line.
+happens at that waypoint's ``t``, instantly.  Grips and releases alternate, a grip first.
+An event at which the reference itself moves (its dq_r or ddq_r at the event's time above
+:data:`AT_REST_SPEED_RAD_S` or :data:`AT_REST_ACCELERATION_RAD_S2` on a joint) is allowed
+with a warning (:func:`moving_event_warnings`); every waypoint of a rest-to-rest file is at
+rest, so an event there never is.  Every fault raises :class:`WaypointFileError` naming the
+file and line.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -44,17 +49,42 @@ class Task:
     warnings: tuple[str, ...] = ()
 
 
-def moving_event_warnings(times: list[float], positions: list[np.ndarray],
-                          events: dict[int, GripperEvent], where: dict[int, str]) -> list[str]:
-    """Warnings for events on waypoints that are at neither end of a dwell."""
+#: The reference is at rest at an event when every joint's |dq_r| is at most this, rad/s.
+#: A rest-to-rest segment meets its knots at 0 to rounding (~1e-15); 1 mrad/s moves the
+#: gripper (at most ~1.1 m from the shoulder) ~1 mm a second, nothing beside the 5 cm a
+#: grip may miss its object by (``GRASP_RADIUS_M``).
+AT_REST_SPEED_RAD_S = 1e-3
+#: ... and every joint's |ddq_r| at most this, rad/s^2 (a reference that is about to move,
+#: or turns round, is not at rest): from rest at 0.01 rad/s^2 a joint moves 0.05 mrad in
+#: the first 0.1 s.
+AT_REST_ACCELERATION_RAD_S2 = 1e-2
+
+
+def moving_event_warnings(reference: PiecewiseQuintic, events: Sequence[GripperEvent],
+                          where: Sequence[str] | None = None) -> list[str]:
+    """Warnings for the events at which the reference moves.
+
+    Judged by the reference's own velocity and acceleration at the event's time (not by
+    the waypoints around it): moving means some joint's |dq_r| above
+    :data:`AT_REST_SPEED_RAD_S` or |ddq_r| above :data:`AT_REST_ACCELERATION_RAD_S2`.
+    ``where``: a prefix per event (``file:line``), or None.
+    """
     warnings = []
-    for index, event in events.items():
-        dwell = any(0 <= other < len(positions) and np.array_equal(positions[other],
-                                                                    positions[index])
-                    for other in (index - 1, index + 1))
-        if not dwell:
-            warnings.append(f"{where[index]}: {event.action} at t = {event.time_s} s while the "
-                            "arm is moving (not at either end of a dwell)")
+    for index, event in enumerate(events):
+        sample = reference.sample(event.time_s)
+        speed, acceleration = np.abs(sample.velocity), np.abs(sample.acceleration)
+        if speed.max() <= AT_REST_SPEED_RAD_S and acceleration.max() <= \
+                AT_REST_ACCELERATION_RAD_S2:
+            continue
+        joint = int(np.argmax(np.maximum(speed / AT_REST_SPEED_RAD_S,
+                                         acceleration / AT_REST_ACCELERATION_RAD_S2)))
+        prefix = f"{where[index]}: " if where is not None else ""
+        warnings.append(
+            f"{prefix}{event.action} at t = {event.time_s} s while the arm is moving: the "
+            f"reference's {reference.joint_names[joint]} has dq_r = "
+            f"{sample.velocity[joint]:.3g} rad/s, ddq_r = {sample.acceleration[joint]:.3g} "
+            f"rad/s^2 there (at rest: |dq_r| <= {AT_REST_SPEED_RAD_S:g} rad/s and |ddq_r| <= "
+            f"{AT_REST_ACCELERATION_RAD_S2:g} rad/s^2 on every joint)")
     return warnings
 
 
@@ -187,7 +217,8 @@ def parse_task(text: str, path: str = "<waypoints>", model: ArmModel | None = No
     reference = PiecewiseQuintic.rest_to_rest(RIGHT_ARM_JOINTS, np.array(times),
                                               np.array(positions))
     return Task(reference, tuple(events.values()),
-                tuple(moving_event_warnings(times, positions, events, event_where)))
+                tuple(moving_event_warnings(reference, list(events.values()),
+                                            list(event_where.values()))))
 
 
 #: The largest waypoint file read, bytes (a file of 10 000 waypoints is ~1 MB).  The

@@ -27,6 +27,7 @@ from ptc_bringup.demo.nodes import COMMANDER, demo_nodes, node_processes, run_pl
 from ptc_bringup.demo.report import report_run
 from ptc_bringup.launcher import Launch
 from ptc_bringup.progress import progress_bar
+from ptc_bringup.run_checks import add_allow_argument, short_run_warning
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
 from ptc_msgs_util import baxter, realtime
 from ptc_msgs_util.metrics import DEFAULT_SETTLING_BAND_DEG
@@ -112,6 +113,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     out.add_argument("--no-plots", action="store_true", help="skip the figures")
     out.add_argument("--settling-band-deg", type=float, default=DEFAULT_SETTLING_BAND_DEG,
                      help="band of the settling time, deg (default %(default)s)")
+    add_allow_argument(parser.add_argument_group("checks"))
 
 
 def start_up_problems(args: argparse.Namespace) -> list[str]:
@@ -167,6 +169,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"ptc demo: error: {run_dir} exists; runs are never overwritten", file=sys.stderr)
         return 2
     duration, q0 = run_plan(scenario, reference)
+    short = short_run_warning(duration, reference.end_time_s, scenario.law.terminal_time_s,
+                              scenario.law.clip_time_s)
+    if short:
+        print(f"ptc demo: warning: {short}", file=sys.stderr)
     domain = args.domain_id if args.domain_id is not None else random.randint(1, 101)
     env = launcher.ros_environment(domain, localhost_only=not args.allow_network)
     run_info = json.dumps({"source": "ptc demo", "scenario": scenario.describe(),

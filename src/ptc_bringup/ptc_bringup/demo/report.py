@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ptc_bringup.analyze import summarize_recording
 from ptc_bringup.demo.nodes import COMMANDER
+from ptc_bringup.run_checks import failed_exit_code, run_problems, tracking_problems
 from ptc_controller.parameters import LAW_PARAMETERS
 from ptc_msgs_util import baxter
 from ptc_msgs_util.arm_model import ArmModel
@@ -16,7 +17,7 @@ from ptc_msgs_util.loop_summary import LoopSummary
 from ptc_msgs_util.metrics import format_table, law_times
 from ptc_msgs_util.parameters import defaults
 from ptc_msgs_util.recording_sources import format_losses
-from ptc_msgs_util.status import CONTROLLER_STATUS, ControllerStatus
+from ptc_msgs_util.status import CONTROLLER_STATUS, ROBOT_STATUS, ControllerStatus, RobotLoopStatus
 
 
 def format_live_table(summary: dict) -> str:
@@ -41,7 +42,12 @@ def format_live_table(summary: dict) -> str:
 
 
 def report_run(args, run_dir: Path, record: bool, statuses: dict, model: ArmModel) -> int:
-    """Analyse the recording (or the live statuses) and print/write the summary."""
+    """Analyse the recording (or the live statuses) and print/write the summary.
+
+    Exit code 1 when the loop did not hold (:func:`loop_problems`) or the run failed
+    (:func:`~ptc_bringup.run_checks.run_problems`: a note after the table, ``problems`` in
+    the summary) unless ``--allow-divergence``.
+    """
     if record:
         from ptc_msgs_util.bag import BagReadError, read_run
 
@@ -64,6 +70,18 @@ def report_run(args, run_dir: Path, record: bool, statuses: dict, model: ArmMode
                    "note": "no recording: figures from the controller's live status"}
         if "max_abs_error_deg" in summary:
             print(format_live_table(summary))
+    limit_hits = RobotLoopStatus.parse(statuses.get(ROBOT_STATUS, {})).limit_hits
+    if record:
+        failed = tracking_problems(recording.tracking, run_data, limit_hits)
+        summary["notes"] = [*summary.get("notes", []), *failed]
+    elif "max_abs_error_deg" in summary:  # no initial error: the bound alone
+        failed = run_problems(summary["joints"], summary["max_abs_error_deg"]["after_zeta_T"],
+                              summary["saturated_fraction"], None, limit_hits)
+    else:
+        failed = []
+    summary["problems"] = failed
+    for problem in failed:
+        print(f"note: {problem}")
     loop = LoopSummary.from_statuses(statuses)
     summary["loop"] = loop.to_dict()
     print(loop.format())
@@ -84,7 +102,9 @@ def report_run(args, run_dir: Path, record: bool, statuses: dict, model: ArmMode
     problems = loop_problems(loop, args.min_fresh / 100.0)
     for problem in problems:
         print(f"ptc demo: error: {problem}", file=sys.stderr)
-    return 1 if problems else 0
+    if problems:
+        return 1
+    return failed_exit_code(failed, getattr(args, "allow_divergence", False), "demo")
 
 
 def loop_problems(loop: LoopSummary, min_fresh_ratio: float) -> list[str]:

@@ -79,9 +79,13 @@ def _check(args: argparse.Namespace, out: Path) -> str | None:
     if (out / "claims.json").exists() or (out / "ros").exists():
         return f"{out} holds a report already; reports are never overwritten"
     if args.workers is not None and args.workers < 1:
-        return "--workers must be >= 1"
+        return f"--workers {args.workers}: must be >= 1"
     if args.samples is not None and args.samples < 1:
-        return "--samples must be >= 1"
+        return f"--samples {args.samples}: must be >= 1"
+    if not 0.0 < args.mismatch_scale < math.inf:
+        return f"--mismatch-scale {args.mismatch_scale:g}: must be > 0"
+    if not 0.0 < args.payload_run_kg < math.inf:
+        return f"--payload-run-kg {args.payload_run_kg:g}: must be > 0 (the payload run's mass)"
     return None
 
 

@@ -17,9 +17,10 @@ import sys
 from pathlib import Path
 
 from ptc_bringup.errors import SpecError
+from ptc_bringup.offline_loop import TickGrid
 from ptc_bringup.progress import progress_bar
 from ptc_bringup.sweep.engine import SWEEP_SETTLING_BAND_DEG, collect, run_sweep
-from ptc_bringup.sweep.spec import load_spec
+from ptc_bringup.sweep.spec import RunInputs, load_spec, load_task_cached
 
 #: The progress bar: runs done of all, runs a second (on average), the real-time factor.
 PROGRESS_LINE = ("{l_bar}{bar}| {n_fmt}/{total_fmt} runs "
@@ -29,6 +30,8 @@ PROGRESS_LINE = ("{l_bar}{bar}| {n_fmt}/{total_fmt} runs "
 #: calls' (measured: 21 us per run-tick at 16 runs, 13-14 at 64 and 128); 128 runs of the
 #: 14 s pick-and-place keep ~0.5 GB of series.
 DEFAULT_BATCH_SIZE = 128
+#: Failed runs named in the note after the table (the ``problems`` column has them all).
+NAMED_FAILED_RUNS = 10
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -48,6 +51,47 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-figures", action="store_true", help="table only")
 
 
+def short_runs_warning(runs: list[RunInputs]) -> str | None:
+    """One line for the runs that end before their T (None: none does).
+
+    Their after-T columns have no sample: NaN (as ``ptc simulate``'s ``n/a``).
+    """
+    short: dict[tuple[float, float], int] = {}
+    before_clip = False
+    for run in runs:
+        scenario = run.scenario()
+        end = TickGrid.end_s(scenario, load_task_cached(run.values["waypoints"]).reference)
+        if end < scenario.law.terminal_time_s:
+            key = (end, scenario.law.terminal_time_s)
+            short[key] = short.get(key, 0) + 1
+            before_clip = before_clip or end < scenario.law.clip_time_s
+    if not short:
+        return None
+    cases = ", ".join(f"{count} run{'s' if count > 1 else ''} of {end:g} s with T = {terminal:g} s"
+                      for (end, terminal), count in sorted(short.items()))
+    also = "; before zeta T also the after-zeta-T ones" if before_clip else ""
+    return (f"{sum(short.values())} of {len(runs)} runs end before their T ({cases}): their "
+            f"after-T columns (max_abs_error_after_T_deg*, e_norm_T_deg, e_T_ratio{also}) will "
+            "be empty (NaN)")
+
+
+def failed_runs_note(table) -> str | None:
+    """One line naming the runs that failed (their ``problems``), or None."""
+    if "problems" not in table.column_names:  # parts written before the column existed
+        return None
+    failed = [run for run, problems in zip(table.column("run").to_pylist(),
+                                           table.column("problems").to_pylist(), strict=True)
+              if problems]
+    if not failed:
+        return None
+    named = ", ".join(str(run) for run in failed[:NAMED_FAILED_RUNS])
+    more = f", ... ({len(failed) - NAMED_FAILED_RUNS} more)" if len(failed) > NAMED_FAILED_RUNS \
+        else ""
+    return (f"{len(failed)} of {table.num_rows} runs failed (left the joint range, diverged or "
+            f"saturated): run{'s' if len(failed) > 1 else ''} {named}{more}; the 'problems' "
+            "column says why")
+
+
 def run(args: argparse.Namespace) -> int:
     spec = Path(args.spec)
     if args.workers is not None and args.workers < 1:
@@ -61,6 +105,9 @@ def run(args: argparse.Namespace) -> int:
     except SpecError as error:
         print(f"ptc sweep: error: {error}", file=sys.stderr)
         return 2
+    short = short_runs_warning(runs)
+    if short:
+        print(f"ptc sweep: warning: {short}", file=sys.stderr)
     output = Path(args.output) if args.output else Path("sweeps") / spec.stem
     output.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(spec, output / "spec.yaml")
@@ -98,6 +145,9 @@ def run(args: argparse.Namespace) -> int:
               f"{stats['wall_s']:.1f} s: {stats['runs'] / stats['wall_s']:.2f} runs/s, "
               f"{stats['simulated_s'] / stats['wall_s']:.0f}x real time")
     print(f"table: {output / 'runs.parquet'}, {output / 'runs.csv'} ({table.num_rows} runs)")
+    failed = failed_runs_note(table)
+    if failed:  # a sweep does not fail for its runs: it marks them
+        print(f"note: {failed}")
     if not args.no_figures:
         from ptc_bringup.sweep.figures import write_sweep_figures
 

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from ptc_bringup.run_checks import tracking_problems
 from ptc_bringup.sweep.batch import BatchRun, run_batch
 from ptc_bringup.sweep.spec import RunInputs, batch_groups, default_arm, load_task_cached
 from ptc_msgs_util.metrics import (
@@ -47,7 +48,9 @@ def run_row(inputs: RunInputs, result: BatchRun, band_deg: float) -> dict[str, A
     Errors in deg; ``e_norm_*``: |q - q_r| over the seven joints at t = 0, zeta T and T;
     ``*_ratio``: those over |e(0)|; ``settling_time_s``: the slowest joint's (NaN if one
     never settles in ``band_deg``); ``settling_time_norm_s``: from when |e(t)| stays inside
-    ``band_deg``; ``peak_torque_ratio``: the largest peak |tau| / limit.
+    ``band_deg``; ``peak_torque_ratio``: the largest peak |tau| / limit; ``problems``: why
+    the run failed, ``; ``-separated (:func:`~ptc_bringup.run_checks.run_problems`; empty:
+    it did not).
     """
     run = result.run
     terminal, clip = law_times(run)
@@ -86,6 +89,7 @@ def run_row(inputs: RunInputs, result: BatchRun, band_deg: float) -> dict[str, A
     row["plant_limit_hits"] = result.plant_limit_hits
     row["command_timeouts"] = result.timeouts
     row["expired_at_T"] = result.expired
+    row["problems"] = "; ".join(tracking_problems(summary, run, result.plant_limit_hits))
     return row
 
 

@@ -22,8 +22,9 @@ from ptc_msgs_util.bag.check import BagReport, check_bag, repair_bag
 from ptc_msgs_util.bag.losses import publisher_accounts, stamp_gaps
 from ptc_msgs_util.bag.offline import write_offline_bag
 from ptc_msgs_util.bag.run import read_run, rejected_messages
-from ptc_msgs_util.bag.source import BagReadError
+from ptc_msgs_util.bag.source import BagReadError, find_bag
 from ptc_msgs_util.bag.writer import BagWriter
 
-__all__ = ["BagReadError", "BagReport", "BagWriter", "check_bag", "publisher_accounts",
-           "read_run", "rejected_messages", "repair_bag", "stamp_gaps", "write_offline_bag"]
+__all__ = ["BagReadError", "BagReport", "BagWriter", "check_bag", "find_bag",
+           "publisher_accounts", "read_run", "rejected_messages", "repair_bag", "stamp_gaps",
+           "write_offline_bag"]

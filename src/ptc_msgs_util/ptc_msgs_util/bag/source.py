@@ -30,6 +30,13 @@ from ptc_msgs_util.errors import MsgsUtilError
 
 #: The advice given whenever a rosbag2 bag needs repairing first.
 REPAIR_HINT = "`ptc bag check --repair {bag}` recovers what was written"
+#: What a command's BAG argument may name, for the message when it names none of them.
+BAG_EXPECTED = ("a bag directory with metadata.yaml, an .mcap/.db3 file (or a ROS 1 .bag), or "
+                "a run directory holding bag/")
+#: A run directory's bag (``ptc demo --output DIR`` writes ``DIR/bag/``).
+RUN_BAG = "bag"
+#: The files a bag may be given as (``.bag.active``: a ROS 1 recording never closed).
+BAG_SUFFIXES = (".mcap", ".db3", ".bag", ".bag.active")
 
 
 class BagReadError(MsgsUtilError, ValueError):
@@ -71,6 +78,44 @@ class RawBag:
         return found if found is not None and found.raw else None
 
 
+def _holds_bag(directory: Path) -> bool:
+    """A rosbag2 bag's directory: its metadata.yaml, or a storage file, is right in it."""
+    return ((directory / METADATA_FILE).exists() or any(directory.glob("*.mcap"))
+            or any(directory.glob("*.db3")))
+
+
+def find_bag(path: Path | str) -> Path:
+    """The bag ``path`` names: itself (a bag's directory or file), or a run directory's bag.
+
+    A run directory (``ptc demo --output DIR``: ``DIR/bag/``, ``DIR/logs/``,
+    ``DIR/summary.json``) names ``DIR/bag``; a directory holding exactly one bag directory
+    names that one.  Every command that takes a bag resolves it here.
+
+    Raises:
+        BagReadError: nothing there, or neither a bag nor a directory with one bag (the
+            message says what was expected, or which bags there are to choose from).
+    """
+    path = Path(path)
+    if not path.exists():
+        raise BagReadError(f"{path}: no such bag (file or directory)")
+    if path.is_file():
+        if not path.name.endswith(BAG_SUFFIXES):
+            raise BagReadError(f"{path}: not a bag: expected {BAG_EXPECTED}")
+        return path
+    if _holds_bag(path):
+        return path
+    if (path / RUN_BAG).is_dir():
+        return path / RUN_BAG
+    bags = sorted(child for child in path.iterdir() if child.is_dir() and _holds_bag(child))
+    if len(bags) == 1:
+        return bags[0]
+    if bags:
+        shown = ", ".join(bag.name for bag in bags[:5]) + (", ..." if len(bags) > 5 else "")
+        raise BagReadError(f"{path}: holds {len(bags)} bags ({shown}), not one run's: give "
+                           "one of them")
+    raise BagReadError(f"{path}: not a bag: expected {BAG_EXPECTED}")
+
+
 def _reader_paths(path: Path) -> tuple[list[Path], list[str]]:
     """What to hand to AnyReader for ``path``, and notes about it."""
     if not path.exists():
@@ -86,7 +131,8 @@ def _reader_paths(path: Path) -> tuple[list[Path], list[str]]:
         return storage, [f"metadata.yaml is missing; read {storage[0].name} directly "
                          f"(`ptc bag check --repair {path}` rebuilds it)"]
     if not storage:
-        raise BagReadError(f"{path}: not a bag: no metadata.yaml and no .mcap or .db3 file")
+        raise BagReadError(f"{path}: not a bag: no metadata.yaml and no .mcap or .db3 file "
+                           f"(expected {BAG_EXPECTED})")
     raise BagReadError(f"{path}: metadata.yaml is missing and there are {len(storage)} storage "
                        f"files; {REPAIR_HINT.format(bag=path)}")
 
