@@ -144,12 +144,19 @@ def test_ros_bag_and_offline_bag_analyse_to_the_same_numbers(tmp_path):
     subprocess.run([PTC, "simulate", "--duration", "3", "--bag", str(tmp_path / "offline")],
                    check=True, capture_output=True, timeout=300)
     summaries = {}
-    for name, bag in (("ros", out / "bag"), ("offline", tmp_path / "offline")):
+    # The demo's run directory as a user gives it (its bag is out/bag), the offline bag.
+    for name, bag in (("ros", out), ("offline", tmp_path / "offline")):
         target = tmp_path / f"{name}.json"
         result = subprocess.run([PTC, "analyze", str(bag), "--json", str(target)],
                                 capture_output=True, text=True, timeout=120)
         assert result.returncode == 0, result.stderr
         summaries[name] = json.loads(target.read_text())
+        said = f"reading the run's bag {out / 'bag'}" in result.stderr
+        assert said == (name == "ros"), result.stderr
+    checked = subprocess.run([PTC, "bag", "check", str(out)], capture_output=True, text=True,
+                             timeout=120)
+    assert checked.returncode == 0 and f"reading the run's bag {out / 'bag'}" in \
+        checked.stderr, checked.stdout + checked.stderr
     np.testing.assert_allclose(summaries["ros"]["max_abs_error_deg"]["after_zeta_T"],
                                summaries["offline"]["max_abs_error_deg"]["after_zeta_T"],
                                atol=0.01)
