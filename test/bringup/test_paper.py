@@ -21,16 +21,30 @@ import numpy as np
 import pytest
 
 from ptc_bringup.paper import claims
-from ptc_bringup.paper.claims import CAVEAT, NOT_REPRODUCED, REPRODUCED, VERDICTS
+from ptc_bringup.paper.claims import (
+    CAVEAT,
+    NOT_MEASURED,
+    NOT_REPRODUCED,
+    REPRODUCED,
+    VERDICTS,
+)
 from ptc_bringup.paper.table import CLAIM_KEYS
 
 PTC = str(Path(sys.executable).parent / "ptc")
 #: The issue's budget for ``--quick`` on this 2-core machine.
 QUICK_BUDGET_S = 60.0
-#: Measured on the paper's scenario (full 17 s runs; docs/law.md, docs/paper-report.md).
-RATIO_ZERO_MEAN, RATIO_BIASED = 0.0133, 0.0359
-RESIDUAL_ZERO_MEAN_DEG, RESIDUAL_BIASED_DEG, RESIDUAL_D0_DEG = 2.51, 4.90, 0.58
+#: Measured on the paper's scenario (quick 8 s runs of ``ptc paper --quick``, 2026-12-22).
+JOINTS = ("right_s0", "right_s1", "right_e0", "right_e1", "right_w0", "right_w1", "right_w2")
+INITIAL = (20.0,) * 7
+AT_T_ZERO_MEAN = (0.05, 0.04, 0.10, 0.08, 0.12, 0.30, 0.604)
+AT_T_BIASED = (0.09, 0.06, 0.25, 0.20, 0.40, 0.90, 1.651)
+RESIDUAL_ZERO_MEAN_DEG, RESIDUAL_BIASED_DEG = 2.32, 4.57
 RATE_LIMITS = {100.0: 0.7742, 800.0: 0.9207, 1000.0: 0.9291}
+NAN = float("nan")
+
+
+def _errors(at, case="case", initial=INITIAL) -> claims.JointErrors:
+    return claims.JointErrors(case, JOINTS, tuple(at), tuple(initial))
 
 
 def _flips(verdict: claims.Verdict, doctored: claims.Verdict) -> None:
@@ -38,68 +52,127 @@ def _flips(verdict: claims.Verdict, doctored: claims.Verdict) -> None:
     assert verdict.verdict != doctored.verdict, (verdict, doctored)
 
 
-def test_convergence_follows_the_ratio_and_its_threshold():
-    ratios = {"zero mean": RATIO_ZERO_MEAN, "biased": RATIO_BIASED}
-    assert claims.convergence(ratios).verdict == REPRODUCED
-    _flips(claims.convergence(ratios), claims.convergence(ratios, converged=0.02))
-    assert claims.convergence(ratios, converged=0.02).verdict == CAVEAT
-    assert claims.convergence(ratios, converged=0.01, bounded=0.02).verdict == NOT_REPRODUCED
+def test_every_row_quotes_the_paper_and_names_its_predicate():
+    for id_, claim in claims.CLAIMS.items():
+        assert claim.quote and claim.where and claim.predicate, id_
 
 
-def test_disturbance_rejection_follows_the_residuals():
-    judged = claims.disturbance_rejection(RATIO_ZERO_MEAN, RATIO_BIASED,
-                                          RESIDUAL_ZERO_MEAN_DEG, RESIDUAL_BIASED_DEG)
-    assert judged.verdict == CAVEAT and "1.95x" in judged.why
-    _flips(judged, claims.disturbance_rejection(RATIO_ZERO_MEAN, RATIO_BIASED,
-                                                RESIDUAL_ZERO_MEAN_DEG, RESIDUAL_BIASED_DEG,
-                                                same_factor=2.0))
-    assert claims.disturbance_rejection(RATIO_ZERO_MEAN, RATIO_BIASED, 2.51, 4.90,
-                                        converged=0.03).verdict == NOT_REPRODUCED
+def test_convergence_is_the_papers_small_per_joint_then_a_named_neighbourhood():
+    cases = [_errors(AT_T_ZERO_MEAN, "zero mean"), _errors(AT_T_BIASED, "biased")]
+    judged = claims.convergence(cases)  # right_w2 1.651 deg = 8.3 % of its 20 deg
+    assert judged.verdict == NOT_REPRODUCED and "right_w2" in judged.why and "biased" in judged.why
+    assert claims.convergence(cases, neighbourhood=0.1).verdict == CAVEAT
+    assert claims.convergence(cases, small_deg=2.0).verdict == REPRODUCED
+    assert claims.convergence([_errors((0.1,) * 7)]).verdict == REPRODUCED
+    assert claims.convergence([_errors((NAN,) * 7)]).verdict == NOT_MEASURED
+    assert claims.convergence([]).verdict == NOT_MEASURED
 
 
-def test_the_residual_claim_follows_the_band():
-    judged = claims.residual(RESIDUAL_ZERO_MEAN_DEG, "right_w2", RESIDUAL_D0_DEG)
-    assert judged.verdict == NOT_REPRODUCED and "0.58 deg" in judged.why
-    assert claims.residual(2.51, "right_w2", 0.58, band_deg=3.0).verdict == REPRODUCED
-    assert claims.residual(2.51, "right_w2", 0.58, caveat_factor=15.0).verdict == CAVEAT
+def test_the_bias_is_judged_by_both_halves_of_its_claim():
+    judged = claims.disturbance_rejection(0.604, 1.651, RESIDUAL_ZERO_MEAN_DEG,
+                                          RESIDUAL_BIASED_DEG, 0.05, -2.17, "right_w2")
+    assert judged.verdict == NOT_REPRODUCED and "2.73x" in judged.why
+    assert "right_w2" in judged.why and "integral" in judged.why  # the cause the numbers show
+    caveat = claims.disturbance_rejection(0.604, 0.7, RESIDUAL_ZERO_MEAN_DEG,
+                                          RESIDUAL_BIASED_DEG, 0.05, -2.17, "right_w2")
+    assert caveat.verdict == CAVEAT  # |e(T)| alike, the residual after zeta T not
+    same = claims.disturbance_rejection(0.604, 0.7, 2.32, 2.5, 0.05, 0.1, "right_w2")
+    assert same.verdict == REPRODUCED and "integral" not in same.why  # no offset: no cause
+    _flips(judged, claims.disturbance_rejection(0.604, 1.651, 2.32, 4.57, 0.05, -2.17,
+                                                "right_w2", same_factor=3.0))
+    assert claims.disturbance_rejection(NAN, 1.651, 2.32, 4.57, 0, 0, "x").verdict == \
+        NOT_MEASURED
 
 
-def test_torques_follow_saturation_and_steps():
-    judged = claims.torques(0.756, 0.0, 0.0008)
-    assert judged.verdict == REPRODUCED
-    _flips(judged, claims.torques(0.756, 0.0, 0.0008, smooth=0.0005))
-    assert claims.torques(1.0, 0.2, 0.0008).verdict == NOT_REPRODUCED
+def test_the_residual_claim_is_from_2_5_s_then_from_t():
+    judged = claims.residual(2.317, "right_w2", 2.207, "right_w2", 0.254, 2.5)
+    assert judged.verdict == NOT_REPRODUCED and "89.0 %" in judged.why
+    assert claims.residual(2.317, "right_w2", 0.15, "right_w2", 0.254, 2.5).verdict == CAVEAT
+    assert claims.residual(0.15, "right_w2", 0.1, "right_w2", 0.05, 2.5).verdict == REPRODUCED
+    _flips(judged, claims.residual(2.317, "right_w2", 2.207, "right_w2", 0.254, 2.5,
+                                   band_deg=3.0))
+    assert claims.residual(NAN, "none", NAN, "none", 0.254, 2.5).verdict == NOT_MEASURED
 
 
-def test_theorem_gains_follow_the_bound_and_the_run():
-    judged = claims.theorem_gains(False, 5.0, 5.361, RATIO_ZERO_MEAN)
-    assert judged.verdict == CAVEAT
-    _flips(judged, claims.theorem_gains(False, 5.0, 5.361, RATIO_ZERO_MEAN, converged=0.01))
-    assert claims.theorem_gains(True, 6.0, 5.361, RATIO_ZERO_MEAN).verdict == REPRODUCED
+def test_torques_must_be_significantly_lower_never_saturated_and_smooth():
+    paper = claims.TorqueFigures(0.756, "right_s1", 0.0, "right_s0", 0.0008, "right_s0")
+    judged = claims.torques(paper)
+    assert judged.verdict == CAVEAT and "right_s1" in judged.why  # bounded, not "significantly"
+    assert claims.torques(paper, lower=0.8).verdict == REPRODUCED
+    _flips(judged, claims.torques(paper, smooth=0.0005))
+    saturated = claims.TorqueFigures(1.0, "right_s1", 0.2, "right_s1", 0.0008, "right_s0")
+    assert claims.torques(saturated).verdict == NOT_REPRODUCED
+    assert claims.torques(claims.TorqueFigures(NAN, "none", NAN, "none", NAN, "none")
+                          ).verdict == NOT_MEASURED
+
+
+def test_theorem_gains_below_the_bound_are_not_reproduced_whatever_the_run():
+    judged = claims.theorem_gains(False, 5.0, 5.361, 0.0133)
+    assert judged.verdict == NOT_REPRODUCED and "sufficient, not necessary" in judged.why
+    assert "sufficient" not in claims.theorem_gains(False, 5.0, 5.361, 0.3).why
+    assert claims.theorem_gains(True, 6.0, 5.361, 0.0133).verdict == REPRODUCED
+    assert claims.theorem_gains(None, 5.0, NAN, 0.0133).verdict == NOT_MEASURED
 
 
 def test_sampled_zeta_follows_the_limits():
     judged = claims.sampled_zeta(0.4, RATE_LIMITS, 1000.0)
     assert judged.verdict == CAVEAT  # nothing above 0.93 is stable: not "close to 1"
     _flips(judged, claims.sampled_zeta(0.4, RATE_LIMITS, 1000.0, near_one=0.9))
-    assert claims.sampled_zeta(0.8, RATE_LIMITS, 1000.0).verdict == CAVEAT  # not at 100 Hz
+    assert claims.sampled_zeta(0.8, RATE_LIMITS, 1000.0).verdict == NOT_REPRODUCED  # 100 Hz
     assert claims.sampled_zeta(0.95, RATE_LIMITS, 1000.0).verdict == NOT_REPRODUCED
+    assert claims.sampled_zeta(0.4, {}, 1000.0).verdict == NOT_MEASURED
 
 
-def test_model_error_payload_spread_and_lockstep_follow_their_thresholds():
-    mismatch = claims.model_error(1.1, 0.0917, 6.29, 2.51, 0.0)
-    assert mismatch.verdict == CAVEAT
-    _flips(mismatch, claims.model_error(1.1, 0.0917, 6.29, 2.51, 0.0, converged=0.1))
-    payload = claims.payload(1.0, 12.21, 2.51, 0.0, 20.0)
-    assert payload.verdict == CAVEAT
-    _flips(payload, claims.payload(1.0, 12.21, 2.51, 0.0, 20.0, factor=5.0))
+def test_model_error_is_the_convergence_claim_under_a_mismatch():
+    exact = _errors(AT_T_ZERO_MEAN)
+    mismatched = _errors((0.1, 3.625, 0.2, 0.2, 0.3, 0.5, 0.9))
+    judged = claims.model_error(1.1, mismatched, exact, 0.0)
+    assert judged.verdict == NOT_REPRODUCED and "right_s1" in judged.why
+    assert claims.model_error(1.1, mismatched, exact, 0.0, neighbourhood=0.2).verdict == CAVEAT
+    assert claims.model_error(1.1, _errors((0.1,) * 7), exact, 0.0).verdict == REPRODUCED
+    assert claims.model_error(1.1, _errors((0.1,) * 7), exact, 0.01).verdict == NOT_REPRODUCED
+    assert claims.model_error(1.1, _errors((NAN,) * 7), exact, 0.0).verdict == NOT_MEASURED
+
+
+def test_payload_spread_and_lockstep_follow_their_thresholds():
+    payload = claims.payload(1.0, 12.01, 2.32, 0.0, 20.0)
+    assert payload.verdict == NOT_REPRODUCED and "5.2x" in payload.why
+    assert claims.payload(1.0, 0.9, 0.2, 0.0, 20.0).verdict == CAVEAT  # <= 1 deg of 20
+    assert claims.payload(1.0, 0.3, 0.2, 0.0, 20.0).verdict == REPRODUCED
+    assert claims.payload(1.0, NAN, 0.2, 0.0, 20.0).verdict == NOT_MEASURED
     ratios = [0.013, 0.021, 0.025, 0.046, 0.047]
-    assert claims.monte_carlo(ratios).verdict == REPRODUCED
-    assert claims.monte_carlo(ratios, converged=0.03).verdict == CAVEAT
-    assert claims.monte_carlo(ratios, converged=0.01).verdict == NOT_REPRODUCED
+    spread = claims.monte_carlo(ratios)
+    assert spread.verdict == REPRODUCED and "+0.30 points" in spread.why  # its margin, said
+    assert claims.monte_carlo(ratios, neighbourhood=0.03).verdict == NOT_REPRODUCED
+    assert claims.monte_carlo(ratios * 4 + [0.06], neighbourhood=0.05).verdict == CAVEAT
+    assert claims.monte_carlo(ratios + [NAN]).verdict == NOT_MEASURED
+    assert claims.monte_carlo([]).verdict == NOT_MEASURED
     assert claims.lockstep(3e-5).verdict == REPRODUCED
     assert claims.lockstep(3e-5, agrees=1e-5).verdict == CAVEAT
-    assert claims.lockstep(float("nan")).verdict == NOT_REPRODUCED
+    assert claims.lockstep(0.5).verdict == NOT_REPRODUCED
+    assert claims.lockstep(NAN).verdict == NOT_MEASURED
+
+
+DOCS = Path(__file__).resolve().parents[2] / "docs"
+
+
+def test_the_docs_table_is_the_stored_full_run_and_quotes_the_rules():
+    stored = json.loads((DOCS / "paper-claims.json").read_text())
+    table = {}
+    for line in (DOCS / "paper-report.md").read_text().split(
+            "## What it says for the paper's parameters", 1)[1].splitlines():
+        cells = re.match(r"\| `([\w.]+)` \| ([a-z ]+) \| (.*) \|$", line)
+        if cells:
+            table[cells.group(1)] = (cells.group(2), cells.group(3).replace("\\|", "|"))
+    assert table == {row["id"]: (row["verdict"], row["measured"].split(" Verdict: ", 1)[1])
+                     for row in stored}
+    for row in stored:  # each stored row quotes the paper's words of its rule
+        assert claims.CLAIMS[row["id"]].quote in row["paper"], row["id"]
+    # The verdicts for the paper's parameters, from the full run's own numbers.
+    verdicts = {row["id"]: row["verdict"] for row in stored}
+    assert verdicts["theorem1_gains"] == NOT_REPRODUCED
+    assert verdicts["residual_below_0.2deg"] == NOT_REPRODUCED
+    assert verdicts["disturbances_rejected"] == NOT_REPRODUCED
 
 
 def test_thresholds_that_depend_on_t_scale_with_it():
@@ -143,6 +216,10 @@ def test_claims_json_has_the_schema_and_computed_verdicts(quick_report):
         assert row["command"].startswith("ptc "), row
         assert all(isinstance(row[key], str) and row[key] for key in CLAIM_KEYS)
     ids = {row["id"] for row in rows}
+    stored = json.loads((DOCS / "paper-claims.json").read_text())
+    assert [row["id"] for row in rows] == [row["id"] for row in stored]  # the same rows
+    for row in rows:  # each row judged by its own claim's rule
+        assert claims.CLAIMS[row["id"]].quote in row["paper"], row["id"]
     assert {"convergence_by_T", "disturbances_rejected", "torques_bounded_smooth",
             "residual_below_0.2deg", "theorem1_gains", "model_error_robustness",
             "sampled_data_zeta", "unknown_payload", "monte_carlo_T",

@@ -1,9 +1,14 @@
 """The paper's claims and the suite's findings, judged: verdict rules over measured numbers.
 
-Every function here is pure: it takes the numbers a run measured (and its thresholds, as
-keyword arguments with the defaults below) and returns a :class:`Verdict`, the verdict and
-one sentence saying why, computed from those numbers.  Nothing is written in: a doctored
-threshold flips the verdict (``test/bringup/test_paper.py``).
+Each rule starts from the paper's own words (:data:`CLAIMS`: the quote, where it is, and the
+predicate it is read as), then judges the run's numbers: "reproduced" when the predicate
+holds as stated; "holds with caveat" only when a weaker form of the same statement, named
+in the rule (:data:`CLAIMS`' ``weaker``), holds; "not reproduced" otherwise; "not measured"
+when a figure it needs is NaN or a run is missing (never a pass).  Every function is pure:
+the numbers in (thresholds as keyword arguments with the defaults below), a
+:class:`Verdict` out whose sentence is computed from those numbers (the joint, the case,
+the figure, the cause the numbers show).  A doctored threshold flips the verdict
+(``test/bringup/test_paper.py``).
 
 Thresholds that depend on the prescribed time scale with it: the paper's "after 2.5 s" is
 ``2.5 / 6 T`` (its T = 6 s), and every convergence figure is taken at the run's own T.
@@ -17,37 +22,126 @@ from dataclasses import dataclass
 REPRODUCED = "reproduced"
 NOT_REPRODUCED = "not reproduced"
 CAVEAT = "holds with caveat"
-VERDICTS = (REPRODUCED, NOT_REPRODUCED, CAVEAT)
+NOT_MEASURED = "not measured"
+VERDICTS = (REPRODUCED, CAVEAT, NOT_REPRODUCED, NOT_MEASURED)
 
 #: The paper's Sec. 6: its T, and the time from which it reports "< 0.2 deg".
 PAPER_TERMINAL_TIME_S = 6.0
 PAPER_RESIDUAL_FROM_S = 2.5
+#: The paper's "acceptably small value of less than 0.2 deg" (Sec. 6): its "small".
 PAPER_RESIDUAL_DEG = 0.2
 #: The second disturbance case's bias, Nm (the paper's Fig. 7).
 PAPER_BIAS_NM = 0.05
 
-#: Convergence by T: |e(T)| / |e(0)| at most this is "to a small neighbourhood of zero".
-CONVERGED_RATIO = 0.05
-#: ... at most this is still convergence, to a neighbourhood that is not small.
-BOUNDED_RATIO = 0.2
-#: Disturbance with nonzero mean "not negatively affected": its residual after zeta T at
-#: most this many times the zero-mean case's.
-SAME_RESIDUAL_FACTOR = 1.5
-#: Smooth torques: the largest step between two ticks, as a share of the joint's limit.
+#: The weaker form of "converge to a small neighbourhood of zero": each joint's |e_i(T)| at
+#: most this share of its own |e_i(0)| (a neighbourhood, not the paper's small one).
+NEIGHBOURHOOD_RATIO = 0.05
+#: "Nearly identical behaviour" (Fig. 7): the biased run's figures within this factor of the
+#: zero-mean run's.
+SAME_FACTOR = 1.5
+#: "Significantly lower than the maximum torque": a peak at most this share of the limit.
+SIGNIFICANTLY_LOWER_SHARE = 0.5
+#: "Smooth ... no chattering": the largest tick-to-tick step at most this share of the limit.
 SMOOTH_STEP_SHARE = 0.01
-ROUGH_STEP_SHARE = 0.05
-#: Bounded torques: share of commands at the limit (0: never saturated).
-SATURATED_SHARE_CAVEAT = 0.01
-#: The residual claim with a caveat: within this factor of the paper's 0.2 deg.
-RESIDUAL_CAVEAT_FACTOR = 2.0
 #: A zeta "sufficiently close to 1" (Sec. 5) needs a stable zeta at least this large.
 ZETA_NEAR_ONE = 0.99
-#: An unknown payload carried well: the error while carrying at most this many times the
-#: run's residual after zeta T without it.
+#: An unknown payload carried well (the suite's rule): the error while carrying at most this
+#: many times the run's residual after zeta T without it.
 PAYLOAD_RESIDUAL_FACTOR = 2.0
+#: The Monte Carlo's weaker form: "in most runs", at least this share of them.
+MOST_RUNS_SHARE = 0.9
 #: ROS lock-step against the offline loop, deg (measured < 0.001; the suite's tolerance).
 LOCKSTEP_AGREES_DEG = 0.01
 LOCKSTEP_CLOSE_DEG = 0.1
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A claim as the paper words it, and how it is read.
+
+    Attributes:
+        quote: the paper's words.
+        where: its section / figure.
+        predicate: the measurable statement "reproduced" needs.
+        weaker: the weaker form of the same statement a caveat needs ("": none).
+    """
+
+    quote: str
+    where: str
+    predicate: str
+    weaker: str = ""
+
+
+#: Every row's claim (id -> :class:`Claim`).  The suite's own findings quote what of the
+#: paper they test.
+CLAIMS = {
+    "convergence_by_T": Claim(
+        "convergence of the tracking errors to a small neighborhood of zero by the prescribed "
+        "terminal time", "Sec. 1 and Sec. 6; 'small' is Sec. 6's 'less than 0.2 deg'",
+        f"every joint's |e_i(T)| < {PAPER_RESIDUAL_DEG:g} deg in both disturbance cases",
+        f"every joint's |e_i(T)| <= {100 * NEIGHBOURHOOD_RATIO:g} % of its |e_i(0)| (a "
+        "neighbourhood of zero, not the paper's small one)"),
+    "disturbances_rejected": Claim(
+        "both the simulated and experimental tracking errors display nearly identical "
+        "behavior ..., demonstrating that the convergence of the proposed method is not "
+        "negatively effected by a disturbance torque with a nonzero mean", "Sec. 6, Fig. 7",
+        f"with the bias, the largest |e_i(T)| and the largest residual after zeta T each "
+        f"within {SAME_FACTOR:g}x the zero-mean run's",
+        f"convergence not negatively affected, behaviour not identical: |e_i(T)| within "
+        f"{SAME_FACTOR:g}x, the residual after zeta T not"),
+    "torques_bounded_smooth": Claim(
+        "these torques are significantly lower than the maximum torque output of Baxter's "
+        "joints, which are 50 Nm for joints 1-4, and 15 Nm for joints 5-7 ... the simulated "
+        "torques remain smooth throughout the procedure and do not display chattering",
+        "Sec. 6, Fig. 6",
+        f"every joint's peak |tau| <= {100 * SIGNIFICANTLY_LOWER_SHARE:g} % of its limit, "
+        f"never saturated, every tick-to-tick step <= {100 * SMOOTH_STEP_SHARE:g} % of the "
+        "limit",
+        f"bounded and smooth but not significantly lower: never saturated, steps <= "
+        f"{100 * SMOOTH_STEP_SHARE:g} %, a peak above {100 * SIGNIFICANTLY_LOWER_SHARE:g} %"),
+    "residual_below_0.2deg": Claim(
+        "From 2.5 s onward, the residual tracking errors, mostly resulting from the "
+        "sinusoidal torque disturbance, are attenuated to an acceptably small value of less "
+        "than 0.2 deg", "Sec. 6, Fig. 5",
+        f"every joint's max |e_i| from 2.5 s on (T-scaled) < {PAPER_RESIDUAL_DEG:g} deg",
+        f"the same bound reached later: every joint < {PAPER_RESIDUAL_DEG:g} deg from T on"),
+    "theorem1_gains": Claim(
+        "if the gains satisfy (23)-(24), then the closed-loop system (7) with (21) is "
+        "FT-ISS+C and the joint torques remain bounded over [0, T]; the experiment uses "
+        "T = 6, k + theta = 5, eta = 0.005, alpha = 2", "Theorem 1, Sec. 6",
+        "the experiment's gains satisfy (23)-(24) for the plant's lambda_M"),
+    "model_error_robustness": Claim(
+        "This formulation yields convergence of the tracking errors to the origin within "
+        "the prescribed terminal time, even in the presence of model uncertainties",
+        "Sec. 1; Assumption 1, Theorem 1 (FT-ISS)",
+        f"with the plant's links scaled, every joint's |e_i(T)| < {PAPER_RESIDUAL_DEG:g} deg, "
+        "never saturated",
+        f"input-to-state: every |e_i(T)| <= {100 * NEIGHBOURHOOD_RATIO:g} % of |e_i(0)|, never "
+        "saturated (a neighbourhood that grows with the mismatch)"),
+    "sampled_data_zeta": Claim(
+        "Employing a zeta that is sufficiently close to 1 can ensure that this neighborhood "
+        "is negligible", "Sec. 5 (gain clipping, 'a finite controller frequency')",
+        f"zeta = 0.4 and a zeta >= {ZETA_NEAR_ONE:g} are stable at every control rate tried",
+        "the zeta used is stable at every rate, no zeta near 1 is"),
+    "unknown_payload": Claim(
+        "(not tested in the paper) Assumption 1's bounded model error covers a payload the "
+        "estimate lacks", "Assumption 1",
+        f"the error while carrying <= {PAYLOAD_RESIDUAL_FACTOR:g}x the run's residual after "
+        "zeta T without it, never saturated",
+        f"bounded within the convergence neighbourhood: <= {100 * NEIGHBOURHOOD_RATIO:g} % of "
+        "the initial offset, never saturated"),
+    "monte_carlo_T": Claim(
+        "the settling time is independent of the initial conditions and of the reference "
+        "signal", "Abstract",
+        f"every run, whatever its T and start, reaches |e(T)| <= "
+        f"{100 * NEIGHBOURHOOD_RATIO:g} % of |e(0)|",
+        f"most runs do: at least {100 * MOST_RUNS_SHARE:g} % of them"),
+    "ros_lockstep_matches_offline": Claim(
+        "(the suite's) the ROS 2 loop in lock-step gives the offline loop's numbers",
+        "the paper's results come from a simulation and the robot",
+        f"largest per-joint difference <= {LOCKSTEP_AGREES_DEG:g} deg",
+        f"within {LOCKSTEP_CLOSE_DEG:g} deg"),
+}
 
 
 @dataclass(frozen=True)
@@ -67,124 +161,196 @@ def _pct(ratio: float) -> str:
     return f"{100 * ratio:.1f} %"
 
 
-def convergence(ratios_at_t: dict[str, float], converged: float = CONVERGED_RATIO,
-                bounded: float = BOUNDED_RATIO) -> Verdict:
-    """Convergence by T: |e(T)| / |e(0)| of every case (name -> ratio)."""
-    worst_case = max(ratios_at_t, key=ratios_at_t.get)
-    worst = ratios_at_t[worst_case]
-    if not math.isfinite(worst):
-        return Verdict(NOT_REPRODUCED, f"no error at T was measured for {worst_case}")
-    if worst <= converged:
-        return Verdict(REPRODUCED, f"|e(T)| is at most {_pct(worst)} of |e(0)| in every case "
-                                   f"(rule: <= {_pct(converged)})")
-    if worst <= bounded:
-        return Verdict(CAVEAT, f"|e(T)| falls to {_pct(worst)} of |e(0)| ({worst_case}): "
-                               f"convergence, to a neighbourhood above the {_pct(converged)} "
-                               "the rule calls small")
-    return Verdict(NOT_REPRODUCED, f"|e(T)| is still {_pct(worst)} of |e(0)| ({worst_case}), "
-                                   f"above {_pct(bounded)}")
+def _unmeasured(**figures) -> Verdict | None:
+    """"not measured" naming the figures that are NaN or missing (None: all are there)."""
+    missing = [name for name, value in figures.items()
+               if value is None or (isinstance(value, float) and not math.isfinite(value))
+               or (isinstance(value, (list, tuple, dict)) and (not value or any(
+                   v is None or not math.isfinite(v)
+                   for v in (value.values() if isinstance(value, dict) else value))))]
+    if not missing:
+        return None
+    return Verdict(NOT_MEASURED, f"no figure for {', '.join(missing)} (a run missing or ending "
+                                 "before its time): nothing to judge")
 
 
-def disturbance_rejection(ratio_zero_mean: float, ratio_biased: float,
+@dataclass(frozen=True)
+class JointErrors:
+    """One case's per-joint |e_i| at a time, deg, and the joints' |e_i(0)|, deg."""
+
+    case: str
+    joints: tuple[str, ...]
+    at_deg: tuple[float, ...]
+    initial_deg: tuple[float, ...]
+
+    def worst(self) -> tuple[float, str]:
+        """The largest |e_i|, deg, and its joint."""
+        j = max(range(len(self.at_deg)), key=lambda i: self.at_deg[i])
+        return self.at_deg[j], self.joints[j]
+
+    def worst_ratio(self) -> tuple[float, str]:
+        """The largest |e_i| / |e_i(0)|, and its joint."""
+        ratios = [a / i if i > 0 else math.inf for a, i in zip(self.at_deg, self.initial_deg,
+                                                                strict=True)]
+        j = max(range(len(ratios)), key=lambda i: ratios[i])
+        return ratios[j], self.joints[j]
+
+
+def convergence(cases: list[JointErrors], small_deg: float = PAPER_RESIDUAL_DEG,
+                neighbourhood: float = NEIGHBOURHOOD_RATIO) -> Verdict:
+    """Convergence by T to a small neighbourhood: each case's per-joint |e_i(T)|."""
+    if not cases:
+        return Verdict(NOT_MEASURED, "no case ran to T")
+    if missing := _unmeasured(**{c.case: list(c.at_deg) for c in cases}):
+        return missing
+    worst_deg, joint, case = max((*c.worst(), c.case) for c in cases)
+    ratio, ratio_joint, ratio_case = max((*c.worst_ratio(), c.case) for c in cases)
+    figures = (f"the largest |e_i(T)| is {worst_deg:.3f} deg ({joint}, {case}); the largest "
+               f"share of |e_i(0)| {_pct(ratio)} ({ratio_joint}, {ratio_case})")
+    if worst_deg < small_deg:
+        return Verdict(REPRODUCED, f"{figures}: every joint below the paper's "
+                                   f"{small_deg:g} deg")
+    if ratio <= neighbourhood:
+        return Verdict(CAVEAT, f"{figures}: a neighbourhood (<= {_pct(neighbourhood)} of "
+                               f"|e_i(0)|), but above the paper's small {small_deg:g} deg")
+    return Verdict(NOT_REPRODUCED, f"{figures}: above {_pct(neighbourhood)} of |e_i(0)|")
+
+
+def disturbance_rejection(zero_mean_at_t_deg: float, biased_at_t_deg: float,
                           residual_zero_mean_deg: float, residual_biased_deg: float,
-                          converged: float = CONVERGED_RATIO,
-                          same_factor: float = SAME_RESIDUAL_FACTOR) -> Verdict:
-    """Both disturbances rejected, the biased one "not negatively affecting" convergence.
+                          offset_zero_mean_deg: float, offset_biased_deg: float,
+                          offset_joint: str, same_factor: float = SAME_FACTOR) -> Verdict:
+    """The bias leaves the behaviour "nearly identical" and the convergence unaffected.
 
-    Ratios: |e(T)| / |e(0)|; residuals: the largest joint's max |e| after zeta T, deg.
+    ``*_at_t_deg``: the largest joint's |e_i(T)|; ``residual_*``: the largest joint's max
+    |e| after zeta T; ``offset_*``: the mean error after zeta T on ``offset_joint`` (the
+    joint the bias deflects most), deg: a constant the bias adds shows there.
     """
-    if max(ratio_zero_mean, ratio_biased) > converged:
-        return Verdict(NOT_REPRODUCED, f"|e(T)| / |e(0)| is {_pct(ratio_zero_mean)} and "
-                                       f"{_pct(ratio_biased)}: not both <= {_pct(converged)}")
-    factor = residual_biased_deg / residual_zero_mean_deg if residual_zero_mean_deg > 0 \
+    if missing := _unmeasured(zero_mean_at_T=zero_mean_at_t_deg, biased_at_T=biased_at_t_deg,
+                              residual_zero_mean=residual_zero_mean_deg,
+                              residual_biased=residual_biased_deg):
+        return missing
+    at_t = biased_at_t_deg / zero_mean_at_t_deg if zero_mean_at_t_deg > 0 else math.inf
+    after = residual_biased_deg / residual_zero_mean_deg if residual_zero_mean_deg > 0 \
         else math.inf
-    if factor <= same_factor:
-        return Verdict(REPRODUCED, f"both converge and the bias leaves {factor:.2f}x the "
-                                   f"zero-mean residual (rule: <= {same_factor:g}x)")
-    return Verdict(CAVEAT, f"both converge by T, but the bias leaves {factor:.2f}x the "
-                           f"zero-mean residual ({residual_biased_deg:.2f} against "
-                           f"{residual_zero_mean_deg:.2f} deg; rule: <= {same_factor:g}x): "
-                           "past zeta T the clipped law is a PD with no integral action, "
-                           "and a constant torque deflects Baxter's light wrist by M^-1 b / Kp")
+    figures = (f"the bias makes the largest |e_i(T)| {at_t:.2f}x ({biased_at_t_deg:.3f} against "
+               f"{zero_mean_at_t_deg:.3f} deg) and the residual after zeta T {after:.2f}x "
+               f"({residual_biased_deg:.2f} against {residual_zero_mean_deg:.2f} deg)")
+    cause = (f"; the mean error after zeta T on {offset_joint} moves from "
+             f"{offset_zero_mean_deg:+.2f} to {offset_biased_deg:+.2f} deg: a constant "
+             "deflection, which a law with no integral action past zeta T keeps"
+             if abs(offset_biased_deg - offset_zero_mean_deg) > 0.1 * residual_biased_deg
+             else "")
+    if at_t <= same_factor and after <= same_factor:
+        return Verdict(REPRODUCED, f"{figures} (rule: both <= {same_factor:g}x)")
+    if at_t <= same_factor:
+        return Verdict(CAVEAT, f"{figures}: convergence by T not affected, the behaviour "
+                               f"after zeta T not identical{cause}")
+    return Verdict(NOT_REPRODUCED, f"{figures}: not 'nearly identical' (rule: <= "
+                                   f"{same_factor:g}x){cause}")
 
 
-def torques(peak_share: float, saturated_share: float, step_share: float,
-            smooth: float = SMOOTH_STEP_SHARE, rough: float = ROUGH_STEP_SHARE,
-            saturated_caveat: float = SATURATED_SHARE_CAVEAT) -> Verdict:
-    """Bounded (within the limits) and smooth (no chattering) torques.
+@dataclass(frozen=True)
+class TorqueFigures:
+    """The worst joint's torque figures over the cases, as shares of its limit."""
 
-    Shares of the joint's limit, worst joint and case: ``peak_share`` the peak |tau|,
-    ``saturated_share`` the commands at the limit, ``step_share`` the largest tick-to-tick
-    step.
-    """
-    figures = (f"peak {_pct(peak_share)} of the limit, {_pct(saturated_share)} of commands "
-               f"saturated, largest step {100 * step_share:.2f} % of the limit a tick")
-    if saturated_share == 0.0 and step_share <= smooth:
-        return Verdict(REPRODUCED, f"{figures} (rule: never saturated, steps <= "
-                                   f"{_pct(smooth)})")
-    if saturated_share <= saturated_caveat and step_share <= rough:
-        return Verdict(CAVEAT, f"{figures}: within the rule's caveat band (<= "
-                               f"{_pct(saturated_caveat)} saturated, steps <= {_pct(rough)})")
-    return Verdict(NOT_REPRODUCED, f"{figures}: beyond {_pct(saturated_caveat)} saturated or "
-                                   f"steps of {_pct(rough)}")
+    peak_share: float
+    peak_joint: str
+    saturated_share: float
+    saturated_joint: str
+    step_share: float
+    step_joint: str
 
 
-def residual(worst_deg: float, worst_joint: str, disturbance_free_deg: float,
-             band_deg: float = PAPER_RESIDUAL_DEG,
-             caveat_factor: float = RESIDUAL_CAVEAT_FACTOR) -> Verdict:
+def torques(figures: TorqueFigures, lower: float = SIGNIFICANTLY_LOWER_SHARE,
+            smooth: float = SMOOTH_STEP_SHARE) -> Verdict:
+    """Torques significantly lower than the limits, smooth, no chattering."""
+    f = figures
+    if missing := _unmeasured(peak=f.peak_share, saturated=f.saturated_share, step=f.step_share):
+        return missing
+    saturated = (f"{_pct(f.saturated_share)} of {f.saturated_joint}'s commands saturated"
+                 if f.saturated_share else "never saturated")
+    text = (f"peak {_pct(f.peak_share)} of {f.peak_joint}'s limit, {saturated}, largest "
+            f"step {100 * f.step_share:.2f} % of the limit a tick ({f.step_joint})")
+    bounded_smooth = f.saturated_share == 0.0 and f.step_share <= smooth
+    if bounded_smooth and f.peak_share <= lower:
+        return Verdict(REPRODUCED, f"{text} (rule: peak <= {_pct(lower)}, never saturated, "
+                                   f"steps <= {_pct(smooth)})")
+    if bounded_smooth:
+        return Verdict(CAVEAT, f"{text}: bounded and smooth, but a peak above "
+                               f"{_pct(lower)} of the limit is not 'significantly lower'")
+    return Verdict(NOT_REPRODUCED, f"{text}: " + ("saturated" if f.saturated_share else
+                                                  f"steps above {_pct(smooth)}"))
+
+
+def residual(worst_deg: float, worst_joint: str, after_t_deg: float, after_t_joint: str,
+             disturbance_free_deg: float, start_s: float,
+             band_deg: float = PAPER_RESIDUAL_DEG) -> Verdict:
     """The paper's "less than 0.2 deg" from 2.5 s on.
 
     ``worst_deg``: the largest joint's max |e| from the (T-scaled) 2.5 s on, in the paper's
-    case; ``disturbance_free_deg``: the same with D = 0 (what the uncompensated Coriolis
-    and centripetal torques leave alone).
+    case; ``after_t_deg``: the same from T on; ``disturbance_free_deg``: the first with
+    D = 0 (what the uncompensated Coriolis and centripetal torques leave alone).
     """
-    if worst_deg <= band_deg:
-        return Verdict(REPRODUCED, f"every joint stays within {worst_deg:.3f} deg "
-                                   f"(rule: <= {band_deg:g} deg)")
-    cause = (f"with D = 0 it is {disturbance_free_deg:.2f} deg (the Coriolis and centripetal "
-             "torques the law leaves to its robustness), the rest is the disturbance on "
-             "Baxter's light wrist (smallest eigenvalue of M ~ 0.0035 kg m^2)")
-    if worst_deg <= caveat_factor * band_deg:
-        return Verdict(CAVEAT, f"{worst_joint} reaches {worst_deg:.2f} deg, within "
-                               f"{caveat_factor:g}x the {band_deg:g} deg; {cause}")
-    return Verdict(NOT_REPRODUCED, f"{worst_joint} reaches {worst_deg:.2f} deg, above "
-                                   f"{caveat_factor:g}x {band_deg:g} deg; {cause}")
+    if missing := _unmeasured(from_2_5_s=worst_deg, from_T=after_t_deg,
+                              disturbance_free=disturbance_free_deg):
+        return missing
+    share = 1.0 - disturbance_free_deg / worst_deg if worst_deg > 0 else 0.0
+    figures = (f"{worst_joint} reaches {worst_deg:.3f} deg from {start_s:g} s on and "
+               f"{after_t_deg:.3f} deg ({after_t_joint}) from T on; with D = 0, "
+               f"{disturbance_free_deg:.3f} deg: the disturbance makes {_pct(share)} of it")
+    if worst_deg < band_deg:
+        return Verdict(REPRODUCED, f"{figures} (rule: < {band_deg:g} deg)")
+    if after_t_deg < band_deg:
+        return Verdict(CAVEAT, f"{figures}: the {band_deg:g} deg is reached, from T on, not "
+                               f"from {start_s:g} s")
+    return Verdict(NOT_REPRODUCED, f"{figures}: above {band_deg:g} deg even after T")
 
 
-def theorem_gains(conditions_hold: bool, k_plus_theta: float, min_k_plus_theta: float,
-                  ratio_at_t: float, converged: float = CONVERGED_RATIO) -> Verdict:
-    """The gains against Theorem 1's (23)-(24) (sufficient, not necessary)."""
+def theorem_gains(conditions_hold: bool | None, k_plus_theta: float, min_k_plus_theta: float,
+                  ratio_at_t: float) -> Verdict:
+    """The experiment's gains against Theorem 1's (23)-(24) (sufficient, not necessary)."""
+    if conditions_hold is None or not math.isfinite(min_k_plus_theta):
+        return Verdict(NOT_MEASURED, "lambda_M was not sampled: the bound is unknown")
     if conditions_hold:
         return Verdict(REPRODUCED, f"k + theta = {k_plus_theta:g} > the bound "
                                    f"{min_k_plus_theta:.3f}: (23)-(24) hold")
-    if ratio_at_t <= converged:
-        return Verdict(CAVEAT, f"k + theta = {k_plus_theta:g} is below the bound "
-                               f"{min_k_plus_theta:.3f}, so Theorem 1 does not cover these "
-                               f"gains, yet the run converges (|e(T)| {_pct(ratio_at_t)} of "
-                               "|e(0)|): the conditions are sufficient, not necessary")
+    anyway = (f"; the run converges anyway (|e(T)| {_pct(ratio_at_t)} of |e(0)|): the "
+              "conditions are sufficient, not necessary" if math.isfinite(ratio_at_t)
+              and ratio_at_t <= NEIGHBOURHOOD_RATIO else "")
     return Verdict(NOT_REPRODUCED, f"k + theta = {k_plus_theta:g} is below the bound "
-                                   f"{min_k_plus_theta:.3f} and the run does not converge")
+                                   f"{min_k_plus_theta:.3f}: Theorem 1 does not cover the "
+                                   f"experiment's gains{anyway}")
 
 
-def model_error(mass_scale: float, ratio_at_t: float, residual_deg: float,
-                exact_residual_deg: float, saturated_share: float,
-                converged: float = CONVERGED_RATIO, bounded: float = BOUNDED_RATIO) -> Verdict:
-    """Robustness to a mass-scale mismatch (Assumption 1, Theorem 1's FT-ISS)."""
-    figures = (f"links x{mass_scale:g}: |e(T)| {_pct(ratio_at_t)} of |e(0)|, residual after "
-               f"T {residual_deg:.2f} deg (exact model {exact_residual_deg:.2f})")
-    if ratio_at_t <= converged and saturated_share == 0.0:
-        return Verdict(REPRODUCED, f"{figures} (rule: |e(T)| <= {_pct(converged)})")
-    if ratio_at_t <= bounded:
-        return Verdict(CAVEAT, f"{figures}: it converges, to a neighbourhood that grows with "
-                               "the mismatch (ISS-like, as Assumption 1 allows); the gains "
-                               "are scaled by the estimated inertia, so the light wrist's "
-                               "stiffness leaves its unmodelled gravity")
-    return Verdict(NOT_REPRODUCED, f"{figures}: above {_pct(bounded)}")
+def model_error(mass_scale: float, errors: JointErrors, exact: JointErrors,
+                saturated_share: float, small_deg: float = PAPER_RESIDUAL_DEG,
+                neighbourhood: float = NEIGHBOURHOOD_RATIO) -> Verdict:
+    """Convergence despite a mass-scale mismatch (per-joint |e_i(T)|, and the exact model's)."""
+    if missing := _unmeasured(mismatched=list(errors.at_deg), exact=list(exact.at_deg),
+                              saturated=saturated_share):
+        return missing
+    worst, joint = errors.worst()
+    ratio, ratio_joint = errors.worst_ratio()
+    exact_worst, _ = exact.worst()
+    figures = (f"links x{mass_scale:g}: the largest |e_i(T)| {worst:.3f} deg ({joint}; exact "
+               f"model {exact_worst:.3f}), {_pct(ratio)} of |e_i(0)| ({ratio_joint}), "
+               f"saturated {_pct(saturated_share)}")
+    if worst < small_deg and saturated_share == 0.0:
+        return Verdict(REPRODUCED, f"{figures} (rule: < {small_deg:g} deg)")
+    if ratio <= neighbourhood and saturated_share == 0.0:
+        return Verdict(CAVEAT, f"{figures}: converges to a neighbourhood "
+                               f"{worst / exact_worst if exact_worst > 0 else math.inf:.1f}x "
+                               "the exact model's, not to the paper's small one")
+    return Verdict(NOT_REPRODUCED, f"{figures}: " + ("saturated" if saturated_share else
+                                                     f"above {_pct(neighbourhood)}"))
 
 
 def sampled_zeta(zeta: float, limits: dict[float, float], loop_rate_hz: float,
                  near_one: float = ZETA_NEAR_ONE) -> Verdict:
     """The clipped gain at real control rates (rate Hz -> largest stable zeta)."""
+    if missing := _unmeasured(stable_limits=limits):
+        return missing
     loop_limit = limits.get(loop_rate_hz, min(limits.values()))
     shown = ", ".join(f"{rate:g} Hz < {limit:.4f}" for rate, limit in sorted(limits.items()))
     if zeta >= loop_limit:
@@ -193,61 +359,70 @@ def sampled_zeta(zeta: float, limits: dict[float, float], loop_rate_hz: float,
     unstable = [rate for rate, limit in limits.items() if zeta >= limit]
     ceiling = max(limits.values())
     if unstable:
-        return Verdict(CAVEAT, f"zeta = {zeta:g} is stable at {loop_rate_hz:g} Hz but not at "
-                               f"{', '.join(f'{r:g}' for r in sorted(unstable))} Hz ({shown})")
+        return Verdict(NOT_REPRODUCED, f"zeta = {zeta:g} is stable at {loop_rate_hz:g} Hz but "
+                                       f"not at {', '.join(f'{r:g}' for r in sorted(unstable))}"
+                                       f" Hz ({shown})")
     if ceiling < near_one:
         return Verdict(CAVEAT, f"zeta = {zeta:g} is stable at every rate ({shown}), but no "
-                               f"zeta above {ceiling:.4f} is: the paper's 'zeta sufficiently "
-                               f"close to 1' is not available at these rates (rule: a stable "
-                               f"zeta >= {near_one:g})")
+                               f"zeta above {ceiling:.4f} is: 'zeta sufficiently close to 1' "
+                               f"is not available at these rates (rule: >= {near_one:g})")
     return Verdict(REPRODUCED, f"zeta = {zeta:g} is stable at every rate and zeta up to "
                                f"{ceiling:.4f} is ({shown})")
 
 
 def payload(mass_kg: float, carrying_deg: float, no_payload_deg: float,
             saturated_share: float, offset_deg: float,
-            factor: float = PAYLOAD_RESIDUAL_FACTOR) -> Verdict:
+            factor: float = PAYLOAD_RESIDUAL_FACTOR,
+            neighbourhood: float = NEIGHBOURHOOD_RATIO) -> Verdict:
     """An unknown payload carried by the law's robustness alone.
 
     ``carrying_deg``: the largest joint's max |e| while the gripper holds it; compared with
     the run's residual after zeta T without a payload and with the initial offset.
     """
-    figures = (f"{mass_kg:g} kg unknown: {carrying_deg:.2f} deg while carrying, "
-               f"{no_payload_deg:.2f} deg without it")
-    if saturated_share == 0.0 and carrying_deg <= factor * no_payload_deg:
+    if missing := _unmeasured(carrying=carrying_deg, without=no_payload_deg,
+                              saturated=saturated_share):
+        return missing
+    ratio = carrying_deg / no_payload_deg if no_payload_deg > 0 else math.inf
+    figures = (f"{mass_kg:g} kg unknown: {carrying_deg:.2f} deg while carrying, {ratio:.1f}x "
+               f"the {no_payload_deg:.2f} deg without it, saturated {_pct(saturated_share)}")
+    if saturated_share == 0.0 and ratio <= factor:
         return Verdict(REPRODUCED, f"{figures} (rule: <= {factor:g}x, never saturated)")
-    if saturated_share == 0.0 and carrying_deg < offset_deg:
-        return Verdict(CAVEAT, f"{figures}: above {factor:g}x, but bounded below the "
-                               f"{offset_deg:g} deg initial error and never saturated; past "
-                               "zeta T the gains no longer grow, so nothing shrinks the "
-                               "weight's error before the release")
-    return Verdict(NOT_REPRODUCED, f"{figures}: saturated or not below the {offset_deg:g} "
-                                   "deg initial error")
+    if saturated_share == 0.0 and carrying_deg <= neighbourhood * offset_deg:
+        return Verdict(CAVEAT, f"{figures}: above {factor:g}x, within "
+                               f"{_pct(neighbourhood)} of the {offset_deg:g} deg offset")
+    return Verdict(NOT_REPRODUCED, f"{figures}: " + ("saturated" if saturated_share else
+                                                     f"above {_pct(neighbourhood)} of the "
+                                                     f"{offset_deg:g} deg offset"))
 
 
-def monte_carlo(ratios_at_t: list[float], converged: float = CONVERGED_RATIO) -> Verdict:
-    """The prescribed time across random T (and offset directions): |e(T)| / |e(0)| each."""
+def monte_carlo(ratios_at_t: list[float], neighbourhood: float = NEIGHBOURHOOD_RATIO,
+                most: float = MOST_RUNS_SHARE) -> Verdict:
+    """Convergence whatever T and start: each run's |e(T)| / |e(0)|."""
+    if not ratios_at_t:
+        return Verdict(NOT_MEASURED, "no run")
     finite = sorted(r for r in ratios_at_t if math.isfinite(r))
-    if not finite:
-        return Verdict(NOT_REPRODUCED, "no run reached its T")
-    median = finite[len(finite) // 2]
+    if len(finite) < len(ratios_at_t):
+        return Verdict(NOT_MEASURED, f"{len(ratios_at_t) - len(finite)} of {len(ratios_at_t)} "
+                                     "runs gave no |e(T)|: the claim is about every run")
     worst = finite[-1]
-    within = sum(r <= converged for r in finite)
-    if worst <= converged and len(finite) == len(ratios_at_t):
-        return Verdict(REPRODUCED, f"all {len(finite)} runs reach |e(T)| <= "
-                                   f"{_pct(converged)} of |e(0)| (worst {_pct(worst)})")
-    if median <= converged:
-        return Verdict(CAVEAT, f"{within} of {len(ratios_at_t)} runs reach |e(T)| <= "
-                               f"{_pct(converged)} (median {_pct(median)}, worst "
-                               f"{_pct(worst)})")
-    return Verdict(NOT_REPRODUCED, f"the median run leaves {_pct(median)} of |e(0)| at T")
+    within = sum(r <= neighbourhood for r in finite)
+    margin = (f"worst {_pct(worst)}, {100 * (neighbourhood - worst):+.2f} points from the "
+              f"{_pct(neighbourhood)} rule, median {_pct(finite[len(finite) // 2])}")
+    if within == len(finite):
+        return Verdict(REPRODUCED, f"all {len(finite)} runs within {_pct(neighbourhood)} "
+                                   f"({margin})")
+    if within >= most * len(finite):
+        return Verdict(CAVEAT, f"{within} of {len(finite)} runs within {_pct(neighbourhood)} "
+                               f"({margin}): most, not every")
+    return Verdict(NOT_REPRODUCED, f"{within} of {len(finite)} runs within "
+                                   f"{_pct(neighbourhood)} ({margin})")
 
 
 def lockstep(max_difference_deg: float, agrees: float = LOCKSTEP_AGREES_DEG,
              close: float = LOCKSTEP_CLOSE_DEG) -> Verdict:
     """ROS lock-step runs against the offline loop: the largest per-joint difference."""
-    if not math.isfinite(max_difference_deg):
-        return Verdict(NOT_REPRODUCED, "the ROS run gave no figures to compare")
+    if missing := _unmeasured(ros_difference=max_difference_deg):
+        return missing
     if max_difference_deg <= agrees:
         return Verdict(REPRODUCED, f"the ROS loop lands within {max_difference_deg:.1e} deg "
                                    f"of the offline loop (rule: <= {agrees:g} deg)")

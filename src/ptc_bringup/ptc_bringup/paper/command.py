@@ -186,7 +186,7 @@ def run(args: argparse.Namespace) -> int:
 
     steps("figures and the report")
     rows = paper_rows(zero, offline["biased"], free, gains, mismatched, scale,
-                      args.offset_deg, law.terminal_time_s)
+                      args.offset_deg, law.terminal_time_s, exact)
     rows += suite_rows(law.zeta, limits, limits_command, 1.0 / args.dt, no_payload or zero,
                        payload, payload_kg, args.offset_deg, sweep, ros_pairs)
     figures = _figures(out, model, law, offline, ros_runs, exact, mismatched, payload, sweep,

@@ -14,10 +14,11 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from ptc_bringup.paper.claims import CAVEAT, NOT_REPRODUCED, REPRODUCED
+from ptc_bringup.paper.claims import CAVEAT, NOT_MEASURED, NOT_REPRODUCED, REPRODUCED
 from ptc_bringup.paper.table import Row
 
-_COLOURS = {REPRODUCED: "#1b7f3b", CAVEAT: "#a86400", NOT_REPRODUCED: "#b3261e"}
+_COLOURS = {REPRODUCED: "#1b7f3b", CAVEAT: "#a86400", NOT_REPRODUCED: "#b3261e",
+            NOT_MEASURED: "#555555"}
 _STYLE = """
 body { font-family: sans-serif; margin: 2em auto; max-width: 1200px; color: #222; }
 table { border-collapse: collapse; width: 100%; font-size: 0.9em; }
@@ -65,7 +66,7 @@ def _data_uri(path: Path) -> str:
 
 def _counts(rows: list[Row]) -> str:
     counts = {verdict: sum(row.verdict == verdict for row in rows)
-              for verdict in (REPRODUCED, CAVEAT, NOT_REPRODUCED)}
+              for verdict in (REPRODUCED, CAVEAT, NOT_REPRODUCED, NOT_MEASURED)}
     return ", ".join(f"{n} {verdict}" for verdict, n in counts.items())
 
 

@@ -24,6 +24,7 @@ import yaml
 from ptc_bringup.check_rate import inertia_scales
 from ptc_bringup.demo import command as demo
 from ptc_bringup.offline_loop import Scenario, run_offline
+from ptc_bringup.paper.claims import JointErrors, TorqueFigures
 from ptc_bringup.scenario_args import add_scenario_arguments, gain_params
 from ptc_controller.gain_conditions import GainCheck, check_gains, estimate_lambda_m
 from ptc_controller.law import PrescribedTimeParams
@@ -65,6 +66,44 @@ class CaseRun:
             return math.nan, "none"
         j = int(np.argmax(per_joint))
         return per_joint[j], self.run.joint_names[j]
+
+    def joint_errors_at(self, t_s: float) -> JointErrors:
+        """Per-joint |e_i| at the first sample at or after ``t_s`` and at the start, deg.
+
+        NaN where the run ends before ``t_s``.
+        """
+        index = int(np.searchsorted(self.run.time_s, t_s - 1e-12))
+        joints = tuple(self.run.joint_names)
+        initial = tuple(float(v) for v in np.degrees(np.abs(self.run.error[0])))
+        if index >= self.run.num_samples:
+            return JointErrors(self.label, joints, (math.nan,) * len(joints), initial)
+        at = tuple(float(v) for v in np.degrees(np.abs(self.run.error[index])))
+        return JointErrors(self.label, joints, at, initial)
+
+    def mean_error_after(self, start_s: float) -> np.ndarray:
+        """Per joint, the mean error (signed) from ``start_s`` on, deg (NaN: no sample)."""
+        after = self.run.time_s >= start_s - 1e-12
+        if not after.any():
+            return np.full(len(self.run.joint_names), math.nan)
+        return np.degrees(self.run.error[after].mean(axis=0))
+
+    def torque_figures(self) -> TorqueFigures:
+        """The worst joint's peak, saturated share and largest step, shares of its limit."""
+        s = self.summary
+        limit = np.asarray(s.torque_limit_nm, dtype=float)
+        joints = list(self.run.joint_names)
+
+        def worst(values) -> tuple[float, str]:
+            values = np.asarray(values, dtype=float)
+            if not np.isfinite(values).any():
+                return math.nan, "none"
+            j = int(np.nanargmax(values))
+            return float(values[j]), joints[j]
+
+        peak = worst(np.asarray(s.peak_abs_torque_nm, dtype=float) / limit)
+        saturated = worst(s.saturated_fraction)
+        step = worst(np.asarray(s.max_torque_step_nm, dtype=float) / limit)
+        return TorqueFigures(*peak, *saturated, *step)
 
     def shares(self) -> tuple[float, float, float]:
         """Peak |tau|, saturated share, largest step: worst joint, as shares of the limit."""

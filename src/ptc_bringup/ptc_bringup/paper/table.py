@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
 from ptc_bringup.paper import claims
 from ptc_bringup.paper.runs import CaseRun, GainsResult, SweepResult, largest_difference
 from ptc_msgs_util.metrics import largest_finite
@@ -45,70 +47,94 @@ def _row(id_: str, claim: str, paper: str, measured: str, verdict: claims.Verdic
     return Row(id_, claim, paper, measured, verdict.verdict, command, verdict.why, source)
 
 
+def _combined(cases: list[CaseRun]) -> claims.TorqueFigures:
+    """The worst of each torque figure over ``cases``."""
+    figures = [case.torque_figures() for case in cases]
+
+    def worst(value: str, joint: str) -> tuple[float, str]:
+        finite = [f for f in figures if math.isfinite(getattr(f, value))]
+        if not finite:
+            return math.nan, "none"
+        chosen = max(finite, key=lambda f: getattr(f, value))
+        return getattr(chosen, value), getattr(chosen, joint)
+
+    return claims.TorqueFigures(*worst("peak_share", "peak_joint"),
+                                *worst("saturated_share", "saturated_joint"),
+                                *worst("step_share", "step_joint"))
+
+
+def _quoted(id_: str) -> str:
+    """The row's "paper" cell: the quote, where, and the predicate it is judged by."""
+    claim = claims.CLAIMS[id_]
+    weaker = f" Weaker form (caveat): {claim.weaker}." if claim.weaker else ""
+    return f"'{claim.quote}' ({claim.where}). Predicate: {claim.predicate}.{weaker}"
+
+
 def paper_rows(zero_mean: CaseRun, biased: CaseRun, disturbance_free: CaseRun,
                gains: GainsResult, mismatched: CaseRun, mass_scale: float,
-               offset_deg: float, terminal_time_s: float) -> list[Row]:
+               offset_deg: float, terminal_time_s: float, exact: CaseRun | None = None
+               ) -> list[Row]:
     """The rows of the paper's own claims (Sec. 6, Theorem 1)."""
     rows = []
-    ratios = {zero_mean.label: zero_mean.ratio_at_t, biased.label: biased.ratio_at_t}
+    at_t = [case.joint_errors_at(terminal_time_s) for case in (zero_mean, biased)]
     rows.append(_row(
         "convergence_by_T", f"Convergence by T from {offset_deg:g} deg on every joint",
-        "all tracking errors converge to a small neighbourhood of zero by the prescribed T "
-        "(6 s), despite 20 deg initial error on each joint (Sec. 6, Figs. 4-5, 7)",
-        "; ".join(f"{label}: |e(T)| = {100 * r:.2f} % of |e(0)|" for label, r in
-                  ratios.items()) + ".",
-        claims.convergence(ratios), f"{zero_mean.command} ; {biased.command}"))
+        _quoted("convergence_by_T"),
+        "; ".join(f"{e.case}: largest |e_i(T)| {e.worst()[0]:.3f} deg ({e.worst()[1]}), "
+                  f"|e(T)| = {100 * case.ratio_at_t:.2f} % of |e(0)| as a norm"
+                  for e, case in zip(at_t, (zero_mean, biased), strict=True)) + ".",
+        claims.convergence(at_t), f"{zero_mean.command} ; {biased.command}"))
     clip = zero_mean.summary.params["law"]["zeta"] * terminal_time_s
     res_zero, _ = zero_mean.worst_after(clip)
     res_bias, joint_bias = biased.worst_after(clip)
+    offsets = biased.mean_error_after(clip) - zero_mean.mean_error_after(clip)
+    moved = int(np.nanargmax(np.abs(offsets))) if np.isfinite(offsets).any() else 0
     rows.append(_row(
         "disturbances_rejected", "Both disturbances rejected",
-        "D = 0.1 sin 5t is absorbed; with D = 0.1 sin 5t + 0.05 the errors behave 'nearly "
-        "identically': convergence 'not negatively affected' by a nonzero mean (Fig. 7)",
-        f"max |e| after zeta T: {res_zero:.2f} deg ({zero_mean.label}), {res_bias:.2f} deg "
-        f"({biased.label}, {joint_bias}).",
-        claims.disturbance_rejection(zero_mean.ratio_at_t, biased.ratio_at_t, res_zero,
-                                     res_bias), f"{zero_mean.command} ; {biased.command}"))
-    shares = [case.shares() for case in (zero_mean, biased)]
-    peak, saturated, step = (max(values) for values in zip(*shares, strict=True))
+        _quoted("disturbances_rejected"),
+        f"largest |e_i(T)|: {at_t[0].worst()[0]:.3f} deg ({zero_mean.label}), "
+        f"{at_t[1].worst()[0]:.3f} deg ({biased.label}); max |e| after zeta T: {res_zero:.2f} "
+        f"deg, {res_bias:.2f} deg ({joint_bias}).",
+        claims.disturbance_rejection(
+            at_t[0].worst()[0], at_t[1].worst()[0], res_zero, res_bias,
+            float(zero_mean.mean_error_after(clip)[moved]),
+            float(biased.mean_error_after(clip)[moved]), zero_mean.run.joint_names[moved]),
+        f"{zero_mean.command} ; {biased.command}"))
+    torque = _combined([zero_mean, biased])
     rows.append(_row(
-        "torques_bounded_smooth", "Torques bounded and smooth",
-        "torques significantly lower than Baxter's 50 Nm (joints 1-4) and 15 Nm (5-7); the "
-        "simulated torques are smooth and show no chattering (Fig. 6)",
-        f"both cases: peak |tau| {100 * peak:.1f} % of the limit, saturated "
-        f"{100 * saturated:.2f} % of ticks, largest step {100 * step:.3f} % of the limit.",
-        claims.torques(peak, saturated, step), f"{zero_mean.command} ; {biased.command}"))
+        "torques_bounded_smooth", "Torques bounded and smooth", _quoted("torques_bounded_smooth"),
+        f"both cases: peak |tau| {100 * torque.peak_share:.1f} % of {torque.peak_joint}'s "
+        f"limit, saturated {100 * torque.saturated_share:.2f} % of ticks, largest step "
+        f"{100 * torque.step_share:.3f} % of the limit.",
+        claims.torques(torque), f"{zero_mean.command} ; {biased.command}"))
     start = claims.residual_start_s(terminal_time_s)
     worst, joint = zero_mean.worst_after(start)
+    after_t, after_t_joint = zero_mean.worst_after(terminal_time_s)
     free, _ = disturbance_free.worst_after(start)
     rows.append(_row(
         "residual_below_0.2deg", f"Residual < 0.2 deg after {start:g} s",
-        "'From 2.5 s onward, the residual tracking errors, mostly resulting from the "
-        "sinusoidal torque disturbance, are attenuated to ... less than 0.2 deg' (Sec. 6, "
-        "Fig. 5, the simulation and the experiment; its reference, Ref. [33], is not "
-        "published, so ours is the suite's pick-and-place)",
-        f"max |e| from {start:g} s on: {worst:.3f} deg ({joint}); with D = 0: {free:.3f} deg.",
-        claims.residual(worst, joint, free),
+        _quoted("residual_below_0.2deg") + " (its reference, Ref. [33], is not published, so "
+        "ours is the suite's pick-and-place)",
+        f"max |e| from {start:g} s on: {worst:.3f} deg ({joint}); from T on: {after_t:.3f} "
+        f"deg ({after_t_joint}); with D = 0: {free:.3f} deg.",
+        claims.residual(worst, joint, after_t, after_t_joint, free, start),
         f"{zero_mean.command} --settling-band-deg 0.2 ; {disturbance_free.command}"))
     check = gains.check
     rows.append(_row(
-        "theorem1_gains", "The gains satisfy Theorem 1",
-        "Theorem 1: with (23)-(24) the closed loop is FT-ISS+C and the torques bounded; the "
-        "experiment uses T = 6, k + theta = 5, eta = 0.005, alpha = 2",
+        "theorem1_gains", "The gains satisfy Theorem 1", _quoted("theorem1_gains"),
         f"lambda_M = {gains.lambda_m:.4f} (sampled); (23)-(24) need k + theta > "
         f"{check.min_k_plus_theta:.3f}; hold: {check.conditions_hold}.",
         claims.theorem_gains(check.conditions_hold, gains.k_plus_theta,
                              check.min_k_plus_theta, zero_mean.ratio_at_t), gains.command))
-    mis_res = largest_finite(mismatched.summary.max_abs_error_after_t_deg)
-    exact_res = largest_finite(zero_mean.summary.max_abs_error_after_t_deg)
+    mismatched_at_t = mismatched.joint_errors_at(terminal_time_s)
+    exact_at_t = (exact or zero_mean).joint_errors_at(terminal_time_s)
     rows.append(_row(
-        "model_error_robustness", "Robust to model error",
-        "the model's M, G, F are estimates; under Assumption 1 (bounded model error) the "
-        "loop is FT-ISS: the errors converge despite the uncertainty (Secs. 2, 4)",
-        f"plant links x{mass_scale:g}: |e(T)| = {100 * mismatched.ratio_at_t:.2f} % of |e(0)|, "
-        f"max |e| after T {mis_res:.2f} deg (exact: {exact_res:.2f}).",
-        claims.model_error(mass_scale, mismatched.ratio_at_t, mis_res, exact_res,
-                           mismatched.shares()[1]), mismatched.command))
+        "model_error_robustness", "Robust to model error", _quoted("model_error_robustness"),
+        f"plant links x{mass_scale:g}: largest |e_i(T)| {mismatched_at_t.worst()[0]:.3f} deg "
+        f"({mismatched_at_t.worst()[1]}), |e(T)| = {100 * mismatched.ratio_at_t:.2f} % of "
+        f"|e(0)| as a norm (exact model: {exact_at_t.worst()[0]:.3f} deg).",
+        claims.model_error(mass_scale, mismatched_at_t, exact_at_t,
+                           mismatched.torque_figures().saturated_share), mismatched.command))
     return rows
 
 
@@ -118,9 +144,7 @@ def suite_rows(zeta: float, limits: dict[float, float], limits_command: str,
                ros_pairs: list[tuple[CaseRun | None, CaseRun]]) -> list[Row]:
     """The suite's own findings: sampled-data zeta, unknown payload, spread, ROS loop."""
     rows = [_row(
-        "sampled_data_zeta", "The clipped gain at real control rates",
-        "gain clipping exists because of 'a finite controller frequency'; 'a zeta "
-        "sufficiently close to 1' makes the neighbourhood negligible (Sec. 5); zeta = 0.4 used",
+        "sampled_data_zeta", "The clipped gain at real control rates", _quoted("sampled_data_zeta"),
         "largest stable zeta: " + ", ".join(f"{rate:g} Hz {limit:.4f}"
                                             for rate, limit in sorted(limits.items()))
         + f"; zeta here {zeta:g}.",
@@ -132,11 +156,11 @@ def suite_rows(zeta: float, limits: dict[float, float], limits_command: str,
         without, _ = no_payload.worst_after(clip)
         rows.append(_row(
             "unknown_payload", f"An unknown {payload_kg:g} kg payload",
-            "not tested in the paper (no payload); Assumption 1's bounded model error would "
-            "cover one the estimate lacks",
+            _quoted("unknown_payload"),
             f"max |e| while carrying {carrying:.2f} deg; without payload, after zeta T, "
             f"{without:.2f} deg; saturated {100 * payload.shares()[1]:.2f} %.",
-            claims.payload(payload_kg, carrying, without, payload.shares()[1], offset_deg),
+            claims.payload(payload_kg, carrying, without,
+                           payload.torque_figures().saturated_share, offset_deg),
             payload.command, "suite"))
     finite = sorted(r for r in sweep.ratios_at_t if r == r)
     spread = (f"{len(sweep.ratios_at_t)} runs, T in [{min(sweep.terminal_times_s):.2f}, "
@@ -144,9 +168,7 @@ def suite_rows(zeta: float, limits: dict[float, float], limits_command: str,
               f"{100 * finite[len(finite) // 2]:.2f} %, worst {100 * finite[-1]:.2f} %."
               if finite else f"{len(sweep.ratios_at_t)} runs, none reached T.")
     rows.append(_row(
-        "monte_carlo_T", "The prescribed time holds whatever T",
-        "the settling time is assigned by the designer and independent of the initial "
-        "conditions (abstract); Sec. 6 tries one T",
+        "monte_carlo_T", "The prescribed time holds whatever T", _quoted("monte_carlo_T"),
         spread, claims.monte_carlo(sweep.ratios_at_t), sweep.command, "suite"))
     if ros_pairs:
         difference = max(math.nan if ros is None else
@@ -154,8 +176,7 @@ def suite_rows(zeta: float, limits: dict[float, float], limits_command: str,
                          for ros, offline in ros_pairs)
         rows.append(_row(
             "ros_lockstep_matches_offline", "The ROS loop gives the offline loop's numbers",
-            "the paper's results come from an ODE simulation and the robot; here the same "
-            "claims are measured offline and over ROS 2 (lock-step)",
+            _quoted("ros_lockstep_matches_offline"),
             f"{len(ros_pairs)} lock-step run(s): largest per-joint difference of max |e| "
             f"after zeta T {difference:.1e} deg.",
             claims.lockstep(difference),
