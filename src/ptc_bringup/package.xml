@@ -16,7 +16,8 @@
   <exec_depend>ptc_trajectory</exec_depend>
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <!-- ptc sweep: the spec (YAML) and its figures; ray and pyarrow are pip only (README) -->
+  <!-- ptc sweep: the spec (YAML) and its figures; ray and pyarrow are pip only
+       (docs/ros-nodes.md, "On a full ROS 2 Jazzy install") -->
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- ptc demo's live line and ptc sweep's progress -->

@@ -21,7 +21,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- also rosbags and mcap (pip only, no rosdep key: see the README) -->
+  <!-- also rosbags and mcap (pip only, no rosdep key: docs/ros-nodes.md,
+       "On a full ROS 2 Jazzy install") -->
 
   <test_depend>python3-pytest</test_depend>
 

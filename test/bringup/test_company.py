@@ -199,8 +199,9 @@ def test_the_loop_holds_in_company(tmp_path):
                         f"in company again: {_figures(company)})")
 
     # The visitors did what they are for.
-    # (A reader matched while 1 kHz samples flow may get nothing for a while, README "Known
-    # limits": a visit can be nearly empty; both together must have read.)
+    # (A reader matched while 1 kHz samples flow may get nothing for a while,
+    # docs/known-limits.md, a reader that joins a running loop: a visit can be nearly
+    # empty; both together must have read.)
     slow = final_report(logs / "slow-reader.log")
     assert slow is not None and slow["visits"] == 2 and slow["received"] > 0, slow
     best_effort = final_report(logs / "best-effort-reader.log")

@@ -29,7 +29,8 @@ def test_paper_scenario_converges_without_saturating_or_chattering(paper_runs, b
     # By zeta T = 2.4 s the gain is clipped and the 53-degree error norm is down by > 90 %.
     at_clip = np.searchsorted(run.time_s, PAPER.clip_time_s)
     assert error_norm[at_clip] < 0.1 * error_norm[0]
-    # After T it stays small on every joint (the wrists carry the disturbance; see README).
+    # After T it stays small on every joint (the wrists carry the disturbance; see
+    # docs/law.md, "Results on the paper's scenario", cause 2).
     assert max(summary["max_abs_error_deg"]["after_T"]) < 0.3 * 20.0
     assert max(summary["max_abs_error_deg"]["after_T"][:4]) < 1.0  # shoulder and elbow
     # Torque: inside the limits all along, and smooth (no chattering): < 0.1 Nm per tick.

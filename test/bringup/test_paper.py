@@ -153,6 +153,40 @@ def test_payload_spread_and_lockstep_follow_their_thresholds():
     assert claims.lockstep(NAN).verdict == NOT_MEASURED
 
 
+def test_mu1_joint7_and_table1_rules_follow_their_figures():
+    assert claims.mu1_value(2.7778, 2.7778).verdict == REPRODUCED
+    assert claims.mu1_value(2.0408, 2.0408).verdict == NOT_REPRODUCED  # zeta = 0.3
+    assert claims.mu1_value(NAN, 2.7778).verdict == NOT_MEASURED
+    judged = claims.joint7_oscillation(0.062, 0.1, (0.002, 0.001), "right_w2")
+    assert judged.verdict == CAVEAT and "62.4 %" not in judged.why and "62.0 %" in judged.why
+    assert claims.joint7_oscillation(0.09, 0.1, (0.002,), "right_w2").verdict == REPRODUCED
+    _flips(judged, claims.joint7_oscillation(0.062, 0.1, (0.002,), "right_w2", closely=0.5))
+    assert claims.joint7_oscillation(0.01, 0.1, (0.05,), "right_w2").verdict == NOT_REPRODUCED
+    assert claims.joint7_oscillation(NAN, 0.1, (0.05,), "x").verdict == NOT_MEASURED
+    lengths = {"a1": 0.0, "d3": 0.07, "d7": -7.275}
+    angles = {"alpha1": 0.0, "theta_offset2": 0.0}
+    assert claims.table1(lengths, angles).verdict == CAVEAT
+    assert claims.table1({**lengths, "d7": 0.2}, angles).verdict == REPRODUCED
+    assert claims.table1({**lengths, "a3": 5.0}, angles).verdict == NOT_REPRODUCED
+    assert claims.table1(lengths, {**angles, "alpha4": 1.0}).verdict == NOT_REPRODUCED
+    assert claims.table1({}, angles).verdict == NOT_MEASURED
+
+
+def test_a_baseline_comparison_says_what_the_law_buys_or_that_it_buys_nothing():
+    from ptc_bringup.paper.baselines import LawFigures, comparison
+
+    ours = LawFigures("clipped", 0.6, "right_w2", 2.5, 0.76, 0.0008, 0.0)
+    worse = LawFigures("held gains (PD)", 1.2, "right_w2", 2.5, 0.9, 0.001, 0.0)
+    said = comparison(ours, worse)
+    assert "0.50x the error at T" in said and "the same residual" in said
+    assert "buys a smaller error" in said
+    same = LawFigures("computed torque", 0.6, "right_w2", 2.45, 0.7, 0.001, 0.01)
+    said = comparison(ours, same)
+    assert "buys nothing in error here" in said and "saturates 1.00 %" in said
+    unmeasured = LawFigures("x", NAN, "none", NAN, NAN, NAN, 0.0)
+    assert "not measured" in comparison(ours, unmeasured)
+
+
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 
@@ -226,6 +260,9 @@ def test_claims_json_has_the_schema_and_computed_verdicts(quick_report):
             "ros_lockstep_matches_offline"} <= ids
     html = (out / "report.html").read_text()
     assert "http://" not in html and "https://" not in html  # self-contained
+    for title in ("Against the controllers it should beat", "DH parameters) against the URDF"):
+        assert title in html, title  # the baselines' table and Table 1's, with their rows
+    assert html.count("computed torque") >= 2 and html.count("right_w2") >= 2
     assert html.count("data:image/png;base64,") >= 4
 
 

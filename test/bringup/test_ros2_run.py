@@ -2,8 +2,9 @@
 
 The installed executables (``install/<pkg>/lib/<pkg>/<exe>``, found through
 ``AMENT_PREFIX_PATH`` as ``ros2 run`` finds them, with ``install/setup.bash`` sourced), with
-the README's parameters only and no ``chrt``/``taskset``: the loop nodes set their own
-SCHED_FIFO priority and core (``realtime_priority``, ``cpu_affinity``, defaults).  The
+the parameters of docs/ros-nodes.md's ``ros2 run`` lines ("On a full ROS 2 Jazzy install")
+only and no ``chrt``/``taskset``: the loop nodes set their own SCHED_FIFO priority and core
+(``realtime_priority``, ``cpu_affinity``, defaults).  The
 recorder, the reference and the controller first, the robot last, with ``duration_s`` and
 ``wait_for_subscribers:=2`` (controller and recorder) as a user recording a run sets them,
 and again without it (the robot's default: the readers the graph shows).  Then the same
@@ -44,8 +45,9 @@ pytestmark = pytest.mark.ros
 #: Seconds of pick-and-place (past zeta T = 2.4 s and into the first transfer).
 DURATION_S = 8.0
 #: Max |error| after zeta T, deg, on every joint: loose.  `ptc demo` (17 s, the paper's
-#: D = 0.1 sin 5t, 20 deg initial error) leaves 0.34-0.63 deg on s0..w0, 1.39 on w1 and
-#: 2.56 on w2 (the light wrist under the disturbance; README "Results").
+#: D = 0.1 sin 5t, 20 deg initial error) leaves 0.34-0.63 deg on s0..w0, 1.38 on w1 and
+#: 2.51 on w2 (the light wrist under the disturbance; docs/law.md, "Results on the
+#: paper's scenario").
 MAX_ERROR_AFTER_ZETA_T_DEG = 4.0
 #: (package, executable) of the four nodes.
 NODES = (("ptc_msgs_util", "recorder"), ("ptc_trajectory", "pick_and_place"),
@@ -57,10 +59,11 @@ READY_LINES = {"recorder": "recording ", "pick_and_place": "published ",
 EXPECTED_POLICY = "SCHED_FIFO 50"
 
 
-#: The robot's wait for its readers: the README's line, and the default (no parameter: the
+#: The robot's wait for its readers: ``wait_for_subscribers:=2`` (controller and recorder,
+#: docs/ros-nodes.md, "On a full ROS 2 Jazzy install"), and the default (no parameter: the
 #: readers the graph shows, issue 16; before, the default 0 lost the recorder the first
 #: 31 to 2 917 states).
-WAITS = {"readme": {"wait_for_subscribers": 2}, "default": {}}
+WAITS = {"wait_for_two": {"wait_for_subscribers": 2}, "default": {}}
 
 
 @pytest.fixture(scope="module", params=list(WAITS))
@@ -82,7 +85,7 @@ def ros2_run(tmp_path_factory, request):
     runner = NodeRunner(env, tmp)
     codes: dict[str, int] = {}
     try:
-        # As the README's "ros2 run" lines, one terminal each; the robot last.
+        # As docs/ros-nodes.md's "ros2 run" lines, one terminal each; the robot last.
         runner.start("recorder", executables["recorder"], *ros_args(output_dir=str(bag)))
         runner.start("pick_and_place", executables["pick_and_place"])
         runner.start("pt_controller", executables["pt_controller"],

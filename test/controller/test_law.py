@@ -163,3 +163,49 @@ def test_scaled_state_matches_eqs_11_to_14(model):
     expected = (model.mass_matrix(q) @ (-gain * out.z) + model.gravity(q)
                 + model.friction(error_rate))
     np.testing.assert_allclose(out.torque, expected, atol=1e-9)
+
+
+def _random_state(seed: int):
+    rng = np.random.default_rng(seed)
+    q = HOME + rng.uniform(-0.3, 0.3, 7)
+    return (q, rng.uniform(-1, 1, 7), q + rng.uniform(-0.2, 0.2, 7), rng.uniform(-1, 1, 7),
+            rng.uniform(-2, 2, 7))
+
+
+def test_the_held_baseline_is_the_clipped_law_past_zeta_t_from_t_0(model):
+    clipped = PrescribedTimeLaw(PrescribedTimeParams(), model)
+    held = PrescribedTimeLaw(PrescribedTimeParams(schedule=GainSchedule.HELD), model)
+    state = _random_state(1)
+    assert held.compute(0.0, *state).mu1 == pytest.approx(1.0 / (1.0 - 0.4))
+    np.testing.assert_array_equal(held.compute(0.1, *state).torque,
+                                  clipped.compute(3.0, *state).torque)  # 3.0 > zeta T = 2.4
+    assert not np.allclose(held.compute(0.1, *state).torque, clipped.compute(0.1, *state).torque)
+
+
+def test_computed_torque_adds_coriolis_and_drops_the_nonlinear_damping(model):
+    ct = PrescribedTimeLaw(PrescribedTimeParams(schedule=GainSchedule.COMPUTED_TORQUE), model)
+    held_no_damping = PrescribedTimeLaw(PrescribedTimeParams(schedule=GainSchedule.HELD,
+                                                             eta=1e-12), model)
+    q, dq, q_r, dq_r, ddq_r = _random_state(2)
+    data = model.new_data()
+    coriolis = (pin.nonLinearEffects(model.pin_model, data, q, dq)
+                - pin.computeGeneralizedGravity(model.pin_model, data, q))
+    np.testing.assert_allclose(ct.compute(1.0, q, dq, q_r, dq_r, ddq_r).torque,
+                               held_no_damping.compute(1.0, q, dq, q_r, dq_r, ddq_r).torque
+                               + coriolis, atol=1e-6)
+
+
+@pytest.mark.parametrize("schedule", list(GainSchedule))
+def test_the_batched_law_equals_the_single_one_for_every_schedule(model, schedule):
+    from ptc_controller.law import GainColumns, evaluate_batch
+
+    params = PrescribedTimeParams(schedule=schedule)
+    law = PrescribedTimeLaw(params, model)
+    states = [_random_state(seed) for seed in range(3)]
+    t_s = 1.0
+    single = np.array([law.compute(t_s, *state).torque for state in states])
+    mu1 = np.full((3, 1), scaling_gain_mu1(t_s, params))
+    columns = [np.array([state[i] for state in states]) for i in range(5)]
+    batched = evaluate_batch(GainColumns.of([params] * 3), mu1, model,
+                             pin.ModelPool(model.pin_model, 1), 1, *columns)
+    np.testing.assert_allclose(batched.torque, single, rtol=0, atol=1e-9)

@@ -47,7 +47,8 @@ ROSDEP_KEYS = {"rclpy": "rclpy", "ament_index_python": "ament_index_python",
                "matplotlib": "python3-matplotlib", "pinocchio": "pinocchio",
                "tqdm": "python3-tqdm",
                "launch": "launch", "launch_ros": "launch_ros"}
-#: Imported, but with no rosdep key: pip only (docs/ros-nodes.md, "On a full ROS 2 install").
+#: Imported, but with no rosdep key: pip only (docs/ros-nodes.md, "On a full ROS 2 Jazzy
+#: install").
 PIP_ONLY = {"rosbags", "mcap", "ray", "pyarrow", "foxglove", "websockets"}
 #: Declared, but used without an import statement (data files, dynamic imports).
 RUNTIME_ONLY = {GROUND: {"example-robot-data",  # the URDF, found from its distribution

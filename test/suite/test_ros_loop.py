@@ -36,7 +36,8 @@ def _start_loop(ros, readers: int = 1, **sim_parameters):
 
     The robot starts once its joint states have the controller and the probe's ``readers``
     as subscribers, as ``ptc demo`` does: a reader still being matched
-    when samples flow can be left without them for seconds (see README, known limits).
+    when samples flow can be left without them for seconds (docs/known-limits.md, a reader
+    that joins a running loop).
     """
     statuses = Statuses(ros.probe)
     ros.nodes.start("pick_and_place", "pick_and_place")

@@ -10,4 +10,8 @@ class SimulatedRobotError(PtcError):
 
 
 class PlantSetupError(SimulatedRobotError, ValueError):
-    """A plant, disturbance or initial state the simulation cannot start from."""
+    """A plant, disturbance, payload or initial state the simulation cannot start from."""
+
+
+class RobotConfigError(SimulatedRobotError, ValueError):
+    """A command timeout or hold gain Baxter's behaviours (:mod:`~ptc_baxter_sim.robot`) refuse."""

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ptc_baxter_sim.errors import RobotConfigError
 from ptc_baxter_sim.plant import ArmPlant
 from ptc_msgs_util.baxter import DEFAULT_COMMAND_TIMEOUT_S, GRAVITY_SUPPRESSION_MIN_RATE_HZ
 
@@ -51,12 +52,14 @@ class RobotConfig:
     def __post_init__(self) -> None:
         validate_timeout(self.command_timeout_s)
         if not (math.isfinite(self.hold_frequency_rad_s) and self.hold_frequency_rad_s > 0):
-            raise ValueError(f"hold_frequency_rad_s must be > 0, got {self.hold_frequency_rad_s}")
+            raise RobotConfigError(
+                f"hold_frequency_rad_s must be > 0, got {self.hold_frequency_rad_s}")
 
 
 def validate_timeout(value: float) -> float:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
-        raise ValueError(f"command timeout must be a finite number of seconds > 0, got {value}")
+        raise RobotConfigError(
+            f"command timeout must be a finite number of seconds > 0, got {value}")
     return float(value)
 
 

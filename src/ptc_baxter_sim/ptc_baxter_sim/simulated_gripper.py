@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from ptc_baxter_sim.errors import PlantSetupError
 from ptc_msgs_util.gripper import (
     ELECTRIC_GRIPPER_ID,
     HOLD_FORCE_PERCENT,
@@ -43,7 +44,7 @@ class SimulatedGripper:
     def __init__(self, payload_mass_kg: float = 0.0, object_position: np.ndarray | None = None,
                  calibrated: bool = True, grasp_radius_m: float = GRASP_RADIUS_M) -> None:
         if not (math.isfinite(payload_mass_kg) and payload_mass_kg >= 0.0):
-            raise ValueError(f"payload_mass_kg must be >= 0, got {payload_mass_kg}")
+            raise PlantSetupError(f"payload_mass_kg must be >= 0, got {payload_mass_kg}")
         self.payload_mass_kg = float(payload_mass_kg)
         self.object_position = None if object_position is None else np.asarray(
             object_position, dtype=float)

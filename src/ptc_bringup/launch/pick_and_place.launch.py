@@ -57,6 +57,7 @@ from launch_ros.actions import Node
 from ptc_baxter_sim.parameters import PARAMETERS as ROBOT_PARAMETERS
 from ptc_bringup.demo import command as demo_command
 from ptc_bringup.demo.nodes import NodeSpec, demo_nodes, run_plan
+from ptc_bringup.errors import LaunchArgumentError
 from ptc_bringup.scenario_args import prepare_run
 from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE
 
@@ -115,7 +116,7 @@ def flag(config: Mapping[str, str], name: str) -> bool:
     value = config[name].strip().lower()
     if value in _TRUE or value in _FALSE:
         return value in _TRUE
-    raise ValueError(f"{LAUNCH_FILE}: {name} must be true or false, got {config[name]!r}")
+    raise LaunchArgumentError(f"{LAUNCH_FILE}: {name} must be true or false, got {config[name]!r}")
 
 
 def number(config: Mapping[str, str], name: str) -> float:
@@ -123,8 +124,8 @@ def number(config: Mapping[str, str], name: str) -> float:
     try:
         return float(config[name])
     except ValueError:
-        raise ValueError(f"{LAUNCH_FILE}: {name} must be a number, "
-                         f"got {config[name]!r}") from None
+        raise LaunchArgumentError(f"{LAUNCH_FILE}: {name} must be a number, "
+                                  f"got {config[name]!r}") from None
 
 
 def demo_arguments(config: Mapping[str, str]) -> argparse.Namespace:
@@ -146,24 +147,25 @@ def demo_arguments(config: Mapping[str, str]) -> argparse.Namespace:
     try:
         return demo_parser().parse_args(argv)
     except argparse.ArgumentError as error:
-        raise ValueError(f"{LAUNCH_FILE}: {error}") from None
+        raise LaunchArgumentError(f"{LAUNCH_FILE}: {error}") from None
 
 
 def node_specs(config: Mapping[str, str]) -> list[NodeSpec]:
     """The nodes and their parameters, in start order (the robot last), as ``ptc demo``'s.
 
     Raises:
-        ValueError: a launch argument that means nothing, or a bag directory that exists.
+        LaunchArgumentError: a launch argument that means nothing, or a bag directory that exists.
     """
     args = demo_arguments(config)
     prepared = prepare_run(args, "launch")  # says why on stderr
     if prepared is None:
-        raise ValueError(f"{LAUNCH_FILE}: the scenario is invalid (see above)")
+        raise LaunchArgumentError(f"{LAUNCH_FILE}: the scenario is invalid (see above)")
     scenario, _model, reference = prepared
     record = not args.no_record
     bag_dir = Path(config["output_dir"]).resolve()
     if record and bag_dir.exists():
-        raise ValueError(f"{LAUNCH_FILE}: {bag_dir} exists; a recording never overwrites one")
+        raise LaunchArgumentError(
+            f"{LAUNCH_FILE}: {bag_dir} exists; a recording never overwrites one")
     duration, q0 = run_plan(scenario, reference)
     run_info = json.dumps({"source": SOURCE, "scenario": scenario.describe(),
                            "lockstep": args.lockstep, "duration_s": duration})

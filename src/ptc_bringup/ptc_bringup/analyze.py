@@ -35,6 +35,7 @@ from ptc_bringup.bag_args import BAG_HELP, bag_argument
 from ptc_bringup.scenario_args import flag_error
 from ptc_controller.parameters import LAW_PARAMETERS, law_params
 from ptc_msgs_util.bag import BagReadError, read_run
+from ptc_msgs_util.errors import ParameterError
 from ptc_msgs_util.loop_summary import LoopSummary
 from ptc_msgs_util.metrics import (
     DEFAULT_SETTLING_BAND_DEG,
@@ -98,8 +99,8 @@ def law_overrides(args: argparse.Namespace) -> dict[str, tuple[Any, str]]:
         nodes = load_parameter_file(args.params_file)
         with_law = [key for key, values in nodes.items() if set(values) & set(names)]
         if not with_law:
-            raise ValueError(f"{args.params_file}: no node entry sets a law parameter "
-                             f"({', '.join(names)})")
+            raise ParameterError(f"{args.params_file}: no node entry sets a law parameter "
+                                 f"({', '.join(names)})")
         key = next((key for key in with_law if key.rsplit("/", 1)[-1] == "pt_controller"),
                    with_law[0])
         given.update({name: (value, f"--params {args.params_file} ({key})")

@@ -27,6 +27,7 @@ from ptc_bringup import analyze, bag_check, check_gains, check_rate, simulate
 from ptc_bringup.demo import command as demo
 from ptc_bringup.paper import command as paper
 from ptc_bringup.sweep import command as sweep
+from ptc_msgs_util.errors import PtcError
 
 COMMANDS = {
     "simulate": (simulate, "run the offline closed loop (the paper's scenario by default)"),
@@ -166,7 +167,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    """Run one ``ptc`` command; its exit status.
+
+    An error the suite raises on purpose (:class:`~ptc_msgs_util.errors.PtcError`) that the
+    command did not answer itself is bad input: ``ptc <command>: error: <message>`` on one
+    line of stderr and status 2, no traceback.  Anything else is a bug and keeps its
+    traceback.
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
     try:
         return args.handler(args)
     except KeyboardInterrupt:
@@ -175,6 +184,15 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # `ptc analyze RUN | head`: the reader left; no traceback
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+    except PtcError as error:
+        print(f"{parser._chosen(args).prog}: error: {one_line(error)}", file=sys.stderr)
+        return 2
+
+
+def one_line(error: BaseException) -> str:
+    """An error's message on one line (its lines joined with spaces; else its class name)."""
+    text = " ".join(line.strip() for line in str(error).splitlines() if line.strip())
+    return text or type(error).__name__
 
 
 if __name__ == "__main__":

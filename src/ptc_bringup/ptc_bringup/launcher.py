@@ -20,6 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ptc_bringup.errors import ExecutableNotFoundError
 from ptc_msgs_util.ros.dds_profile import DISCOVERY_RANGE_VARIABLE, user_environment
 from ptc_msgs_util.shutdown import STOP_GRACE_S
 
@@ -56,8 +57,8 @@ def find_executable(package: str, name: str) -> str:
         return str(beside)
     found = shutil.which(name)
     if found is None:
-        raise FileNotFoundError(f"no executable '{name}' of package '{package}' "
-                                "(build the workspace, or run from the venv)")
+        raise ExecutableNotFoundError(f"no executable '{name}' of package '{package}' "
+                                      "(build the workspace, or run from the venv)")
     return found
 
 

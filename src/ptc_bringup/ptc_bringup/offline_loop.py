@@ -24,6 +24,7 @@ import numpy as np
 from ptc_baxter_sim.plant import ArmPlant, Disturbance
 from ptc_baxter_sim.robot import SimulatedRightArm
 from ptc_baxter_sim.simulated_gripper import SimulatedGripper
+from ptc_bringup.errors import ScenarioError
 from ptc_controller.law import PrescribedTimeLaw, PrescribedTimeParams
 from ptc_controller.parameters import law_values
 from ptc_controller.tracking import Command, TrackingController
@@ -66,15 +67,15 @@ class Scenario:
 
     def __post_init__(self) -> None:
         if not (self.dt_s > 0.0 and np.isfinite(self.dt_s)):
-            raise ValueError(f"dt_s must be > 0, got {self.dt_s}")
+            raise ScenarioError(f"dt_s must be > 0, got {self.dt_s}")
         if not isinstance(self.delay_ticks, int) or self.delay_ticks < 0:
-            raise ValueError(f"delay_ticks must be an integer >= 0, got {self.delay_ticks}")
+            raise ScenarioError(f"delay_ticks must be an integer >= 0, got {self.delay_ticks}")
         if self.duration_s is not None and not (self.duration_s > 0.0):
-            raise ValueError(f"duration_s must be > 0, got {self.duration_s}")
+            raise ScenarioError(f"duration_s must be > 0, got {self.duration_s}")
         if not np.isfinite(self.initial_offset_deg):
-            raise ValueError("initial_offset_deg must be finite")
+            raise ScenarioError("initial_offset_deg must be finite")
         if not (np.isfinite(self.payload_mass_kg) and self.payload_mass_kg >= 0.0):
-            raise ValueError(f"payload_mass_kg must be >= 0, got {self.payload_mass_kg}")
+            raise ScenarioError(f"payload_mass_kg must be >= 0, got {self.payload_mass_kg}")
         check_event_order(list(self.gripper_events))
 
     def describe(self) -> dict:

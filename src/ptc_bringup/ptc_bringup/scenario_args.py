@@ -71,7 +71,9 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, offline: bool = True
                      help="gain clipping point, mu1 <= 1/(1 - zeta) (default %(default)s)")
     law.add_argument("--gain-schedule", choices=[s.value for s in GainSchedule],
                      default=_LAW["gain_schedule"],
-                     help="clipped (46), unclipped (9) or fixed mu1 = 1 (a PD baseline)")
+                     help="clipped (46), unclipped (9); baselines: fixed mu1 = 1, held mu1 = "
+                          "1/(1 - zeta) throughout, computed_torque (held gains, C dq "
+                          "compensated, no nonlinear damping)")
     plant = parser.add_argument_group("plant and disturbance (eq. 1)")
     plant.add_argument("--amplitude", type=float, default=_DISTURBANCE.amplitude_nm,
                        metavar="NM", help="disturbance amplitude a of a sin(w t) + b")

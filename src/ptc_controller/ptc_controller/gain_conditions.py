@@ -30,6 +30,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ptc_controller.errors import GainCheckError
 from ptc_controller.law import PrescribedTimeParams
 from ptc_msgs_util.arm_model import ArmModel
 
@@ -54,7 +55,7 @@ def estimate_lambda_m(plant: ArmModel, estimate: ArmModel, samples: int = 2000,
                       seed: int = 0) -> LambdaEstimate:
     """lambda_M of (25) over ``samples`` configurations uniform inside the joint limits."""
     if samples < 1:
-        raise ValueError(f"samples must be >= 1, got {samples}")
+        raise GainCheckError(f"samples must be >= 1, got {samples}")
     rng = np.random.default_rng(seed)
     lowest, at = math.inf, None
     for q in rng.uniform(estimate.position_lower, estimate.position_upper,
@@ -104,7 +105,7 @@ def check_gains(params: PrescribedTimeParams, lambda_m: float) -> GainCheck:
     an infinite bound and NaN for the rest.
     """
     if not math.isfinite(lambda_m):
-        raise ValueError(f"lambda_M must be finite, got {lambda_m}")
+        raise GainCheckError(f"lambda_M must be finite, got {lambda_m}")
     if lambda_m <= 0.0:
         nan = math.nan
         return GainCheck(lambda_m, False, math.inf, nan, nan, nan, None, nan, nan)

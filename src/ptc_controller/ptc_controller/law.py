@@ -37,16 +37,38 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ptc_controller.errors import LawParameterError, PrescribedTimeExpired
+from ptc_controller.errors import LawParameterError, PrescribedTimeExpired, TaskTimeError
 from ptc_msgs_util.arm_model import ArmModel, parallel_rows
 
 
 class GainSchedule(enum.Enum):
-    """How mu1(t) evolves."""
+    """How mu1(t) evolves (and, for the baselines, what else the law does)."""
 
     CLIPPED = "clipped"  #: eq. (46), the paper's practical law (default)
     UNCLIPPED = "unclipped"  #: eq. (9); grows without bound, refused at t >= T
     FIXED = "fixed"  #: mu1 = 1 for all t: a fixed-gain PD baseline, not the paper's law
+    #: mu1 = 1 / (1 - zeta) from t = 0: the clipped law's gains past zeta T throughout, a
+    #: fixed-gain PD with the same model, gravity and feed-forward (a baseline)
+    HELD = "held"
+    #: computed torque with the same model and the held gains: tau = M_hat (ddq_r - K z) +
+    #: C_hat dq + G_hat + F_hat, no nonlinear damping (eta = 0) (a baseline)
+    COMPUTED_TORQUE = "computed_torque"
+
+
+#: The schedules whose mu1 is the clipped law's ceiling from t = 0.
+HELD_GAIN_SCHEDULES = (GainSchedule.HELD, GainSchedule.COMPUTED_TORQUE)
+
+
+class LawGains(NamedTuple):
+    """The gains :func:`scaled_terms` reads, as the law applies them.
+
+    eta is 0 for computed torque; floats for one state (B states: :class:`GainColumns`).
+    """
+
+    terminal_time_s: float
+    k_plus_theta: float
+    eta: float
+    alpha: float
 
 
 @dataclass(frozen=True)
@@ -59,7 +81,8 @@ class PrescribedTimeParams:
         eta: eta > 0, gain of the nonlinear damping term psi^2.
         alpha: alpha > 0, ratio of proportional to derivative action in z = dw/dt + alpha w.
         zeta: 0 < zeta < 1, the clipping point: mu1 <= 1 / (1 - zeta) (46).
-        schedule: clipped (46), unclipped (9), or fixed (mu1 = 1, a baseline).
+        schedule: clipped (46), unclipped (9), or a baseline: fixed (mu1 = 1), held
+            (mu1 = 1 / (1 - zeta) throughout), computed_torque (held gains, C_hat dq, eta 0).
     """
 
     terminal_time_s: float = 6.0
@@ -93,21 +116,33 @@ class PrescribedTimeParams:
         """Zeta T: the time at which the clipped gain stops growing."""
         return self.zeta * self.terminal_time_s
 
+    @property
+    def compensates_coriolis(self) -> bool:
+        """Whether the law adds C_hat(q, dq) dq (computed torque only; (21*) leaves it)."""
+        return self.schedule is GainSchedule.COMPUTED_TORQUE
+
+    def law_gains(self) -> LawGains:
+        """The gains as applied: eta is 0 for computed torque (no nonlinear damping)."""
+        return LawGains(self.terminal_time_s, self.k_plus_theta,
+                        0.0 if self.compensates_coriolis else self.eta, self.alpha)
+
 
 def scaling_gain_mu1(t_s: float, params: PrescribedTimeParams) -> float:
     """mu1(t): eq. (9), clipped by (46), or 1 for the fixed-gain baseline.
 
     Raises:
-        ValueError: t < 0 (the task has not started) or not finite.
+        TaskTimeError: t < 0 (the task has not started) or not finite.
         PrescribedTimeExpired: unclipped schedule at t >= T.
     """
     if not t_s >= 0.0 or not math.isfinite(t_s):
-        raise ValueError(f"task time must be finite and >= 0, got {t_s}")
+        raise TaskTimeError(f"task time must be finite and >= 0, got {t_s}")
     period = params.terminal_time_s
     if params.schedule is GainSchedule.CLIPPED:
         return period / (period - min(t_s, params.zeta * period))
     if params.schedule is GainSchedule.FIXED:
         return 1.0
+    if params.schedule in HELD_GAIN_SCHEDULES:
+        return params.mu1_max
     if t_s >= period:
         raise PrescribedTimeExpired(
             f"the unclipped law is undefined at t = {t_s} s >= T = {period} s; use gain clipping"
@@ -118,18 +153,23 @@ def scaling_gain_mu1(t_s: float, params: PrescribedTimeParams) -> float:
 class GainColumns(NamedTuple):
     """The gains of several runs' laws as (B, 1) columns (broadcast over (B, 7) states).
 
-    Has the attributes :func:`scaled_terms` reads, as :class:`PrescribedTimeParams` does.
+    Has the attributes :func:`scaled_terms` reads, as :class:`LawGains` does, and
+    ``coriolis``: 1.0 where the law compensates C_hat dq (computed torque), else 0.0.
     """
 
     terminal_time_s: np.ndarray
     k_plus_theta: np.ndarray
     eta: np.ndarray
     alpha: np.ndarray
+    coriolis: np.ndarray
 
     @classmethod
     def of(cls, params: list[PrescribedTimeParams]) -> GainColumns:
-        return cls(*(np.array([getattr(p, name) for p in params], dtype=float)[:, None]
-                     for name in cls._fields))
+        applied = [p.law_gains() for p in params]
+        columns = [np.array([getattr(g, name) for g in applied], dtype=float)[:, None]
+                   for name in LawGains._fields]
+        coriolis = np.array([float(p.compensates_coriolis) for p in params])[:, None]
+        return cls(*columns, coriolis)
 
 
 def scaled_terms(mu1, gains, error, velocity_error, speed, ddq_r):
@@ -183,6 +223,8 @@ class PrescribedTimeLaw:
         self._model = estimate.pin_model
         self._data = estimate.new_data()
         self._zero_velocity = np.zeros(estimate.nv)
+        self._gains = params.law_gains()
+        self._coriolis = params.compensates_coriolis
 
     def compute(
         self,
@@ -196,10 +238,12 @@ class PrescribedTimeLaw:
         """One evaluation of (21*) at task time ``t_s`` (seconds since the task started)."""
         mu1 = scaling_gain_mu1(t_s, self.params)
         w, z, psi, commanded_acceleration = scaled_terms(
-            mu1, self.params, q - q_r, dq - dq_r, math.sqrt(float(dq @ dq)),
+            mu1, self._gains, q - q_r, dq - dq_r, math.sqrt(float(dq @ dq)),
             ddq_r)  # (8), (11)-(14), (22)
         # RNEA with zero velocity: M_hat(q) a + G_hat(q) in one pass; F_hat added after.
-        torque = pin.rnea(self._model, self._data, q, self._zero_velocity, commanded_acceleration)
+        # Computed torque: with dq, M_hat a + C_hat dq + G_hat.
+        velocity = dq if self._coriolis else self._zero_velocity
+        torque = pin.rnea(self._model, self._data, q, velocity, commanded_acceleration)
         torque = torque + self.estimate.friction(dq)
         return LawOutput(torque, mu1, w, z, psi)
 
@@ -225,7 +269,7 @@ def evaluate_batch(gains: GainColumns, mu1: np.ndarray, estimate: ArmModel,
     speed = np.sqrt(np.vecdot(dq, dq))[:, None]  # |dq|, as dq @ dq to the last bit
     w, z, psi, commanded_acceleration = scaled_terms(mu1, gains, q - q_r, dq - dq_r, speed,
                                                      ddq_r)
-    zero = np.zeros_like(q.T, order="F")
-    torque = parallel_rows(pin.rneaInParallel(threads, estimate_pool, q.T, zero,
+    velocity = np.asfortranarray((dq * gains.coriolis).T)  # zero but for computed torque
+    torque = parallel_rows(pin.rneaInParallel(threads, estimate_pool, q.T, velocity,
                                               commanded_acceleration.T))
     return BatchLawOutput(torque + estimate.friction(dq), mu1, w, z, psi)

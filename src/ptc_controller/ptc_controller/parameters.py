@@ -25,8 +25,10 @@ LAW_PARAMETERS = (
     ParameterSpec("alpha", _PAPER.alpha, "alpha of z = dw/dt + alpha w", 1e-9, 1e9),
     ParameterSpec("zeta", _PAPER.zeta, "gain clipping point: mu1 <= 1/(1 - zeta), 0 < zeta < 1",
                   1e-9, 1.0 - 1e-9),
-    ParameterSpec("gain_schedule", _PAPER.schedule.value, "mu1(t): clipped (46), unclipped (9) "
-                  "or fixed mu1 = 1 (a PD baseline)", choices=tuple(s.value for s in GainSchedule)),
+    ParameterSpec("gain_schedule", _PAPER.schedule.value, "mu1(t): clipped (46), unclipped (9); "
+                  "baselines: fixed mu1 = 1, held mu1 = 1/(1 - zeta) throughout, "
+                  "computed_torque (held gains, C dq compensated, eta 0)",
+                  choices=tuple(s.value for s in GainSchedule)),
 )
 #: Every parameter of the node.
 #: What the node is (its --help and docs/nodes page begin with it).

@@ -26,6 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ptc_controller.errors import SampledDataError
 from ptc_controller.law import PrescribedTimeParams
 
 
@@ -73,9 +74,9 @@ def zeta_limit(params: PrescribedTimeParams, period_s: float, delay_ticks: int =
     Returns 1.0 if every zeta up to 1 - 1e-9 is stable, 0.0 if none is.
     """
     if not (math.isfinite(period_s) and period_s > 0.0):
-        raise ValueError(f"the control period must be > 0 s, got {period_s}")
+        raise SampledDataError(f"the control period must be > 0 s, got {period_s}")
     if isinstance(delay_ticks, bool) or not isinstance(delay_ticks, int) or delay_ticks < 0:
-        raise ValueError(f"delay_ticks must be an integer >= 0, got {delay_ticks}")
+        raise SampledDataError(f"delay_ticks must be an integer >= 0, got {delay_ticks}")
     low, high = 1e-9, 1.0 - 1e-9
     if stable(params, high, period_s, delay_ticks, scales):
         return 1.0

@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from ptc_msgs_util.baxter import RIGHT_ARM_JOINTS, TORQUE_LIMITS_NM, VELOCITY_LIMITS_RAD_S
+from ptc_msgs_util.errors import ArmModelError, UrdfNotFoundError
 
 #: Frame whose origin is the end-effector point plotted in the paper's Fig. 3.
 END_EFFECTOR_FRAME = "right_gripper"
@@ -31,13 +32,13 @@ def default_urdf_path() -> Path:
     try:
         distribution = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError as error:
-        raise FileNotFoundError(
+        raise UrdfNotFoundError(
             "example-robot-data is not installed; install it or pass a Baxter URDF path"
         ) from error
     for file in distribution.files or ():
         if str(file).endswith(_URDF_SUFFIX):
             return Path(distribution.locate_file(file))
-    raise FileNotFoundError(f"example-robot-data has no {_URDF_SUFFIX}")
+    raise UrdfNotFoundError(f"example-robot-data has no {_URDF_SUFFIX}")
 
 
 def parallel_rows(columns: np.ndarray) -> np.ndarray:
@@ -61,11 +62,11 @@ class ModelMismatch:
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.mass_scale) and self.mass_scale > 0.0):
-            raise ValueError(f"mass_scale must be > 0, got {self.mass_scale}")
+            raise ArmModelError(f"mass_scale must be > 0, got {self.mass_scale}")
         for name in ("rotor_inertia_kg_m2", "coulomb_friction_nm"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name} must be >= 0, got {value}")
+                raise ArmModelError(f"{name} must be >= 0, got {value}")
 
     @property
     def is_exact(self) -> bool:
@@ -95,18 +96,18 @@ class ArmModel:
     ) -> None:
         self.urdf_path = Path(urdf_path) if urdf_path is not None else default_urdf_path()
         if not self.urdf_path.is_file():
-            raise FileNotFoundError(f"URDF not found: {self.urdf_path}")
+            raise UrdfNotFoundError(f"URDF not found: {self.urdf_path}")
         full = pin.buildModelFromUrdf(str(self.urdf_path))
         missing = [name for name in joint_names if not full.existJointName(name)]
         if missing:
-            raise ValueError(f"URDF {self.urdf_path} has no joints {missing}")
+            raise ArmModelError(f"URDF {self.urdf_path} has no joints {missing}")
         locked = [
             full.getJointId(name) for name in full.names[1:] if name not in joint_names
         ]
         model = pin.buildReducedModel(full, locked, pin.neutral(full))
         kept = tuple(model.names[1:])
         if kept != tuple(joint_names):
-            raise ValueError(f"joints {joint_names} are not a kinematic chain in order: {kept}")
+            raise ArmModelError(f"joints {joint_names} are not a kinematic chain in order: {kept}")
         self.joint_names = kept
         self.mismatch = mismatch
         if mismatch.mass_scale != 1.0:
@@ -119,7 +120,7 @@ class ArmModel:
                 )
         model.armature = model.armature + mismatch.rotor_inertia_kg_m2
         if not (np.isfinite(payload_mass_kg) and payload_mass_kg >= 0.0):
-            raise ValueError(f"payload_mass_kg must be >= 0, got {payload_mass_kg}")
+            raise ArmModelError(f"payload_mass_kg must be >= 0, got {payload_mass_kg}")
         self.payload_mass_kg = float(payload_mass_kg)
         if payload_mass_kg:
             frame = model.frames[model.getFrameId(END_EFFECTOR_FRAME)]

@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from ptc_msgs_util.boundary import InputRejected, bounded_json, check_text, duration_ns
+from ptc_msgs_util.errors import GripperEventError
 
 TOPIC_GRIPPER_COMMAND = "/robot/end_effector/right_gripper/command"
 TOPIC_GRIPPER_STATE = "/robot/end_effector/right_gripper/state"
@@ -215,9 +216,9 @@ class GripperEvent:
 
     def __post_init__(self) -> None:
         if self.action not in EVENT_ACTIONS:
-            raise ValueError(f"a gripper event is grip or release, got {self.action!r}")
+            raise GripperEventError(f"a gripper event is grip or release, got {self.action!r}")
         if not math.isfinite(self.time_s):
-            raise ValueError(f"a gripper event's time must be finite, got {self.time_s}")
+            raise GripperEventError(f"a gripper event's time must be finite, got {self.time_s}")
 
     @property
     def target_position(self) -> float:
@@ -229,19 +230,19 @@ def check_event_order(events: list[GripperEvent]) -> None:
     """Grip and release must alternate, starting with a grip; times must not decrease.
 
     Raises:
-        ValueError: naming the first event out of order (index from 0).
+        GripperEventError: naming the first event out of order (index from 0).
     """
     holding = False
     for index, event in enumerate(events):
         if index and event.time_s < events[index - 1].time_s:
-            raise ValueError(f"event {index} at t = {event.time_s} s comes before the one "
-                             "before it")
+            raise GripperEventError(f"event {index} at t = {event.time_s} s comes before the one "
+                                    "before it")
         if event.action == GRIP and holding:
-            raise ValueError(f"event {index}: grip at t = {event.time_s} s while already "
-                             "gripping (two grips in a row)")
+            raise GripperEventError(f"event {index}: grip at t = {event.time_s} s while already "
+                                    "gripping (two grips in a row)")
         if event.action == RELEASE and not holding:
-            raise ValueError(f"event {index}: release at t = {event.time_s} s without an "
-                             "earlier grip")
+            raise GripperEventError(f"event {index}: release at t = {event.time_s} s without an "
+                                    "earlier grip")
         holding = event.action == GRIP
 
 

@@ -34,6 +34,7 @@ import threading
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from ptc_msgs_util.errors import ParameterError
 from ptc_msgs_util.parameters import ParameterSpec
 
 #: Default SCHED_FIFO priority of the loop processes (1..99; 0: normal scheduling): the
@@ -70,7 +71,7 @@ class RealtimeRequest:
 
     def __post_init__(self) -> None:
         if not 0 <= self.priority <= 99:
-            raise ValueError(f"realtime_priority must be 0 (off) or 1..99, got {self.priority}")
+            raise ParameterError(f"realtime_priority must be 0 (off) or 1..99, got {self.priority}")
 
 
 @dataclass(frozen=True)
@@ -113,12 +114,12 @@ def resolve_cpus(text: object, role: str, allowed: Sequence[int]) -> tuple[int, 
         if not cpus:
             raise ValueError
     except ValueError:
-        raise ValueError(f"cpu_affinity must be 'auto', 'none' or a list of cores like '2,3', "
-                         f"got {text!r}") from None
+        raise ParameterError(f"cpu_affinity must be 'auto', 'none' or a list of cores like '2,3', "
+                             f"got {text!r}") from None
     outside = [cpu for cpu in cpus if cpu not in allowed]
     if outside:
-        raise ValueError(f"cpu_affinity: cores {outside} are not allowed to this process "
-                         f"(allowed: {allowed})")
+        raise ParameterError(f"cpu_affinity: cores {outside} are not allowed to this process "
+                             f"(allowed: {allowed})")
     return cpus
 
 

@@ -29,6 +29,8 @@ import json
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 
+from ptc_msgs_util.errors import RecordedMessageError
+
 
 @dataclass
 class PublisherAccount:
@@ -98,14 +100,14 @@ class RecordingSources:
 
     @classmethod
     def from_json(cls, text: str) -> RecordingSources:
-        """Parsed back; a malformed text raises ValueError."""
+        """Parsed back; a malformed text raises RecordedMessageError."""
         try:
             data = json.loads(text)
             return cls({topic: {gid: PublisherAccount(**account)
                                 for gid, account in accounts.items()}
                         for topic, accounts in data.items()})
         except (json.JSONDecodeError, TypeError, AttributeError) as error:
-            raise ValueError(f"not a recording's sources: {error}") from None
+            raise RecordedMessageError(f"not a recording's sources: {error}") from None
 
     def own_and_foreign(self, topic: str, own_node: str) -> tuple[PublisherAccount | None,
                                                                    dict[str, int]]:

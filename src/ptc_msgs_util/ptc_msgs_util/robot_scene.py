@@ -26,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from ptc_msgs_util.arm_model import default_urdf_path
+from ptc_msgs_util.errors import ArmModelError
 
 #: Transform fields per row: translation x, y, z (m), then quaternion x, y, z, w.
 TRANSFORM_WIDTH = 7
@@ -164,7 +165,7 @@ class RobotScene:
         """(N, 3): the origin of ``frame`` in the root frame, m, for (N, len(names)) joints."""
         frame_id = self.model.getFrameId(frame)
         if frame_id >= len(self.model.frames):
-            raise ValueError(f"the URDF has no frame {frame!r}")
+            raise ArmModelError(f"the URDF has no frame {frame!r}")
         path = np.empty((len(positions), 3))
         for row, values in enumerate(np.asarray(positions, dtype=float)):
             pin.framesForwardKinematics(self.model, self._data,

@@ -20,6 +20,8 @@ from __future__ import annotations
 from collections.abc import Hashable
 from dataclasses import dataclass, field
 
+from ptc_msgs_util.errors import ParameterError
+
 #: Handovers kept in :attr:`SourceLease.history` (a handover needs the holder silent for
 #: the timeout, so a flood cannot fill it quickly; the first ones are the ones that matter).
 MAX_HISTORY = 64
@@ -63,7 +65,7 @@ class SourceLease:
     def set_timeout(self, timeout_s: float) -> None:
         """The holder's allowed silence, s (> 0; follows the robot's command timeout)."""
         if not timeout_s > 0.0:
-            raise ValueError(f"lease timeout must be > 0 s, got {timeout_s}")
+            raise ParameterError(f"lease timeout must be > 0 s, got {timeout_s}")
         self.timeout_s = float(timeout_s)
 
     def eligible(self, name: str | None) -> bool:

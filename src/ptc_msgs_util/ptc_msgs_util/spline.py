@@ -21,6 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from ptc_msgs_util.boundary import InputRejected, check_names, duration_ns
+from ptc_msgs_util.errors import SplineError
 from ptc_msgs_util.joint_map import JointMap
 
 #: A reference message's limits by default: knots, and the time from the first to the last.
@@ -88,17 +89,17 @@ class PiecewiseQuintic:
         )
         num_joints = len(joint_names)
         if times.ndim != 1 or times.size < 2:
-            raise ValueError("a reference needs at least two knots")
+            raise SplineError("a reference needs at least two knots")
         for label, array in (("positions", positions), ("velocities", velocities),
                              ("accelerations", accelerations)):
             if array.shape != (times.size, num_joints):
-                raise ValueError(
-                    f"{label} must have shape ({times.size}, {num_joints}), got {array.shape}"
-                )
+                raise SplineError(
+                     f"{label} must have shape ({times.size}, {num_joints}), got {array.shape}"
+                 )
             if not np.all(np.isfinite(array)):
-                raise ValueError(f"{label} contain non-finite values")
+                raise SplineError(f"{label} contain non-finite values")
         if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0.0):
-            raise ValueError("knot times must be finite and strictly increasing")
+            raise SplineError("knot times must be finite and strictly increasing")
         self.joint_names = tuple(joint_names)
         self.times_s = times
         self.positions = positions

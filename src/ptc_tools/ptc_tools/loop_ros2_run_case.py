@@ -61,7 +61,7 @@ def _wait_for_recorder(env: dict[str, str], timeout_s: float) -> None:
 
 
 def ros2_run_loop(seconds: float) -> dict:
-    """The four nodes started as the README's ``ros2 run`` lines start them.
+    """The four nodes started as the ``ros2 run`` lines of docs/ros-nodes.md start them.
 
     The executables ``ros2 run`` finds, only the parameters typed there (the controller's
     installed parameter file, the disturbance, the recorder's output), no chrt and no

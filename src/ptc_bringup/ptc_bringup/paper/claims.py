@@ -19,129 +19,34 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ptc_bringup.paper.claim_words import (  # noqa: F401 - the rules' thresholds
+    CLAIMS,
+    CLOSELY_MATCH_SHARE,
+    DH_AGREES_DEG,
+    DH_AGREES_MM,
+    LOCKSTEP_AGREES_DEG,
+    LOCKSTEP_CLOSE_DEG,
+    MOST_RUNS_SHARE,
+    NEIGHBOURHOOD_RATIO,
+    PAPER_BIAS_NM,
+    PAPER_MU_BAR_SQUARED,
+    PAPER_RESIDUAL_DEG,
+    PAPER_RESIDUAL_FROM_S,
+    PAPER_TERMINAL_TIME_S,
+    PAYLOAD_RESIDUAL_FACTOR,
+    SAME_FACTOR,
+    SIGNIFICANTLY_LOWER_SHARE,
+    SMOOTH_STEP_SHARE,
+    ZETA_NEAR_ONE,
+    Claim,
+)
+
 REPRODUCED = "reproduced"
 NOT_REPRODUCED = "not reproduced"
 CAVEAT = "holds with caveat"
 NOT_MEASURED = "not measured"
 VERDICTS = (REPRODUCED, CAVEAT, NOT_REPRODUCED, NOT_MEASURED)
 
-#: The paper's Sec. 6: its T, and the time from which it reports "< 0.2 deg".
-PAPER_TERMINAL_TIME_S = 6.0
-PAPER_RESIDUAL_FROM_S = 2.5
-#: The paper's "acceptably small value of less than 0.2 deg" (Sec. 6): its "small".
-PAPER_RESIDUAL_DEG = 0.2
-#: The second disturbance case's bias, Nm (the paper's Fig. 7).
-PAPER_BIAS_NM = 0.05
-
-#: The weaker form of "converge to a small neighbourhood of zero": each joint's |e_i(T)| at
-#: most this share of its own |e_i(0)| (a neighbourhood, not the paper's small one).
-NEIGHBOURHOOD_RATIO = 0.05
-#: "Nearly identical behaviour" (Fig. 7): the biased run's figures within this factor of the
-#: zero-mean run's.
-SAME_FACTOR = 1.5
-#: "Significantly lower than the maximum torque": a peak at most this share of the limit.
-SIGNIFICANTLY_LOWER_SHARE = 0.5
-#: "Smooth ... no chattering": the largest tick-to-tick step at most this share of the limit.
-SMOOTH_STEP_SHARE = 0.01
-#: A zeta "sufficiently close to 1" (Sec. 5) needs a stable zeta at least this large.
-ZETA_NEAR_ONE = 0.99
-#: An unknown payload carried well (the suite's rule): the error while carrying at most this
-#: many times the run's residual after zeta T without it.
-PAYLOAD_RESIDUAL_FACTOR = 2.0
-#: The Monte Carlo's weaker form: "in most runs", at least this share of them.
-MOST_RUNS_SHARE = 0.9
-#: ROS lock-step against the offline loop, deg (measured < 0.001; the suite's tolerance).
-LOCKSTEP_AGREES_DEG = 0.01
-LOCKSTEP_CLOSE_DEG = 0.1
-
-
-@dataclass(frozen=True)
-class Claim:
-    """A claim as the paper words it, and how it is read.
-
-    Attributes:
-        quote: the paper's words.
-        where: its section / figure.
-        predicate: the measurable statement "reproduced" needs.
-        weaker: the weaker form of the same statement a caveat needs ("": none).
-    """
-
-    quote: str
-    where: str
-    predicate: str
-    weaker: str = ""
-
-
-#: Every row's claim (id -> :class:`Claim`).  The suite's own findings quote what of the
-#: paper they test.
-CLAIMS = {
-    "convergence_by_T": Claim(
-        "convergence of the tracking errors to a small neighborhood of zero by the prescribed "
-        "terminal time", "Sec. 1 and Sec. 6; 'small' is Sec. 6's 'less than 0.2 deg'",
-        f"every joint's |e_i(T)| < {PAPER_RESIDUAL_DEG:g} deg in both disturbance cases",
-        f"every joint's |e_i(T)| <= {100 * NEIGHBOURHOOD_RATIO:g} % of its |e_i(0)| (a "
-        "neighbourhood of zero, not the paper's small one)"),
-    "disturbances_rejected": Claim(
-        "both the simulated and experimental tracking errors display nearly identical "
-        "behavior ..., demonstrating that the convergence of the proposed method is not "
-        "negatively effected by a disturbance torque with a nonzero mean", "Sec. 6, Fig. 7",
-        f"with the bias, the largest |e_i(T)| and the largest residual after zeta T each "
-        f"within {SAME_FACTOR:g}x the zero-mean run's",
-        f"convergence not negatively affected, behaviour not identical: |e_i(T)| within "
-        f"{SAME_FACTOR:g}x, the residual after zeta T not"),
-    "torques_bounded_smooth": Claim(
-        "these torques are significantly lower than the maximum torque output of Baxter's "
-        "joints, which are 50 Nm for joints 1-4, and 15 Nm for joints 5-7 ... the simulated "
-        "torques remain smooth throughout the procedure and do not display chattering",
-        "Sec. 6, Fig. 6",
-        f"every joint's peak |tau| <= {100 * SIGNIFICANTLY_LOWER_SHARE:g} % of its limit, "
-        f"never saturated, every tick-to-tick step <= {100 * SMOOTH_STEP_SHARE:g} % of the "
-        "limit",
-        f"bounded and smooth but not significantly lower: never saturated, steps <= "
-        f"{100 * SMOOTH_STEP_SHARE:g} %, a peak above {100 * SIGNIFICANTLY_LOWER_SHARE:g} %"),
-    "residual_below_0.2deg": Claim(
-        "From 2.5 s onward, the residual tracking errors, mostly resulting from the "
-        "sinusoidal torque disturbance, are attenuated to an acceptably small value of less "
-        "than 0.2 deg", "Sec. 6, Fig. 5",
-        f"every joint's max |e_i| from 2.5 s on (T-scaled) < {PAPER_RESIDUAL_DEG:g} deg",
-        f"the same bound reached later: every joint < {PAPER_RESIDUAL_DEG:g} deg from T on"),
-    "theorem1_gains": Claim(
-        "if the gains satisfy (23)-(24), then the closed-loop system (7) with (21) is "
-        "FT-ISS+C and the joint torques remain bounded over [0, T]; the experiment uses "
-        "T = 6, k + theta = 5, eta = 0.005, alpha = 2", "Theorem 1, Sec. 6",
-        "the experiment's gains satisfy (23)-(24) for the plant's lambda_M"),
-    "model_error_robustness": Claim(
-        "This formulation yields convergence of the tracking errors to the origin within "
-        "the prescribed terminal time, even in the presence of model uncertainties",
-        "Sec. 1; Assumption 1, Theorem 1 (FT-ISS)",
-        f"with the plant's links scaled, every joint's |e_i(T)| < {PAPER_RESIDUAL_DEG:g} deg, "
-        "never saturated",
-        f"input-to-state: every |e_i(T)| <= {100 * NEIGHBOURHOOD_RATIO:g} % of |e_i(0)|, never "
-        "saturated (a neighbourhood that grows with the mismatch)"),
-    "sampled_data_zeta": Claim(
-        "Employing a zeta that is sufficiently close to 1 can ensure that this neighborhood "
-        "is negligible", "Sec. 5 (gain clipping, 'a finite controller frequency')",
-        f"zeta = 0.4 and a zeta >= {ZETA_NEAR_ONE:g} are stable at every control rate tried",
-        "the zeta used is stable at every rate, no zeta near 1 is"),
-    "unknown_payload": Claim(
-        "(not tested in the paper) Assumption 1's bounded model error covers a payload the "
-        "estimate lacks", "Assumption 1",
-        f"the error while carrying <= {PAYLOAD_RESIDUAL_FACTOR:g}x the run's residual after "
-        "zeta T without it, never saturated",
-        f"bounded within the convergence neighbourhood: <= {100 * NEIGHBOURHOOD_RATIO:g} % of "
-        "the initial offset, never saturated"),
-    "monte_carlo_T": Claim(
-        "the settling time is independent of the initial conditions and of the reference "
-        "signal", "Abstract",
-        f"every run, whatever its T and start, reaches |e(T)| <= "
-        f"{100 * NEIGHBOURHOOD_RATIO:g} % of |e(0)|",
-        f"most runs do: at least {100 * MOST_RUNS_SHARE:g} % of them"),
-    "ros_lockstep_matches_offline": Claim(
-        "(the suite's) the ROS 2 loop in lock-step gives the offline loop's numbers",
-        "the paper's results come from a simulation and the robot",
-        f"largest per-joint difference <= {LOCKSTEP_AGREES_DEG:g} deg",
-        f"within {LOCKSTEP_CLOSE_DEG:g} deg"),
-}
 
 
 @dataclass(frozen=True)
@@ -430,3 +335,60 @@ def lockstep(max_difference_deg: float, agrees: float = LOCKSTEP_AGREES_DEG,
         return Verdict(CAVEAT, f"the ROS loop differs by up to {max_difference_deg:.1e} deg "
                                f"(<= {close:g} deg)")
     return Verdict(NOT_REPRODUCED, f"the ROS loop differs by {max_difference_deg:.3f} deg")
+
+
+def mu1_value(peak_mu: float, analytic_mu: float, paper_value: float = PAPER_MU_BAR_SQUARED
+              ) -> Verdict:
+    """The paper's "mu1_bar^2 ... as low as 2.78": the run's largest mu1^2 and (45)'s."""
+    if missing := _unmeasured(peak_mu1_squared=peak_mu, analytic=analytic_mu):
+        return missing
+    figures = (f"the run's largest mu1^2 is {peak_mu:.4f}, (1 / (1 - zeta))^2 is "
+               f"{analytic_mu:.4f}, the paper's {paper_value:g}")
+    if round(peak_mu, 2) == round(paper_value, 2) and math.isclose(peak_mu, analytic_mu,
+                                                                   rel_tol=1e-6):
+        return Verdict(REPRODUCED, f"{figures} (rule: equal at two decimals)")
+    return Verdict(NOT_REPRODUCED, f"{figures}: they differ")
+
+
+def joint7_oscillation(amplitude_nm: float, disturbance_nm: float,
+                       neighbour_amplitudes_nm: tuple[float, ...], joint: str,
+                       closely: float = CLOSELY_MATCH_SHARE) -> Verdict:
+    """Joint 7's torque oscillates like D: its amplitude at D's frequency, and the neighbours'."""
+    if missing := _unmeasured(amplitude=amplitude_nm, disturbance=disturbance_nm,
+                              neighbours=list(neighbour_amplitudes_nm)):
+        return missing
+    share = amplitude_nm / disturbance_nm if disturbance_nm > 0 else math.inf
+    largest_other = max(neighbour_amplitudes_nm)
+    figures = (f"{joint}'s torque after zeta T: {amplitude_nm:.3f} Nm at D's frequency "
+               f"({_pct(share)} of D's {disturbance_nm:g} Nm; peak to peak "
+               f"{2 * amplitude_nm:.3f} Nm), at most {largest_other:.3f} Nm at the "
+               "neighbouring frequencies")
+    dominant = amplitude_nm > largest_other
+    if dominant and abs(share - 1.0) <= closely:
+        return Verdict(REPRODUCED, f"{figures} (rule: within {_pct(closely)} of D's)")
+    if dominant:
+        return Verdict(CAVEAT, f"{figures}: the frequency is D's, the amplitude is not "
+                               f"within {_pct(closely)} of it")
+    return Verdict(NOT_REPRODUCED, f"{figures}: no oscillation at D's frequency stands out")
+
+
+def table1(length_diffs_mm: dict[str, float], angle_diffs_deg: dict[str, float],
+           tool: str = "d7", mm: float = DH_AGREES_MM, deg: float = DH_AGREES_DEG
+           ) -> Verdict:
+    """Table 1 against the URDF: per parameter (``a1``, ``d7``, ``alpha3``, ...) |difference|."""
+    if missing := _unmeasured(lengths=length_diffs_mm, angles=angle_diffs_deg):
+        return missing
+    off = {**{n: v for n, v in length_diffs_mm.items() if abs(v) > mm},
+           **{n: v for n, v in angle_diffs_deg.items() if abs(v) > deg}}
+    worst_length = max(length_diffs_mm, key=lambda n: abs(length_diffs_mm[n]))
+    figures = (f"largest length difference {length_diffs_mm[worst_length]:+.3f} mm "
+               f"({worst_length}), largest angle difference "
+               f"{max(abs(v) for v in angle_diffs_deg.values()):.3f} deg")
+    if not off:
+        return Verdict(REPRODUCED, f"{figures} (rule: <= {mm:g} mm, {deg:g} deg)")
+    if set(off) == {tool}:
+        rest = max((abs(v) for n, v in length_diffs_mm.items() if n != tool), default=0.0)
+        return Verdict(CAVEAT, f"{figures}: only the tool offset {tool} differs (the hand's "
+                               f"frame); every other length within {rest:.2f} mm")
+    return Verdict(NOT_REPRODUCED, f"{figures}: " + ", ".join(
+        f"{n} {v:+.3f}" for n, v in sorted(off.items())))

@@ -21,10 +21,11 @@ import time
 from pathlib import Path
 
 from ptc_baxter_sim.plant import Disturbance
-from ptc_bringup.paper import runs
+from ptc_bringup.paper import baselines, runs
+from ptc_bringup.paper.checks import dh_check
 from ptc_bringup.paper.claims import PAPER_BIAS_NM, REPRODUCED
 from ptc_bringup.paper.report import Figure, Report, write_report
-from ptc_bringup.paper.table import paper_rows, suite_rows
+from ptc_bringup.paper.table import check_rows, dh_table, paper_rows, suite_rows
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
 from ptc_msgs_util.gripper import GRIP
 
@@ -107,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
     ros_s = min(full_s, law.clip_time_s + 1.0) if args.quick else full_s
     ros_ok = not args.no_ros and args.dt == 1e-3 and args.delay_ticks == 1 and not args.urdf
     grips = [event.time_s for event in scenario.gripper_events if event.action == GRIP]
-    steps = _Steps(9 + (1 if args.quick else 2) * ros_ok)
+    steps = _Steps(11 + (1 if args.quick else 2) * ros_ok)
     print(f"ptc paper: {'quick' if args.quick else 'full'} report into {out}", flush=True)
 
     argv = runs.scenario_argv(args)
@@ -174,6 +175,11 @@ def run(args: argparse.Namespace) -> int:
             if ros is not None:
                 ros_runs[name] = ros.run
 
+    steps("offline loop, the baselines: held gains, computed torque, unclipped to T")
+    baseline_runs = baselines.baseline_cases(runs.variant(base, disturbance=cases["zero-mean"][0]),
+                                             reference, model, zero_argv)
+    steps("Table 1 against the URDF, mu1_bar^2, joint 7's torque")
+    dh = dh_check(model)
     steps(f"check-gains (Theorem 1, {gain_samples} configurations)")
     gains = runs.theorem_gains(args, args.mass_scale, gain_samples)
     steps("check-rate at 100 Hz, 800 Hz and 1 kHz")
@@ -189,8 +195,14 @@ def run(args: argparse.Namespace) -> int:
                       args.offset_deg, law.terminal_time_s, exact)
     rows += suite_rows(law.zeta, limits, limits_command, 1.0 / args.dt, no_payload or zero,
                        payload, payload_kg, args.offset_deg, sweep, ros_pairs)
+    rows += check_rows(zero, args.frequency, dh, model)
+    tables = [baselines.baseline_table(zero, baseline_runs, law.terminal_time_s,
+                                       law.clip_time_s), dh_table(dh)]
     figures = _figures(out, model, law, offline, ros_runs, exact, mismatched, payload, sweep,
                        args.quick)
+    figures.append(Figure(baselines.error_norm_figure(
+        zero, baseline_runs, out / "figures" / "baselines.png", law.terminal_time_s,
+        law.clip_time_s), "the clipped law against its baselines: |e(t)| over the joints"))
     notes = _notes(args, offline_s, ros_s, ros_ok, ros_pairs, grips, rows)
     flags = " ".join(runs.scenario_argv(args)) or "none (the paper's parameters)"
     scenario_line = (f"T = {law.terminal_time_s:g} s, k + theta = {law.k_plus_theta:g}, eta = "
@@ -198,7 +210,7 @@ def run(args: argparse.Namespace) -> int:
                      f"({law.schedule.value}); {args.offset_deg:g} deg initial error on every "
                      f"joint; runs of {offline_s:g} s; flags: {flags}.")
     files = write_report(Report("ptc paper: the paper's Sec. 6, regenerated and judged",
-                                scenario_line, notes, rows, figures), out)
+                                scenario_line, notes, rows, figures, tables), out)
     for row in rows:
         print(f"  {row.id:<30} {row.verdict:<17} {row.why}")
     print(f"report: {', '.join(str(path) for path in files)}")

@@ -11,11 +11,11 @@ from __future__ import annotations
 import base64
 import html
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ptc_bringup.paper.claims import CAVEAT, NOT_MEASURED, NOT_REPRODUCED, REPRODUCED
-from ptc_bringup.paper.table import Row
+from ptc_bringup.paper.table import Row, Table
 
 _COLOURS = {REPRODUCED: "#1b7f3b", CAVEAT: "#a86400", NOT_REPRODUCED: "#b3261e",
             NOT_MEASURED: "#555555"}
@@ -51,6 +51,7 @@ class Report:
         notes: paragraphs (what --quick changed, what was not run, disagreements).
         rows: the claims.
         figures: the embedded figures.
+        tables: further tables (the baselines, Table 1 against the URDF).
     """
 
     title: str
@@ -58,6 +59,7 @@ class Report:
     notes: list[str]
     rows: list[Row]
     figures: list[Figure]
+    tables: list[Table] = field(default_factory=list)
 
 
 def _data_uri(path: Path) -> str:
@@ -89,7 +91,15 @@ def render_html(report: Report) -> str:
             f"<td class=\"verdict\" style=\"color:{_COLOURS[row.verdict]}\">{e(row.verdict)}"
             f"</td><td><code>{e(row.command)}</code></td></tr>")
         lines.append(f"<tr><td></td><td colspan=\"4\"><i>why:</i> {e(row.why)}</td></tr>")
-    lines.append("</table><h2>Figures</h2>")
+    lines.append("</table>")
+    for table in report.tables:
+        lines.append(f"<h2>{e(table.title)}</h2><table><tr>" +
+                     "".join(f"<th>{e(cell)}</th>" for cell in table.header) + "</tr>")
+        lines += ["<tr>" + "".join(f"<td>{e(cell)}</td>" for cell in row) + "</tr>"
+                  for row in table.rows]
+        lines.append("</table>")
+        lines += [f"<p>{e(sentence)}</p>" for sentence in table.sentences]
+    lines.append("<h2>Figures</h2>")
     for figure in report.figures:
         lines.append(f"<figure><img alt=\"{e(figure.caption)}\" src=\"{_data_uri(figure.path)}\">"
                      f"<figcaption>{e(figure.caption)}</figcaption></figure>")
@@ -111,6 +121,11 @@ def render_markdown(report: Report, base: Path) -> str:
         claim = row.claim + ("" if row.source == "paper" else " (suite)")
         lines.append(f"| {_cell(claim)} | {_cell(row.paper)} | {_cell(row.measured)} | "
                      f"**{row.verdict}** | {_cell(row.why)} | `{_cell(row.command)}` |")
+    for table in report.tables:
+        lines += ["", f"## {table.title}", "", "| " + " | ".join(map(_cell, table.header)) + " |",
+                  "|" + "---|" * len(table.header)]
+        lines += ["| " + " | ".join(map(_cell, row)) + " |" for row in table.rows]
+        lines += [""] + [f"{sentence}  " for sentence in table.sentences]
     lines += ["", "## Figures", ""]
     for figure in report.figures:
         lines.append(f"![{figure.caption}]({figure.path.relative_to(base).as_posix()})")

@@ -20,6 +20,16 @@ CLAIM_KEYS = ("id", "claim", "paper", "measured", "verdict", "command")
 
 
 @dataclass(frozen=True)
+class Table:
+    """A table of the report: its title, header, rows (text cells) and sentences under it."""
+
+    title: str
+    header: tuple[str, ...]
+    rows: list[tuple[str, ...]]
+    sentences: list[str]
+
+
+@dataclass(frozen=True)
 class Row:
     """One row of the table (``why``: the verdict's sentence, shown beside it)."""
 
@@ -184,3 +194,46 @@ def suite_rows(zeta: float, limits: dict[float, float], limits_command: str,
             "suite"))
     return rows
 
+
+
+def check_rows(zero_mean: CaseRun, frequency_rad_s: float, dh, model) -> list[Row]:
+    """mu1_bar^2 against the paper's 2.78, joint 7's torque oscillation, Table 1 vs the URDF.
+
+    ``dh``: :func:`~ptc_bringup.paper.checks.dh_check`'s result (None: not run).
+    """
+    from ptc_bringup.paper import checks
+
+    mu = checks.mu1_peak(zero_mean.run)
+    rows = [_row("mu1_bar_squared_2.78", "mu1_bar^2 is as low as 2.78",
+                 _quoted("mu1_bar_squared_2.78"), mu.description + ".",
+                 claims.mu1_value(mu.peak_mu, mu.analytic_mu), zero_mean.command)]
+    spectrum = checks.torque_spectrum_at(zero_mean.run, 7, frequency_rad_s, model=model)
+    rows.append(_row(
+        "joint7_torque_oscillation", "Joint 7's torque oscillates like the disturbance",
+        _quoted("joint7_torque_oscillation"), spectrum.description + ".",
+        claims.joint7_oscillation(spectrum.amplitude_nm, spectrum.disturbance_amplitude_nm,
+                                  spectrum.neighbour_amplitudes_nm, spectrum.joint_name),
+        zero_mean.command))
+    if dh is not None:
+        lengths = {f"{name}{row.joint}": getattr(row, f"{name}_diff_mm")
+                   for row in dh.rows for name in ("a", "d")}
+        angles = {f"{name}{row.joint}": getattr(row, f"{name}_diff_deg")
+                  for row in dh.rows for name in ("alpha", "theta_offset")}
+        rows.append(_row("table1_matches_urdf", "Table 1's kinematics are the plant's",
+                         _quoted("table1_matches_urdf"), dh.description + ".",
+                         claims.table1(lengths, angles), "ptc paper (Table 1 check)", "suite"))
+    return rows
+
+
+def dh_table(dh) -> Table:
+    """Table 1 against the URDF, per joint (mm, deg)."""
+    rows = [(str(r.joint), r.joint_name, f"{r.paper_a_mm:.3f} / {r.urdf_a_mm:.3f}",
+             f"{r.paper_d_mm:.3f} / {r.urdf_d_mm:.3f}",
+             f"{r.paper_alpha_deg:.2f} / {r.urdf_alpha_deg:.2f}",
+             f"{r.paper_theta_offset_deg:.2f} / {r.urdf_theta_offset_deg:.2f}",
+             f"{r.fk_position_error_mm:.3f}") for r in dh.rows]
+    return Table("Table 1 (the paper's DH parameters) against the URDF",
+                 ("joint", "URDF joint", "a, mm (paper / URDF)", "d, mm", "alpha, deg",
+                  "theta offset, deg", "FK origin error, mm"), rows,
+                 [f"{dh.description} (URDF {dh.urdf_path}, tool frame {dh.tool_frame}, "
+                  f"{dh.configurations} random configurations)."])

@@ -34,6 +34,7 @@ import pinocchio as pin
 from ptc_baxter_sim.plant import ArmPlant, DisturbanceColumns, apply_stops, rk4_step
 from ptc_baxter_sim.robot import SimulatedRightArm
 from ptc_baxter_sim.simulated_gripper import SimulatedGripper
+from ptc_bringup.errors import BatchError
 from ptc_bringup.offline_loop import (
     NS_PER_S,
     Scenario,
@@ -106,17 +107,17 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
         threads: Pinocchio threads per batched call (1 where Ray spreads batches over cores).
 
     Raises:
-        ValueError: scenarios that cannot share a batch (the message says which field).
+        BatchError: scenarios that cannot share a batch (the message says which field).
     """
     if not scenarios:
-        raise ValueError("a batch needs at least one run")
+        raise BatchError("a batch needs at least one run")
     first = scenarios[0]
     for scenario in scenarios:
         if batch_key(scenario) != batch_key(first):
-            raise ValueError("runs of a batch must share mismatch, dt_s, delay_ticks and "
+            raise BatchError("runs of a batch must share mismatch, dt_s, delay_ticks and "
                              f"duration_s: {batch_key(scenario)} != {batch_key(first)}")
         if scenario.payload_mass_kg:
-            raise ValueError("a batch carries no payload (payload_mass_kg must be 0)")
+            raise BatchError("a batch carries no payload (payload_mass_kg must be 0)")
     size, nv = len(scenarios), estimate.nv
     model = plant_model(first, estimate)
     ticks = TickGrid.of(first, reference)
@@ -127,7 +128,7 @@ def run_batch(scenarios: list[Scenario], reference: PiecewiseQuintic, estimate: 
         q0 = grid.position[0] + np.radians([[s.initial_offset_deg] for s in scenarios])
     q0 = np.array(np.broadcast_to(q0, (size, nv)), dtype=float)
     if not np.isfinite(q0).all():
-        raise ValueError("initial configurations must be finite")
+        raise BatchError("initial configurations must be finite")
 
     # --- each run's controller, robot and gripper: the objects run_offline drives ----------
     controllers = [TrackingController(PrescribedTimeLaw(s.law, estimate)) for s in scenarios]

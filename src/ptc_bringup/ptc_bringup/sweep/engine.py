@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from ptc_bringup.errors import NoFinishedRunsError
 from ptc_bringup.run_checks import tracking_problems
 from ptc_bringup.sweep.batch import BatchRun, run_batch
 from ptc_bringup.sweep.spec import RunInputs, batch_groups, default_arm, load_task_cached
@@ -233,7 +234,7 @@ def collect(output: Path, runs: list[RunInputs] | None = None):
 
     parts = sorted((output / PARTS_DIR).glob("*.parquet"))
     if not parts:
-        raise FileNotFoundError(f"{output}: no finished runs ({PARTS_DIR}/ is empty)")
+        raise NoFinishedRunsError(f"{output}: no finished runs ({PARTS_DIR}/ is empty)")
     table = pa.concat_tables([pq.read_table(part) for part in parts], promote_options="default")
     if runs is not None:
         index = {run.key: run.index for run in runs}

@@ -40,7 +40,7 @@ import numpy as np
 import yaml
 
 from ptc_baxter_sim.plant import Disturbance
-from ptc_bringup.errors import SpecError
+from ptc_bringup.errors import BatchError, SpecError
 from ptc_bringup.offline_loop import Scenario
 from ptc_controller.law import GainSchedule, PrescribedTimeParams
 from ptc_msgs_util.arm_model import ArmModel, ModelMismatch
@@ -351,7 +351,7 @@ def batch_groups(runs: list[RunInputs], batch_size: int, cpus: int = 1
     smaller than ``cpus`` full batches still spreads over the cores.
     """
     if batch_size < 1:
-        raise ValueError(f"batch size must be >= 1, got {batch_size}")
+        raise BatchError(f"batch size must be >= 1, got {batch_size}")
     shared = ("waypoints", "mass_scale", "rotor_inertia_kg_m2", "coulomb_friction_nm", "dt_s",
               "delay_ticks", "duration_s")
     groups: dict[tuple, list[RunInputs]] = {}

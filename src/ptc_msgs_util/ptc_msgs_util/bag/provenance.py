@@ -20,6 +20,7 @@ from ptc_msgs_util.bag.decode import Skipped
 from ptc_msgs_util.bag.samples import NS_PER_S
 from ptc_msgs_util.bag.source import RawBag
 from ptc_msgs_util.baxter import TOPIC_DIAGNOSTICS, TOPIC_RUN_INFO
+from ptc_msgs_util.errors import RecordedMessageError
 from ptc_msgs_util.parameter_history import (
     TOPIC_PARAMETER_EVENTS,
     TOPIC_PARAMETERS,
@@ -55,7 +56,7 @@ def run_info(bag: RawBag, notes: list[str]) -> dict:
     def use(message) -> dict:
         info = json.loads(message.data)  # JSONDecodeError is a ValueError
         if not isinstance(info, dict):
-            raise ValueError("not a JSON object")
+            raise RecordedMessageError("not a JSON object")
         return info
 
     return newest_usable(bag, TOPIC_RUN_INFO, use, notes) or {}

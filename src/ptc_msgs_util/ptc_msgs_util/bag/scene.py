@@ -36,6 +36,7 @@ from ptc_msgs_util.baxter import (
     TOPIC_TF_STATIC,
 )
 from ptc_msgs_util.cdr import walk
+from ptc_msgs_util.errors import ParameterError
 from ptc_msgs_util.joint_map import arm_command_map
 from ptc_msgs_util.robot_scene import (
     REFERENCE_PATH_RATE_HZ,
@@ -169,7 +170,7 @@ class SceneWriter:
     def __init__(self, bag: BagWriter, scene: RobotScene,
                  period_ns: int = DEFAULT_TF_PERIOD_NS) -> None:
         if period_ns < 0:
-            raise ValueError(f"the tf period must be >= 0 ns, got {period_ns}")
+            raise ParameterError(f"the tf period must be >= 0 ns, got {period_ns}")
         self.bag = bag
         self.scene = scene
         self.period_ns = int(period_ns)

@@ -12,6 +12,7 @@ import importlib
 
 from std_msgs.msg import String
 
+from ptc_msgs_util.errors import ParameterError
 from ptc_msgs_util.gripper import (
     ELECTRIC_GRIPPER_ID,
     GripperCommand,
@@ -32,7 +33,7 @@ class GripperMessages:
     """Building and reading the gripper's messages of one type family.
 
     Args:
-        baxter_types: Baxter's own message types (raises ValueError when baxter_core_msgs
+        baxter_types: Baxter's own message types (raises ParameterError when baxter_core_msgs
             is not installed), else the std_msgs/String JSON fallback.
     """
 
@@ -44,8 +45,8 @@ class GripperMessages:
                 self.command_type = module.EndEffectorCommand
                 self.state_type = module.EndEffectorState
             except (ImportError, AttributeError) as error:
-                raise ValueError("Baxter's gripper messages need the baxter_core_msgs package "
-                                 f"(source its workspace first): {error}") from None
+                raise ParameterError("Baxter's gripper messages need the baxter_core_msgs package "
+                                     f"(source its workspace first): {error}") from None
         else:
             self.command_type = self.state_type = String
 

@@ -22,6 +22,8 @@ from typing import NamedTuple
 
 from rclpy.subscription import Subscription
 
+from ptc_msgs_util.errors import TakeError, TakeSetupError
+
 RMW_GID_STORAGE_SIZE = 16
 RCL_RET_OK = 0
 RCL_RET_SUBSCRIPTION_TAKE_FAILED = 401
@@ -154,7 +156,7 @@ class PublisherTake:
         self._array = _Uint8Array()
         if self._lib.init_array(ctypes.byref(self._array), INITIAL_CAPACITY,
                                 ctypes.byref(self._lib.allocator)) != RCL_RET_OK:
-            raise OSError("could not allocate the take buffer")
+            raise TakeSetupError("could not allocate the take buffer")
         self._info = _MessageInfo()
         self._array_ref = ctypes.byref(self._array)
         self._info_ref = ctypes.byref(self._info)
@@ -172,7 +174,7 @@ class PublisherTake:
         """The next message, or None when the subscription holds none.
 
         Raises:
-            RuntimeError: rcl failed for another reason than an empty queue.
+            TakeError: rcl failed for another reason than an empty queue.
         """
         with self._subscription.handle:  # keeps the rcl subscription alive during the call
             ret = self._take(self._pointer, self._array_ref, self._info_ref, None)
@@ -180,7 +182,7 @@ class PublisherTake:
             self._lib.reset_error()
             if ret == RCL_RET_SUBSCRIPTION_TAKE_FAILED:
                 return None
-            raise RuntimeError(f"rcl_take_serialized_message failed with code {ret}")
+            raise TakeError(f"rcl_take_serialized_message failed with code {ret}")
         info = self._info_bytes
         source, received, sequence = _INFO_NUMBERS.unpack_from(info, 0)
         buffer, length = _BUFFER.unpack_from(self._array_bytes, 0)  # rmw may have grown it

@@ -2,12 +2,12 @@
 
 rclpy's executors rebuild a wait set over every entity of the node (the six parameter
 services included) and go through a task for each callback on every ``spin_once``, a large
-share of a 1 kHz budget (the README has the figure).  :class:`HotSubscriptions` keeps one rcl
-wait set for the loop's own subscriptions and calls their callbacks directly; everything
-else of the node (services, parameters, timers, low-rate topics) still goes through a
-normal executor, spun when the loop has slack (:meth:`HotSubscriptions.service_others`);
-its service responses go only to clients the graph knows, so that none can stop the loop
-(:mod:`~ptc_msgs_util.ros.known_clients`).
+share of a 1 kHz budget (~150 us a ``spin_once``: docs/performance.md, "How the loop is kept
+lean").  :class:`HotSubscriptions` keeps one rcl wait set for the loop's own subscriptions
+and calls their callbacks directly; everything else of the node (services, parameters,
+timers, low-rate topics) still goes through a normal executor, spun when the loop has
+slack (:meth:`HotSubscriptions.service_others`); its service responses go only to clients
+the graph knows, so that none can stop the loop (:mod:`~ptc_msgs_util.ros.known_clients`).
 The hot subscriptions move to a callback group no executor may run, so that only this loop
 ever takes their messages.
 
