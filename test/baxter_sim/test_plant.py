@@ -75,3 +75,19 @@ def test_bad_step_or_state_is_rejected(model):
         ArmPlant(model, 1e-3, q0=np.zeros(6))
     with pytest.raises(ValueError, match="finite"):
         ArmPlant(model, 1e-3, q0=np.full(7, math.nan))
+
+
+def test_the_disturbances_phase_shifts_it_alike_in_one_arm_a_batch_and_the_parameters():
+
+    from ptc_baxter_sim.parameters import PARAMETERS, disturbance, plant_values
+    from ptc_baxter_sim.plant import DisturbanceColumns
+    from ptc_msgs_util.arm_model import ModelMismatch
+    from ptc_msgs_util.parameters import defaults
+
+    shifted = Disturbance(0.1, 5.0, 0.05, phase_rad=math.pi / 2)
+    assert shifted.at(0.0) == pytest.approx(0.15)  # a sin(pi/2) + b
+    assert shifted.at(0.3) == pytest.approx(0.1 * math.cos(1.5) + 0.05)
+    columns = DisturbanceColumns([Disturbance(), shifted])
+    np.testing.assert_array_equal(columns.at(0.3)[:, 0], [Disturbance().at(0.3), shifted.at(0.3)])
+    values = {**defaults(PARAMETERS), **plant_values(shifted, ModelMismatch())}
+    assert disturbance(values) == shifted  # the robot's parameters carry it to the node

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ptc_bringup.paper import claims
+from ptc_bringup.paper import claims, figure_claims
 from ptc_bringup.paper.claims import (
     CAVEAT,
     NOT_MEASURED,
@@ -140,13 +140,6 @@ def test_payload_spread_and_lockstep_follow_their_thresholds():
     assert claims.payload(1.0, 0.9, 0.2, 0.0, 20.0).verdict == CAVEAT  # <= 1 deg of 20
     assert claims.payload(1.0, 0.3, 0.2, 0.0, 20.0).verdict == REPRODUCED
     assert claims.payload(1.0, NAN, 0.2, 0.0, 20.0).verdict == NOT_MEASURED
-    ratios = [0.013, 0.021, 0.025, 0.046, 0.047]
-    spread = claims.monte_carlo(ratios)
-    assert spread.verdict == REPRODUCED and "+0.30 points" in spread.why  # its margin, said
-    assert claims.monte_carlo(ratios, neighbourhood=0.03).verdict == NOT_REPRODUCED
-    assert claims.monte_carlo(ratios * 4 + [0.06], neighbourhood=0.05).verdict == CAVEAT
-    assert claims.monte_carlo(ratios + [NAN]).verdict == NOT_MEASURED
-    assert claims.monte_carlo([]).verdict == NOT_MEASURED
     assert claims.lockstep(3e-5).verdict == REPRODUCED
     assert claims.lockstep(3e-5, agrees=1e-5).verdict == CAVEAT
     assert claims.lockstep(0.5).verdict == NOT_REPRODUCED
@@ -154,22 +147,23 @@ def test_payload_spread_and_lockstep_follow_their_thresholds():
 
 
 def test_mu1_joint7_and_table1_rules_follow_their_figures():
-    assert claims.mu1_value(2.7778, 2.7778).verdict == REPRODUCED
-    assert claims.mu1_value(2.0408, 2.0408).verdict == NOT_REPRODUCED  # zeta = 0.3
-    assert claims.mu1_value(NAN, 2.7778).verdict == NOT_MEASURED
-    judged = claims.joint7_oscillation(0.062, 0.1, (0.002, 0.001), "right_w2")
+    assert figure_claims.mu1_value(2.7778, 2.7778).verdict == REPRODUCED
+    assert figure_claims.mu1_value(2.0408, 2.0408).verdict == NOT_REPRODUCED  # zeta = 0.3
+    assert figure_claims.mu1_value(NAN, 2.7778).verdict == NOT_MEASURED
+    judged = figure_claims.joint7_oscillation(0.062, 0.1, (0.002, 0.001), "right_w2")
     assert judged.verdict == CAVEAT and "62.4 %" not in judged.why and "62.0 %" in judged.why
-    assert claims.joint7_oscillation(0.09, 0.1, (0.002,), "right_w2").verdict == REPRODUCED
-    _flips(judged, claims.joint7_oscillation(0.062, 0.1, (0.002,), "right_w2", closely=0.5))
-    assert claims.joint7_oscillation(0.01, 0.1, (0.05,), "right_w2").verdict == NOT_REPRODUCED
-    assert claims.joint7_oscillation(NAN, 0.1, (0.05,), "x").verdict == NOT_MEASURED
+    oscillation = figure_claims.joint7_oscillation
+    assert oscillation(0.09, 0.1, (0.002,), "right_w2").verdict == REPRODUCED
+    _flips(judged, oscillation(0.062, 0.1, (0.002,), "right_w2", closely=0.5))
+    assert oscillation(0.01, 0.1, (0.05,), "right_w2").verdict == NOT_REPRODUCED
+    assert figure_claims.joint7_oscillation(NAN, 0.1, (0.05,), "x").verdict == NOT_MEASURED
     lengths = {"a1": 0.0, "d3": 0.07, "d7": -7.275}
     angles = {"alpha1": 0.0, "theta_offset2": 0.0}
-    assert claims.table1(lengths, angles).verdict == CAVEAT
-    assert claims.table1({**lengths, "d7": 0.2}, angles).verdict == REPRODUCED
-    assert claims.table1({**lengths, "a3": 5.0}, angles).verdict == NOT_REPRODUCED
-    assert claims.table1(lengths, {**angles, "alpha4": 1.0}).verdict == NOT_REPRODUCED
-    assert claims.table1({}, angles).verdict == NOT_MEASURED
+    assert figure_claims.table1(lengths, angles).verdict == CAVEAT
+    assert figure_claims.table1({**lengths, "d7": 0.2}, angles).verdict == REPRODUCED
+    assert figure_claims.table1({**lengths, "a3": 5.0}, angles).verdict == NOT_REPRODUCED
+    assert figure_claims.table1(lengths, {**angles, "alpha4": 1.0}).verdict == NOT_REPRODUCED
+    assert figure_claims.table1({}, angles).verdict == NOT_MEASURED
 
 
 def test_a_baseline_comparison_says_what_the_law_buys_or_that_it_buys_nothing():
@@ -310,3 +304,16 @@ def test_the_report_renders_in_a_headless_browser(browser, quick_report, tmp_pat
     images = re.search(r'data-images="(\d+)"', dom)
     assert images and int(images.group(1)) == len(widths) >= 4, dom[-500:]
     assert all(width > 100 for width in widths), widths  # every figure decoded
+
+
+def test_the_monte_carlo_judges_settling_whatever_the_start():
+    offsets = [5.0, 10.0, 20.0, 40.0]
+    assert claims.monte_carlo([0.1, 0.15, 0.12, 0.18], offsets).verdict == REPRODUCED
+    flat = claims.monte_carlo([1.5, 0.9, 1.6, 1.2], offsets)  # r ~ 0: does not grow
+    assert flat.verdict == CAVEAT and "independent of the start" in flat.why
+    grows = claims.monte_carlo([0.3, 0.6, 1.2, 1.9], offsets)
+    assert grows.verdict == NOT_REPRODUCED and "grows with the start" in grows.why
+    large = claims.monte_carlo([2.5, 2.1, 2.6, 2.2], offsets)  # above 5 % of 40 deg
+    assert large.verdict == NOT_REPRODUCED and "2.00 deg" in large.why
+    assert claims.monte_carlo([1.5, NAN, 1.6, 1.2], offsets).verdict == NOT_MEASURED
+    assert claims.monte_carlo([], []).verdict == NOT_MEASURED

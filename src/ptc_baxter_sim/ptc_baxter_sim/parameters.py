@@ -59,6 +59,8 @@ PARAMETERS = realtime.PARAMETERS + (
     ParameterSpec("disturbance_frequency_rad_s", 5.0, "w of D(t), rad/s", 0.0, 1e4,
                   read_only=True),
     ParameterSpec("disturbance_bias_nm", 0.0, "b of D(t), Nm", -100.0, 100.0, read_only=True),
+    ParameterSpec("disturbance_phase_rad", 0.0, "phase phi of D(t) = a sin(w t + phi) + b, rad",
+                  -10.0, 10.0, read_only=True),
     ParameterSpec("mass_scale", 1.0, "plant links' mass and inertia x this", 0.1, 10.0,
                   read_only=True),
     ParameterSpec("rotor_inertia_kg_m2", 0.0, "rotor inertia added to every joint, kg m^2",
@@ -166,7 +168,7 @@ LIMITS = Limits((
 def disturbance(values: dict[str, Any]) -> Disturbance:
     """D(t) of the parameter values."""
     return Disturbance(values["disturbance_amplitude_nm"], values["disturbance_frequency_rad_s"],
-                       values["disturbance_bias_nm"])
+                       values["disturbance_bias_nm"], values["disturbance_phase_rad"])
 
 
 def plant_model(values: dict[str, Any]) -> ArmModel:
@@ -181,6 +183,7 @@ def plant_values(applied: Disturbance, mismatch: ModelMismatch) -> dict[str, Any
     return {"disturbance_amplitude_nm": applied.amplitude_nm,
             "disturbance_frequency_rad_s": applied.frequency_rad_s,
             "disturbance_bias_nm": applied.bias_nm,
+            "disturbance_phase_rad": applied.phase_rad,
             "mass_scale": mismatch.mass_scale,
             "rotor_inertia_kg_m2": mismatch.rotor_inertia_kg_m2,
             "coulomb_friction_nm": mismatch.coulomb_friction_nm}

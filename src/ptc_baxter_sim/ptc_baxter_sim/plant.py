@@ -22,20 +22,26 @@ from ptc_msgs_util.arm_model import ArmModel
 
 @dataclass(frozen=True)
 class Disturbance:
-    """D(t) = a sin(w t) + b on every joint, Nm (paper Sec. 6: a = 0.1, w = 5, b = 0 or 0.05)."""
+    """D(t) = a sin(w t + phi) + b on every joint, Nm.
+
+    The paper's Sec. 6: a = 0.1, w = 5, b = 0 or 0.05, phi = 0; a sweep may vary phi (the
+    disturbance's phase at the task's start, rad).
+    """
 
     amplitude_nm: float = 0.1
     frequency_rad_s: float = 5.0
     bias_nm: float = 0.0
+    phase_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("amplitude_nm", "frequency_rad_s", "bias_nm"):
+        for name in ("amplitude_nm", "frequency_rad_s", "bias_nm", "phase_rad"):
             if not math.isfinite(getattr(self, name)):
                 raise PlantSetupError(f"{name} must be finite, got {getattr(self, name)}")
 
     def at(self, t_s: float) -> float:
         """D_i(t), the same on every joint, Nm."""
-        return self.amplitude_nm * math.sin(self.frequency_rad_s * t_s) + self.bias_nm
+        return self.amplitude_nm * math.sin(self.frequency_rad_s * t_s + self.phase_rad) + \
+            self.bias_nm
 
 
 NO_DISTURBANCE = Disturbance(0.0, 0.0, 0.0)
@@ -51,10 +57,12 @@ class DisturbanceColumns:
         self.amplitude_nm = column("amplitude_nm")
         self.frequency_rad_s = column("frequency_rad_s")
         self.bias_nm = column("bias_nm")
+        self.phase_rad = column("phase_rad")
 
     def at(self, t_s: float) -> np.ndarray:
         """D_b(t) of :meth:`Disturbance.at` for every arm (numpy's sin equals math.sin)."""
-        return self.amplitude_nm * np.sin(self.frequency_rad_s * t_s) + self.bias_nm
+        return self.amplitude_nm * np.sin(self.frequency_rad_s * t_s + self.phase_rad) + \
+            self.bias_nm
 
 
 def rk4_step(stages, q: np.ndarray, v: np.ndarray, dt: float, drives, a1=None):

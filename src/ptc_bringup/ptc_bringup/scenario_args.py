@@ -29,7 +29,8 @@ _DISTURBANCE = Disturbance()
 FIELD_FLAGS = {
     "terminal_time_s": "--terminal-time", "k_plus_theta": "--k-theta", "eta": "--eta",
     "alpha": "--alpha", "zeta": "--zeta", "amplitude_nm": "--amplitude",
-    "frequency_rad_s": "--frequency", "bias_nm": "--bias", "mass_scale": "--mass-scale",
+    "frequency_rad_s": "--frequency", "bias_nm": "--bias", "phase_rad": "--phase",
+    "mass_scale": "--mass-scale",
     "rotor_inertia_kg_m2": "--rotor-inertia", "coulomb_friction_nm": "--coulomb",
     "payload_mass_kg": "--payload-kg", "initial_offset_deg": "--offset-deg", "dt_s": "--dt",
     "delay_ticks": "--delay-ticks", "duration_s": "--duration", "samples": "--samples",
@@ -81,6 +82,8 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, offline: bool = True
                        metavar="RAD_S", help="disturbance frequency w")
     plant.add_argument("--bias", type=float, default=_DISTURBANCE.bias_nm, metavar="NM",
                        help="disturbance bias b (the paper's second case: 0.05)")
+    plant.add_argument("--phase", type=float, default=_DISTURBANCE.phase_rad, metavar="RAD",
+                       help="disturbance phase phi of a sin(w t + phi) + b (default 0)")
     plant.add_argument("--mass-scale", type=float, default=1.0,
                        help="plant link masses and inertias x this (model mismatch)")
     plant.add_argument("--rotor-inertia", type=float, default=0.0, metavar="KG_M2",
@@ -118,7 +121,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         alpha=args.alpha, zeta=args.zeta, schedule=GainSchedule(args.gain_schedule))
     return Scenario(
         law=law,
-        disturbance=Disturbance(args.amplitude, args.frequency, args.bias),
+        disturbance=Disturbance(args.amplitude, args.frequency, args.bias, args.phase),
         mismatch=ModelMismatch(args.mass_scale, args.rotor_inertia, args.coulomb),
         initial_offset_deg=args.offset_deg,
         dt_s=getattr(args, "dt", 1e-3),

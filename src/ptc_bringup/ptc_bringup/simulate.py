@@ -82,7 +82,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"offline loop: T = {law.terminal_time_s} s, k+theta = {law.k_plus_theta}, "
           f"eta = {law.eta}, alpha = {law.alpha}, zeta = {law.zeta} ({law.schedule.value}), "
           f"offset {scenario.initial_offset_deg} deg, D = {scenario.disturbance.amplitude_nm} "
-          f"sin({scenario.disturbance.frequency_rad_s} t) + {scenario.disturbance.bias_nm} Nm, "
+          f"sin({scenario.disturbance.frequency_rad_s} t"
+          f"{f' + {scenario.disturbance.phase_rad:g}' if scenario.disturbance.phase_rad else ''})"
+          f" + {scenario.disturbance.bias_nm} Nm, "
           f"delay {scenario.delay_ticks} tick(s), dt = {scenario.dt_s * 1e3:g} ms")
     print(format_table(tracking))
     print(f"{summary['samples']} ticks in {result.wall_time_s:.2f} s: "

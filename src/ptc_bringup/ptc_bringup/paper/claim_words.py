@@ -33,8 +33,9 @@ ZETA_NEAR_ONE = 0.99
 #: An unknown payload carried well (the suite's rule): the error while carrying at most this
 #: many times the run's residual after zeta T without it.
 PAYLOAD_RESIDUAL_FACTOR = 2.0
-#: The Monte Carlo's weaker form: "in most runs", at least this share of them.
-MOST_RUNS_SHARE = 0.9
+#: The Monte Carlo's weaker form: the error at T "independent of the initial conditions":
+#: its correlation with the offset's size below this.
+INDEPENDENT_R = 0.5
 #: The paper's "as low as 2.78" (Sec. 6): mu1_bar^2 at its two decimals.
 PAPER_MU_BAR_SQUARED = 2.78
 #: "closely match" D's amplitude (Sec. 6, Fig. 6): within this share of it.
@@ -144,9 +145,11 @@ CLAIMS = {
     "monte_carlo_T": Claim(
         "the settling time is independent of the initial conditions and of the reference "
         "signal", "Abstract",
-        f"every run, whatever its T and start, reaches |e(T)| <= "
-        f"{100 * NEIGHBOURHOOD_RATIO:g} % of |e(0)|",
-        f"most runs do: at least {100 * MOST_RUNS_SHARE:g} % of them"),
+        f"every run, whatever its T, offset (size and direction) and disturbance phase, "
+        f"has every |e_i(T)| < {PAPER_RESIDUAL_DEG:g} deg",
+        f"independent of the start, not small: the largest |e_i(T)| does not grow with the "
+        f"offset (|r| < {INDEPENDENT_R:g}) and stays within {100 * NEIGHBOURHOOD_RATIO:g} % "
+        "of the largest offset"),
     "ros_lockstep_matches_offline": Claim(
         "(the suite's) the ROS 2 loop in lock-step gives the offline loop's numbers",
         "the paper's results come from a simulation and the robot",

@@ -19,14 +19,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ptc_bringup.paper.claim_words import (  # noqa: F401 - the rules' thresholds
     CLAIMS,
     CLOSELY_MATCH_SHARE,
     DH_AGREES_DEG,
     DH_AGREES_MM,
+    INDEPENDENT_R,
     LOCKSTEP_AGREES_DEG,
     LOCKSTEP_CLOSE_DEG,
-    MOST_RUNS_SHARE,
     NEIGHBOURHOOD_RATIO,
     PAPER_BIAS_NM,
     PAPER_MU_BAR_SQUARED,
@@ -300,27 +302,46 @@ def payload(mass_kg: float, carrying_deg: float, no_payload_deg: float,
                                                      f"{offset_deg:g} deg offset"))
 
 
-def monte_carlo(ratios_at_t: list[float], neighbourhood: float = NEIGHBOURHOOD_RATIO,
-                most: float = MOST_RUNS_SHARE) -> Verdict:
-    """Convergence whatever T and start: each run's |e(T)| / |e(0)|."""
-    if not ratios_at_t:
-        return Verdict(NOT_MEASURED, "no run")
-    finite = sorted(r for r in ratios_at_t if math.isfinite(r))
-    if len(finite) < len(ratios_at_t):
-        return Verdict(NOT_MEASURED, f"{len(ratios_at_t) - len(finite)} of {len(ratios_at_t)} "
-                                     "runs gave no |e(T)|: the claim is about every run")
-    worst = finite[-1]
-    within = sum(r <= neighbourhood for r in finite)
-    margin = (f"worst {_pct(worst)}, {100 * (neighbourhood - worst):+.2f} points from the "
-              f"{_pct(neighbourhood)} rule, median {_pct(finite[len(finite) // 2])}")
-    if within == len(finite):
-        return Verdict(REPRODUCED, f"all {len(finite)} runs within {_pct(neighbourhood)} "
-                                   f"({margin})")
-    if within >= most * len(finite):
-        return Verdict(CAVEAT, f"{within} of {len(finite)} runs within {_pct(neighbourhood)} "
-                               f"({margin}): most, not every")
-    return Verdict(NOT_REPRODUCED, f"{within} of {len(finite)} runs within "
-                                   f"{_pct(neighbourhood)} ({margin})")
+def monte_carlo(errors_at_t_deg: list[float], offsets_deg: list[float],
+                small_deg: float = PAPER_RESIDUAL_DEG, neighbourhood: float = NEIGHBOURHOOD_RATIO,
+                independent_r: float = INDEPENDENT_R) -> Verdict:
+    """Settling by T whatever T and start: each run's largest |e_i(T)| and offset, deg.
+
+    Reproduced: every run below the paper's small 0.2 deg.  Caveat (independent of the
+    start, not small): |e(T)| does not grow with the offset (correlation below
+    ``independent_r``) and stays within ``neighbourhood`` of the largest offset drawn.
+    """
+    if not errors_at_t_deg or len(offsets_deg) != len(errors_at_t_deg):
+        return Verdict(NOT_MEASURED, "no run, or runs without their offsets")
+    if missing := _unmeasured(errors_at_T=list(errors_at_t_deg), offsets=list(offsets_deg)):
+        return missing
+    worst = max(errors_at_t_deg)
+    at = errors_at_t_deg.index(worst)
+    r = _correlation(offsets_deg, errors_at_t_deg)
+    bound = neighbourhood * max(offsets_deg)
+    figures = (f"{len(errors_at_t_deg)} runs, offsets {min(offsets_deg):.0f}-"
+               f"{max(offsets_deg):.0f} deg: the largest |e_i(T)| is {worst:.3f} deg (a "
+               f"{offsets_deg[at]:.1f} deg start), median "
+               f"{sorted(errors_at_t_deg)[len(errors_at_t_deg) // 2]:.3f}; against the offset "
+               f"r = {r:+.2f}")
+    if worst < small_deg:
+        return Verdict(REPRODUCED, f"{figures}: every run below the paper's {small_deg:g} deg")
+    if abs(r) < independent_r and worst <= bound:
+        return Verdict(CAVEAT, f"{figures}: independent of the start (|r| < "
+                               f"{independent_r:g}, every run within {bound:.2f} deg = "
+                               f"{_pct(neighbourhood)} of the largest offset), but not the "
+                               f"paper's small {small_deg:g} deg")
+    return Verdict(NOT_REPRODUCED, f"{figures}: " + (
+        "it grows with the start" if abs(r) >= independent_r else
+        f"above {_pct(neighbourhood)} of the largest offset ({bound:.2f} deg)"))
+
+
+def _correlation(x_values: list[float], y_values: list[float]) -> float:
+    """Pearson's r of two samples (0 when either is constant)."""
+    x, y = (np.asarray(v, dtype=float) for v in (x_values, y_values))
+    if len(x) < 3 or x.std() == 0 or y.std() == 0:
+        return 0.0
+    return float(np.corrcoef(x, y)[0, 1])
 
 
 def lockstep(max_difference_deg: float, agrees: float = LOCKSTEP_AGREES_DEG,
@@ -336,59 +357,3 @@ def lockstep(max_difference_deg: float, agrees: float = LOCKSTEP_AGREES_DEG,
                                f"(<= {close:g} deg)")
     return Verdict(NOT_REPRODUCED, f"the ROS loop differs by {max_difference_deg:.3f} deg")
 
-
-def mu1_value(peak_mu: float, analytic_mu: float, paper_value: float = PAPER_MU_BAR_SQUARED
-              ) -> Verdict:
-    """The paper's "mu1_bar^2 ... as low as 2.78": the run's largest mu1^2 and (45)'s."""
-    if missing := _unmeasured(peak_mu1_squared=peak_mu, analytic=analytic_mu):
-        return missing
-    figures = (f"the run's largest mu1^2 is {peak_mu:.4f}, (1 / (1 - zeta))^2 is "
-               f"{analytic_mu:.4f}, the paper's {paper_value:g}")
-    if round(peak_mu, 2) == round(paper_value, 2) and math.isclose(peak_mu, analytic_mu,
-                                                                   rel_tol=1e-6):
-        return Verdict(REPRODUCED, f"{figures} (rule: equal at two decimals)")
-    return Verdict(NOT_REPRODUCED, f"{figures}: they differ")
-
-
-def joint7_oscillation(amplitude_nm: float, disturbance_nm: float,
-                       neighbour_amplitudes_nm: tuple[float, ...], joint: str,
-                       closely: float = CLOSELY_MATCH_SHARE) -> Verdict:
-    """Joint 7's torque oscillates like D: its amplitude at D's frequency, and the neighbours'."""
-    if missing := _unmeasured(amplitude=amplitude_nm, disturbance=disturbance_nm,
-                              neighbours=list(neighbour_amplitudes_nm)):
-        return missing
-    share = amplitude_nm / disturbance_nm if disturbance_nm > 0 else math.inf
-    largest_other = max(neighbour_amplitudes_nm)
-    figures = (f"{joint}'s torque after zeta T: {amplitude_nm:.3f} Nm at D's frequency "
-               f"({_pct(share)} of D's {disturbance_nm:g} Nm; peak to peak "
-               f"{2 * amplitude_nm:.3f} Nm), at most {largest_other:.3f} Nm at the "
-               "neighbouring frequencies")
-    dominant = amplitude_nm > largest_other
-    if dominant and abs(share - 1.0) <= closely:
-        return Verdict(REPRODUCED, f"{figures} (rule: within {_pct(closely)} of D's)")
-    if dominant:
-        return Verdict(CAVEAT, f"{figures}: the frequency is D's, the amplitude is not "
-                               f"within {_pct(closely)} of it")
-    return Verdict(NOT_REPRODUCED, f"{figures}: no oscillation at D's frequency stands out")
-
-
-def table1(length_diffs_mm: dict[str, float], angle_diffs_deg: dict[str, float],
-           tool: str = "d7", mm: float = DH_AGREES_MM, deg: float = DH_AGREES_DEG
-           ) -> Verdict:
-    """Table 1 against the URDF: per parameter (``a1``, ``d7``, ``alpha3``, ...) |difference|."""
-    if missing := _unmeasured(lengths=length_diffs_mm, angles=angle_diffs_deg):
-        return missing
-    off = {**{n: v for n, v in length_diffs_mm.items() if abs(v) > mm},
-           **{n: v for n, v in angle_diffs_deg.items() if abs(v) > deg}}
-    worst_length = max(length_diffs_mm, key=lambda n: abs(length_diffs_mm[n]))
-    figures = (f"largest length difference {length_diffs_mm[worst_length]:+.3f} mm "
-               f"({worst_length}), largest angle difference "
-               f"{max(abs(v) for v in angle_diffs_deg.values()):.3f} deg")
-    if not off:
-        return Verdict(REPRODUCED, f"{figures} (rule: <= {mm:g} mm, {deg:g} deg)")
-    if set(off) == {tool}:
-        rest = max((abs(v) for n, v in length_diffs_mm.items() if n != tool), default=0.0)
-        return Verdict(CAVEAT, f"{figures}: only the tool offset {tool} differs (the hand's "
-                               f"frame); every other length within {rest:.2f} mm")
-    return Verdict(NOT_REPRODUCED, f"{figures}: " + ", ".join(
-        f"{n} {v:+.3f}" for n, v in sorted(off.items())))

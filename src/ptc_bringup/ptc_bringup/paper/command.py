@@ -4,7 +4,8 @@ Runs the offline loop for both of the paper's disturbance cases (D = a sin(w t),
 same + 0.05 Nm, from the initial offset on every joint), the same over ROS 2 in lock-step
 (``ptc demo --lockstep``), Theorem 1's check (``check-gains``), the sampled-data limit of
 zeta at 100 Hz, 800 Hz and 1 kHz (``check-rate``), a mass-mismatch run, an unknown-payload
-run and a Monte Carlo sweep of T (``ptc sweep``'s engine, on Ray unless ``--workers 1``);
+run and a Monte Carlo sweep of T and the start (``ptc sweep``'s engine, on Ray unless
+``--workers 1``);
 then writes ``DIR/report.html`` (self-contained), ``DIR/report.md`` and ``DIR/claims.json``:
 one row per claim, what the paper says, what was measured, the command that measures it,
 and a verdict computed from the numbers (``ptc_bringup.paper.claims``).  The scenario flags
@@ -184,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
     gains = runs.theorem_gains(args, args.mass_scale, gain_samples)
     steps("check-rate at 100 Hz, 800 Hz and 1 kHz")
     limits, limits_command = runs.rate_limits(args, rate_samples)
-    steps(f"Monte Carlo sweep of T: {sweep_runs} runs, "
+    steps(f"Monte Carlo sweep of T and the start: {sweep_runs} runs, "
           f"{'in this process' if workers == 1 else 'on Ray'}")
     sweep_s = 1.5 * law.terminal_time_s + (0.5 if args.quick else 1.0)
     sweep = runs.monte_carlo(runs.monte_carlo_spec(args, sweep_runs, sweep_s), out / "sweep",
@@ -245,7 +246,8 @@ def _figures(out: Path, model, law, offline: dict, ros_runs: dict, exact, mismat
                 continue
             figures.append(Figure(files[file], f"{title}: {what}"))
     # error_ratios only: the sweep's other figures are against |e(0)|, the same in every run
-    figures += [Figure(path, "Monte Carlo sweep of T: |e(zeta T)| / |e(0)| and |e(T)| / |e(0)|")
+    figures += [Figure(path, "Monte Carlo sweep of T and the start: |e(zeta T)| / |e(0)| "
+                             "and |e(T)| / |e(0)|")
                 for path in sweep.figures if path.stem == "error_ratios"]
     return figures
 

@@ -253,9 +253,11 @@ def rate_limits(args: argparse.Namespace, samples: int) -> tuple[dict[float, flo
 
 
 def monte_carlo_spec(args: argparse.Namespace, samples: int, duration_s: float) -> dict:
-    """The sweep of T: uniform in [T/2, 3T/2], everything else the flags'.
+    """The sweep of T and of the start, everything else the flags'.
 
-    The offset is on every joint as in the paper, so the spread is the prescribed time's.
+    T uniform in [T/2, 3T/2]; the offset's size uniform in [offset/4, 2 offset] and its
+    direction uniform in the cube (each run's largest joint offset is its size; starts
+    outside the joint limits are drawn again); the disturbance's phase uniform in [0, 2 pi).
     """
     terminal = args.terminal_time
     fixed = {"offset_deg": args.offset_deg,
@@ -268,14 +270,26 @@ def monte_carlo_spec(args: argparse.Namespace, samples: int, duration_s: float) 
              "dt_s": args.dt, "duration_s": duration_s}
     if args.waypoints:
         fixed["waypoints"] = str(Path(args.waypoints).resolve())
+    fixed.pop("offset_deg")
     return {"seed": 0, "samples": samples, "fixed": fixed,
-            "random": {"terminal_time_s": {"uniform": [0.5 * terminal, 1.5 * terminal]}}}
+            "random": {"terminal_time_s": {"uniform": [0.5 * terminal, 1.5 * terminal]},
+                       "offset_deg": {"uniform": [0.25 * args.offset_deg, 2.0 * args.offset_deg]},
+                       "offset_direction": "random",
+                       "disturbance_phase_rad": {"uniform": [0.0, 2.0 * math.pi]}}}
 
 
 @dataclass(frozen=True)
 class SweepResult:
+    """The sweep's per-run figures.
+
+    The largest |e_i(T)| over the largest |e_i(0)|, T, the offset's size (deg) and the
+    largest |e_i(T)| (deg).
+    """
+
     ratios_at_t: list[float]
     terminal_times_s: list[float]
+    offsets_deg: list[float]
+    errors_at_t_deg: list[float]
     figures: list[Path]
     command: str
 
@@ -302,8 +316,10 @@ def monte_carlo(spec: dict, out_dir: Path, workers: int | None, figures: bool) -
         from ptc_bringup.sweep.figures import write_sweep_figures
 
         files = write_sweep_figures(table, out_dir / "figures")
-    ratios = [math.nan if v is None else float(v) for v in table.column("e_T_ratio").to_pylist()]
-    times = [float(v) for v in table.column("terminal_time_s").to_pylist()]
+    def column(name: str) -> list[float]:
+        return [math.nan if v is None else float(v) for v in table.column(name).to_pylist()]
+
     worker_flag = ["--workers", str(workers)] if workers else []
-    return SweepResult(ratios, times, files,
+    return SweepResult(column("e_joint_T_ratio"), column("terminal_time_s"),
+                       column("e_joint_0_max_deg"), column("e_joint_T_max_deg"), files,
                        command_line("sweep", spec_path, "-o", out_dir, *worker_flag))

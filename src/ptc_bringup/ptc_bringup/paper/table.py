@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ptc_bringup.paper import claims
+from ptc_bringup.paper import claims, figure_claims
 from ptc_bringup.paper.runs import CaseRun, GainsResult, SweepResult, largest_difference
 from ptc_msgs_util.metrics import largest_finite
 
@@ -173,13 +173,17 @@ def suite_rows(zeta: float, limits: dict[float, float], limits_command: str,
                            payload.torque_figures().saturated_share, offset_deg),
             payload.command, "suite"))
     finite = sorted(r for r in sweep.ratios_at_t if r == r)
+    offsets = [o for o in sweep.offsets_deg if o == o]
     spread = (f"{len(sweep.ratios_at_t)} runs, T in [{min(sweep.terminal_times_s):.2f}, "
-              f"{max(sweep.terminal_times_s):.2f}] s: |e(T)| / |e(0)| median "
-              f"{100 * finite[len(finite) // 2]:.2f} %, worst {100 * finite[-1]:.2f} %."
-              if finite else f"{len(sweep.ratios_at_t)} runs, none reached T.")
+              f"{max(sweep.terminal_times_s):.2f}] s, offsets {min(offsets):.1f}-"
+              f"{max(offsets):.1f} deg in random directions, random disturbance phase: largest "
+              f"|e_i(T)| / largest |e_i(0)| median {100 * finite[len(finite) // 2]:.2f} %, "
+              f"worst {100 * finite[-1]:.2f} %."
+              if finite and offsets else f"{len(sweep.ratios_at_t)} runs, none reached T.")
     rows.append(_row(
-        "monte_carlo_T", "The prescribed time holds whatever T", _quoted("monte_carlo_T"),
-        spread, claims.monte_carlo(sweep.ratios_at_t), sweep.command, "suite"))
+        "monte_carlo_T", "The prescribed time holds whatever T and start",
+        _quoted("monte_carlo_T"), spread,
+        claims.monte_carlo(sweep.errors_at_t_deg, sweep.offsets_deg), sweep.command, "suite"))
     if ros_pairs:
         difference = max(math.nan if ros is None else
                          largest_difference(ros.summary, offline.summary)
@@ -206,12 +210,12 @@ def check_rows(zero_mean: CaseRun, frequency_rad_s: float, dh, model) -> list[Ro
     mu = checks.mu1_peak(zero_mean.run)
     rows = [_row("mu1_bar_squared_2.78", "mu1_bar^2 is as low as 2.78",
                  _quoted("mu1_bar_squared_2.78"), mu.description + ".",
-                 claims.mu1_value(mu.peak_mu, mu.analytic_mu), zero_mean.command)]
+                 figure_claims.mu1_value(mu.peak_mu, mu.analytic_mu), zero_mean.command)]
     spectrum = checks.torque_spectrum_at(zero_mean.run, 7, frequency_rad_s, model=model)
     rows.append(_row(
         "joint7_torque_oscillation", "Joint 7's torque oscillates like the disturbance",
         _quoted("joint7_torque_oscillation"), spectrum.description + ".",
-        claims.joint7_oscillation(spectrum.amplitude_nm, spectrum.disturbance_amplitude_nm,
+        figure_claims.joint7_oscillation(spectrum.amplitude_nm, spectrum.disturbance_amplitude_nm,
                                   spectrum.neighbour_amplitudes_nm, spectrum.joint_name),
         zero_mean.command))
     if dh is not None:
@@ -221,7 +225,8 @@ def check_rows(zero_mean: CaseRun, frequency_rad_s: float, dh, model) -> list[Ro
                   for row in dh.rows for name in ("alpha", "theta_offset")}
         rows.append(_row("table1_matches_urdf", "Table 1's kinematics are the plant's",
                          _quoted("table1_matches_urdf"), dh.description + ".",
-                         claims.table1(lengths, angles), "ptc paper (Table 1 check)", "suite"))
+                         figure_claims.table1(lengths, angles), "ptc paper (Table 1 check)",
+                         "suite"))
     return rows
 
 

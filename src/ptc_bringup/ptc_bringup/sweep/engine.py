@@ -47,7 +47,8 @@ def run_row(inputs: RunInputs, result: BatchRun, band_deg: float) -> dict[str, A
     """One row of the table: the run's inputs and its summary figures.
 
     Errors in deg; ``e_norm_*``: |q - q_r| over the seven joints at t = 0, zeta T and T;
-    ``*_ratio``: those over |e(0)|; ``settling_time_s``: the slowest joint's (NaN if one
+    ``*_ratio``: those over |e(0)|; ``e_joint_*``: the largest joint's |e_i| at 0 and T, and
+    their ratio; ``settling_time_s``: the slowest joint's (NaN if one
     never settles in ``band_deg``); ``settling_time_norm_s``: from when |e(t)| stays inside
     ``band_deg``; ``peak_torque_ratio``: the largest peak |tau| / limit; ``problems``: why
     the run failed, ``; ``-separated (:func:`~ptc_bringup.run_checks.run_problems`; empty:
@@ -70,6 +71,15 @@ def run_row(inputs: RunInputs, result: BatchRun, band_deg: float) -> dict[str, A
     row["e_norm_T_deg"] = float(np.degrees(error_norm_at(run, terminal)))
     row["e_zeta_T_ratio"] = row["e_norm_zeta_T_deg"] / initial if initial else math.nan
     row["e_T_ratio"] = row["e_norm_T_deg"] / initial if initial else math.nan
+    # Per joint: the largest |e_i(T)| over the largest |e_i(0)| (a random direction leaves
+    # some joints a tiny offset: their own ratio would say nothing).
+    at_t = int(np.searchsorted(run.time_s, terminal - 1e-12))
+    largest_initial = float(np.degrees(np.abs(run.error[0]).max()))
+    row["e_joint_0_max_deg"] = largest_initial
+    row["e_joint_T_max_deg"] = float(np.degrees(np.abs(run.error[at_t]).max())) \
+        if at_t < run.num_samples else math.nan
+    row["e_joint_T_ratio"] = row["e_joint_T_max_deg"] / largest_initial if largest_initial \
+        else math.nan
     after_zeta = floats(summary.max_abs_error_after_zeta_t_deg)
     after_t = floats(summary.max_abs_error_after_t_deg)
     row["max_abs_error_after_zeta_T_deg"] = largest_finite(after_zeta)

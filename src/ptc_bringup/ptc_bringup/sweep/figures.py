@@ -124,7 +124,7 @@ def baseline_pairs(table) -> list[tuple[float, float]]:
 
 
 #: Columns of a row that are results, not inputs.
-OUTPUT_PREFIXES = ("e_norm_", "e_zeta_T", "e_T_", "max_abs_error", "settling", "peak_",
+OUTPUT_PREFIXES = ("e_norm_", "e_zeta_T", "e_T_", "e_joint_", "max_abs_error", "settling", "peak_",
                    "saturated", "max_torque", "plant_limit", "command_timeouts", "expired")
 
 
