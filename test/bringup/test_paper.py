@@ -254,7 +254,9 @@ def test_claims_json_has_the_schema_and_computed_verdicts(quick_report):
             "ros_lockstep_matches_offline"} <= ids
     html = (out / "report.html").read_text()
     assert "http://" not in html and "https://" not in html  # self-contained
-    for title in ("Against the controllers it should beat", "DH parameters) against the URDF"):
+    for title in ("Against the controllers it should beat", "DH parameters) against the URDF",
+                  "Per joint (the paper", "end-effector path (Fig. 3)",
+                  "joint trajectories (Fig. 4)", "command torques (Fig. 6)"):
         assert title in html, title  # the baselines' table and Table 1's, with their rows
     assert html.count("computed torque") >= 2 and html.count("right_w2") >= 2
     assert html.count("data:image/png;base64,") >= 4

@@ -26,7 +26,13 @@ from ptc_bringup.paper import baselines, runs
 from ptc_bringup.paper.checks import dh_check
 from ptc_bringup.paper.claims import PAPER_BIAS_NM, REPRODUCED
 from ptc_bringup.paper.report import Figure, Report, write_report
-from ptc_bringup.paper.table import check_rows, dh_table, paper_rows, suite_rows
+from ptc_bringup.paper.table import (
+    check_rows,
+    dh_table,
+    paper_rows,
+    per_joint_table,
+    suite_rows,
+)
 from ptc_bringup.scenario_args import add_scenario_arguments, prepare_run
 from ptc_msgs_util.gripper import GRIP
 
@@ -197,7 +203,8 @@ def run(args: argparse.Namespace) -> int:
     rows += suite_rows(law.zeta, limits, limits_command, 1.0 / args.dt, no_payload or zero,
                        payload, payload_kg, args.offset_deg, sweep, ros_pairs)
     rows += check_rows(zero, args.frequency, dh, model)
-    tables = [baselines.baseline_table(zero, baseline_runs, law.terminal_time_s,
+    tables = [per_joint_table(zero, offline["biased"], law.terminal_time_s, law.clip_time_s),
+              baselines.baseline_table(zero, baseline_runs, law.terminal_time_s,
                                        law.clip_time_s), dh_table(dh)]
     figures = _figures(out, model, law, offline, ros_runs, exact, mismatched, payload, sweep,
                        args.quick)
@@ -240,9 +247,12 @@ def _figures(out: Path, model, law, offline: dict, ros_runs: dict, exact, mismat
     for index, (title, overlay) in enumerate(sets.items()):
         files = {p.name: p for p in write_figures(overlay, out / "figures" / f"set{index}",
                                                   model, *marks)}
-        for file, what in (("fig5_errors.png", "tracking errors"),
-                           ("fig6_torques.png", "command torques"), ("mu1.png", "mu1(t)")):
-            if what == "mu1(t)" and title == "model error and payload":
+        for file, what in (("fig3_end_effector_path.png", "end-effector path (Fig. 3)"),
+                           ("fig4_joints.png", "joint trajectories (Fig. 4)"),
+                           ("fig5_errors.png", "tracking errors (Figs. 5, 7)"),
+                           ("fig6_torques.png", "command torques (Fig. 6)"),
+                           ("mu1.png", "mu1(t)")):
+            if title == "model error and payload" and file != "fig5_errors.png":
                 continue
             figures.append(Figure(files[file], f"{title}: {what}"))
     # error_ratios only: the sweep's other figures are against |e(0)|, the same in every run

@@ -13,7 +13,7 @@ import numpy as np
 
 from ptc_bringup.paper import claims, figure_claims
 from ptc_bringup.paper.runs import CaseRun, GainsResult, SweepResult, largest_difference
-from ptc_msgs_util.metrics import largest_finite
+from ptc_msgs_util.metrics import largest_finite, max_abs_after
 
 #: The keys of each object of ``claims.json``, in order.
 CLAIM_KEYS = ("id", "claim", "paper", "measured", "verdict", "command")
@@ -242,3 +242,32 @@ def dh_table(dh) -> Table:
                   "theta offset, deg", "FK origin error, mm"), rows,
                  [f"{dh.description} (URDF {dh.urdf_path}, tool frame {dh.tool_frame}, "
                   f"{dh.configurations} random configurations)."])
+
+
+def per_joint_table(zero_mean: CaseRun, biased: CaseRun, terminal_time_s: float,
+                    clip_time_s: float) -> Table:
+    """Per joint: |e_i(T)|, max |e_i| from the paper's 2.5 s and after zeta T, peak |tau|."""
+    start = claims.residual_start_s(terminal_time_s)
+    rows = []
+    at_t = [case.joint_errors_at(terminal_time_s) for case in (zero_mean, biased)]
+    after = {}
+    for case in (zero_mean, biased):
+        for t in (start, clip_time_s):
+            after[(case.label, t)] = max_abs_after(case.run.time_s, np.degrees(case.run.error),
+                                                   t - 1e-12)
+    limits = zero_mean.summary.torque_limit_nm
+    for j, joint in enumerate(zero_mean.run.joint_names):
+        def cell(value) -> str:
+            return "n/a" if value is None or not math.isfinite(value) else f"{value:.3f}"
+
+        rows.append((joint, f"{at_t[0].initial_deg[j]:.1f}", cell(at_t[0].at_deg[j]),
+                     cell(at_t[1].at_deg[j]), cell(after[(zero_mean.label, start)][j]),
+                     cell(after[(zero_mean.label, clip_time_s)][j]),
+                     cell(after[(biased.label, clip_time_s)][j]),
+                     f"{100 * zero_mean.summary.peak_abs_torque_nm[j] / limits[j]:.1f}"))
+    return Table("Per joint (the paper's Figs. 5-7 in numbers)",
+                 ("joint", "|e_i(0)|, deg", "|e_i(T)|, deg", "|e_i(T)| biased",
+                  f"max |e_i| from {start:g} s", "max |e_i| after zeta T",
+                  "max |e_i| after zeta T, biased", "peak |tau|, % of limit"), rows,
+                 [f"zero mean: {zero_mean.label}; biased: {biased.label}; the paper's small: "
+                  f"{claims.PAPER_RESIDUAL_DEG:g} deg."])
