@@ -246,6 +246,10 @@ def test_claims_json_has_the_schema_and_computed_verdicts(quick_report):
     ids = {row["id"] for row in rows}
     stored = json.loads((DOCS / "paper-claims.json").read_text())
     assert [row["id"] for row in rows] == [row["id"] for row in stored]  # the same rows
+    # The cheaper run's verdicts are the full run's (docs/paper-claims.json): the rules are
+    # fed the same kinds of figures from the same runs; a change that parts them shows here.
+    assert {row["id"]: row["verdict"] for row in rows} == \
+        {row["id"]: row["verdict"] for row in stored}
     for row in rows:  # each row judged by its own claim's rule
         assert claims.CLAIMS[row["id"]].quote in row["paper"], row["id"]
     assert {"convergence_by_T", "disturbances_rejected", "torques_bounded_smooth",

@@ -136,9 +136,15 @@ def error_norm_figure(clipped: CaseRun, cases: list[tuple[str, CaseRun]], path: 
     import matplotlib.pyplot as plt
 
     figure, axis = plt.subplots(figsize=(8, 4.5))
-    for label, case in [("clipped (the paper's)", clipped), *cases]:
+    # The clipped law last, dashed: it is the unclipped law before zeta T and the held-gain
+    # PD after, so it lies on one of them everywhere.
+    for label, case in [*cases, ("clipped (the paper's)", clipped)]:
         norm = np.degrees(np.linalg.norm(case.run.error, axis=1))
-        axis.semilogy(case.run.time_s, np.maximum(norm, 1e-4), label=label, linewidth=1.2)
+        clipped_law = case is clipped
+        axis.semilogy(case.run.time_s, np.maximum(norm, 1e-4), label=label,
+                      linewidth=1.0 if clipped_law else 1.4,
+                      linestyle="--" if clipped_law else "-",
+                      color="black" if clipped_law else None)
     for mark, name in ((clip_time_s, "zeta T"), (terminal_time_s, "T")):
         axis.axvline(mark, color="grey", linestyle="--", linewidth=0.8)
         axis.text(mark, axis.get_ylim()[1], f" {name}", va="top", fontsize=8)
@@ -147,6 +153,41 @@ def error_norm_figure(clipped: CaseRun, cases: list[tuple[str, CaseRun]], path: 
     axis.set_title("The clipped law against its baselines, same scenario")
     axis.legend(fontsize=8)
     axis.grid(True, which="both", alpha=0.3)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+    return path
+
+
+def torque_spectrum_figure(case: CaseRun, joint_index: int, start_s: float,
+                           frequency_rad_s: float, path: Path) -> Path:
+    """A joint's command torque amplitude spectrum after ``start_s``, D's frequency marked.
+
+    Hann-windowed, the task's slow part (a cubic) removed: what Fig. 6's joint-7
+    oscillation is made of.
+    """
+    import matplotlib.pyplot as plt
+
+    after = case.run.time_s >= start_s - 1e-12
+    t = case.run.time_s[after]
+    tau = case.run.command_torque[after, joint_index]
+    figure, axis = plt.subplots(figsize=(8, 4))
+    if len(t) > 16:
+        tau = tau - np.polyval(np.polyfit(t - t[0], tau, 3), t - t[0])  # the task's slow part
+        window = np.hanning(len(t))
+        spectrum = np.abs(np.fft.rfft(tau * window)) * 2.0 / window.sum()
+        omega = 2.0 * np.pi * np.fft.rfftfreq(len(t), float(np.median(np.diff(t))))
+        shown = omega <= 4.0 * frequency_rad_s
+        axis.plot(omega[shown], spectrum[shown], linewidth=1.2)
+    axis.axvline(frequency_rad_s, color="tab:red", linestyle="--", linewidth=0.9,
+                 label=f"D's {frequency_rad_s:g} rad/s")
+    axis.set_xlabel("omega, rad/s")
+    axis.set_ylabel("amplitude, Nm")
+    axis.set_title(f"{case.run.joint_names[joint_index]}'s command torque after zeta T: "
+                   "amplitude spectrum")
+    axis.legend(fontsize=8)
+    axis.grid(True, alpha=0.3)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.tight_layout()
     figure.savefig(path, dpi=100)

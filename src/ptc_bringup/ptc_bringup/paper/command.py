@@ -211,6 +211,10 @@ def run(args: argparse.Namespace) -> int:
     figures.append(Figure(baselines.error_norm_figure(
         zero, baseline_runs, out / "figures" / "baselines.png", law.terminal_time_s,
         law.clip_time_s), "the clipped law against its baselines: |e(t)| over the joints"))
+    figures.append(Figure(baselines.torque_spectrum_figure(
+        zero, len(zero.run.joint_names) - 1, law.clip_time_s, args.frequency,
+        out / "figures" / "joint7_spectrum.png"),
+        "joint 7's command torque after zeta T: its spectrum, D's frequency marked (Fig. 6)"))
     notes = _notes(args, offline_s, ros_s, ros_ok, ros_pairs, grips, rows)
     flags = " ".join(runs.scenario_argv(args)) or "none (the paper's parameters)"
     scenario_line = (f"T = {law.terminal_time_s:g} s, k + theta = {law.k_plus_theta:g}, eta = "
