@@ -333,7 +333,8 @@ def monte_carlo(errors_at_t_deg: list[float], offsets_deg: list[float],
                                f"paper's small {small_deg:g} deg")
     return Verdict(NOT_REPRODUCED, f"{figures}: " + (
         "it grows with the start" if abs(r) >= independent_r else
-        f"above {_pct(neighbourhood)} of the largest offset ({bound:.2f} deg)"))
+        f"above {_pct(neighbourhood)} of the largest offset ({bound:.2f} deg; the worst run "
+        f"{worst - bound:+.2f} deg from it)"))
 
 
 def _correlation(x_values: list[float], y_values: list[float]) -> float:
