@@ -165,3 +165,30 @@ def test_nan_or_empty_inputs_are_not_measured(model):
     assert not short.measured and short.description.startswith("not measured")
     with pytest.raises(ValueError, match="1..7"):
         torque_spectrum_at(synthetic_run(t, np.sin(5.0 * t)), 0)
+
+
+def test_the_monte_carlos_random_tasks_are_admissible_variants_of_the_built_in(tmp_path):
+    import argparse
+
+    from ptc_bringup.paper import runs
+    from ptc_msgs_util.arm_model import ArmModel
+    from ptc_trajectory.pick_and_place import check_admissible, pick_and_place_task
+    from ptc_trajectory.waypoints import load_task
+
+    paths = runs.random_tasks(tmp_path, 2, seed=3)
+    built_in = pick_and_place_task()
+    model = ArmModel()
+    for path in paths:
+        task = load_task(path)
+        assert not check_admissible(task.reference, model).problems(0.8)
+        assert [e.time_s for e in task.gripper_events] == \
+            [e.time_s for e in built_in.gripper_events]
+        moved = np.abs(task.reference.sample(3.0).position
+                       - built_in.reference.sample(3.0).position)
+        assert 0 < moved.max() <= runs.TASK_SPREAD_RAD + 1e-9
+    assert paths[0].read_text() != paths[1].read_text()
+    args = runs.scenario_parser().parse_args([])
+    spec = runs.monte_carlo_spec(argparse.Namespace(**vars(args)), 4, 8.0, paths)
+    assert spec["random"]["waypoints"] == {"choice": ["pick-and-place", *map(str, paths)]}
+    assert {"offset_deg", "offset_direction", "disturbance_phase_rad", "terminal_time_s"} <= \
+        set(spec["random"])

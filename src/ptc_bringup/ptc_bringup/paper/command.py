@@ -194,8 +194,9 @@ def run(args: argparse.Namespace) -> int:
     steps(f"Monte Carlo sweep of T and the start: {sweep_runs} runs, "
           f"{'in this process' if workers == 1 else 'on Ray'}")
     sweep_s = 1.5 * law.terminal_time_s + (0.5 if args.quick else 1.0)
-    sweep = runs.monte_carlo(runs.monte_carlo_spec(args, sweep_runs, sweep_s), out / "sweep",
-                             workers, True)
+    tasks = runs.random_tasks(out / "sweep" / "tasks", 1 if args.quick else 3)
+    sweep = runs.monte_carlo(runs.monte_carlo_spec(args, sweep_runs, sweep_s, tasks),
+                             out / "sweep", workers, True)
 
     steps("figures and the report")
     rows = paper_rows(zero, offline["biased"], free, gains, mismatched, scale,

@@ -23,6 +23,7 @@ import yaml
 
 from ptc_bringup.check_rate import inertia_scales
 from ptc_bringup.demo import command as demo
+from ptc_bringup.errors import PaperCheckError
 from ptc_bringup.offline_loop import Scenario, run_offline
 from ptc_bringup.paper.claims import JointErrors, TorqueFigures
 from ptc_bringup.scenario_args import add_scenario_arguments, gain_params
@@ -252,12 +253,70 @@ def rate_limits(args: argparse.Namespace, samples: int) -> tuple[dict[float, flo
     return limits, command_line("check-rate", *periods, *extra)
 
 
-def monte_carlo_spec(args: argparse.Namespace, samples: int, duration_s: float) -> dict:
+#: Random tasks of the Monte Carlo: each distinct posture of the built-in pick-and-place
+#: moved by up to this on every joint, rad (the timing and the gripper events kept).
+TASK_SPREAD_RAD = 0.15
+#: Draws of a random task before giving up on one (a posture out of range or past 80 % of a
+#: torque limit is drawn again).
+TASK_REDRAWS = 200
+
+
+def random_tasks(out_dir: Path, count: int, seed: int = 0,
+                 spread_rad: float = TASK_SPREAD_RAD) -> list[Path]:
+    """``count`` admissible variants of the built-in task, written as waypoint files.
+
+    Each distinct posture moved uniformly by up to ``spread_rad`` on every joint, inside the
+    joint limits; a task is kept when its reference stays in range, under the velocity
+    limits and within 80 % of every torque limit (the trajectory node's own rule).
+    """
+    from ptc_msgs_util.gripper import GRIP, RELEASE
+    from ptc_trajectory.pick_and_place import (
+        PICK_AND_PLACE_GRIPPER_EVENTS,
+        PICK_AND_PLACE_WAYPOINTS,
+        check_admissible,
+    )
+    from ptc_trajectory.waypoints import parse_task
+
+    model = ArmModel()
+    rng = np.random.default_rng(seed)
+    postures = list(dict.fromkeys(tuple(q) for _, _, q in PICK_AND_PLACE_WAYPOINTS))
+    events = {event.time_s: event.action for event in PICK_AND_PLACE_GRIPPER_EVENTS}
+    names = {GRIP: "grip", RELEASE: "release"}
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for k in range(count):
+        for _ in range(TASK_REDRAWS):
+            moved = {q: np.clip(np.asarray(q) + rng.uniform(-spread_rad, spread_rad, 7),
+                                model.position_lower + 0.05, model.position_upper - 0.05)
+                     for q in postures}
+            lines = [f"joints: {list(model.joint_names)}", "waypoints:"]
+            for _, t_s, q in PICK_AND_PLACE_WAYPOINTS:
+                grip = f", gripper: {names[events[t_s]]}" if t_s in events else ""
+                values = ", ".join(f"{x:.6f}" for x in moved[tuple(q)])
+                lines.append(f"  - {{t: {t_s:g}, q: [{values}]{grip}}}")
+            text = "\n".join(lines) + "\n"
+            task = parse_task(text, f"random task {k}", model)
+            if not check_admissible(task.reference, model).problems(0.8):
+                break
+        else:
+            raise PaperCheckError(f"no admissible random task in {TASK_REDRAWS} draws")
+        path = out_dir / f"task_{k}.yaml"
+        path.write_text(f"# ptc paper's random task {k} (seed {seed}): the built-in "
+                        f"pick-and-place, each posture moved by up to {spread_rad:g} rad\n"
+                        + text, encoding="utf-8")
+        paths.append(path)
+    return paths
+
+
+def monte_carlo_spec(args: argparse.Namespace, samples: int, duration_s: float,
+                     tasks: list[Path] | None = None) -> dict:
     """The sweep of T and of the start, everything else the flags'.
 
     T uniform in [T/2, 3T/2]; the offset's size uniform in [offset/4, 2 offset] and its
     direction uniform in the cube (each run's largest joint offset is its size; starts
-    outside the joint limits are drawn again); the disturbance's phase uniform in [0, 2 pi).
+    outside the joint limits are drawn again); the disturbance's phase uniform in [0, 2 pi);
+    the task a choice of the built-in and ``tasks`` (:func:`random_tasks`), unless the flags
+    name one.
     """
     terminal = args.terminal_time
     fixed = {"offset_deg": args.offset_deg,
@@ -275,7 +334,9 @@ def monte_carlo_spec(args: argparse.Namespace, samples: int, duration_s: float) 
             "random": {"terminal_time_s": {"uniform": [0.5 * terminal, 1.5 * terminal]},
                        "offset_deg": {"uniform": [0.25 * args.offset_deg, 2.0 * args.offset_deg]},
                        "offset_direction": "random",
-                       "disturbance_phase_rad": {"uniform": [0.0, 2.0 * math.pi]}}}
+                       "disturbance_phase_rad": {"uniform": [0.0, 2.0 * math.pi]},
+                       **({"waypoints": {"choice": ["pick-and-place", *map(str, tasks)]}}
+                          if tasks and not args.waypoints else {})}}
 
 
 @dataclass(frozen=True)
@@ -290,6 +351,7 @@ class SweepResult:
     terminal_times_s: list[float]
     offsets_deg: list[float]
     errors_at_t_deg: list[float]
+    tasks: list[str]
     figures: list[Path]
     command: str
 
@@ -321,5 +383,6 @@ def monte_carlo(spec: dict, out_dir: Path, workers: int | None, figures: bool) -
 
     worker_flag = ["--workers", str(workers)] if workers else []
     return SweepResult(column("e_joint_T_ratio"), column("terminal_time_s"),
-                       column("e_joint_0_max_deg"), column("e_joint_T_max_deg"), files,
+                       column("e_joint_0_max_deg"), column("e_joint_T_max_deg"),
+                       [str(v) for v in table.column("waypoints").to_pylist()], files,
                        command_line("sweep", spec_path, "-o", out_dir, *worker_flag))

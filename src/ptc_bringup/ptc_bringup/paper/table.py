@@ -176,7 +176,8 @@ def suite_rows(zeta: float, limits: dict[float, float], limits_command: str,
     offsets = [o for o in sweep.offsets_deg if o == o]
     spread = (f"{len(sweep.ratios_at_t)} runs, T in [{min(sweep.terminal_times_s):.2f}, "
               f"{max(sweep.terminal_times_s):.2f}] s, offsets {min(offsets):.1f}-"
-              f"{max(offsets):.1f} deg in random directions, random disturbance phase: largest "
+              f"{max(offsets):.1f} deg in random directions, random disturbance phase, "
+              f"{len(set(sweep.tasks))} task(s): largest "
               f"|e_i(T)| / largest |e_i(0)| median {100 * finite[len(finite) // 2]:.2f} %, "
               f"worst {100 * finite[-1]:.2f} %."
               if finite and offsets else f"{len(sweep.ratios_at_t)} runs, none reached T.")
