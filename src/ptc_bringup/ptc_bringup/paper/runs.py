@@ -106,14 +106,6 @@ class CaseRun:
         step = worst(np.asarray(s.max_torque_step_nm, dtype=float) / limit)
         return TorqueFigures(*peak, *saturated, *step)
 
-    def shares(self) -> tuple[float, float, float]:
-        """Peak |tau|, saturated share, largest step: worst joint, as shares of the limit."""
-        s = self.summary
-        limit = np.asarray(s.torque_limit_nm)
-        return (float(np.nanmax(np.asarray(s.peak_abs_torque_nm) / limit)),
-                float(np.nanmax(s.saturated_fraction)),
-                float(np.nanmax(np.asarray(s.max_torque_step_nm) / limit)))
-
 
 def _norm_ratio_at(run: RunData, t_s: float) -> float:
     initial = error_norm_at(run, run.time_s[0])

@@ -97,7 +97,8 @@ def paper_rows(zero_mean: CaseRun, biased: CaseRun, disturbance_free: CaseRun,
     clip = zero_mean.summary.params["law"]["zeta"] * terminal_time_s
     res_zero, _ = zero_mean.worst_after(clip)
     res_bias, joint_bias = biased.worst_after(clip)
-    offsets = biased.mean_error_after(clip) - zero_mean.mean_error_after(clip)
+    mean_zero, mean_biased = zero_mean.mean_error_after(clip), biased.mean_error_after(clip)
+    offsets = mean_biased - mean_zero
     moved = int(np.nanargmax(np.abs(offsets))) if np.isfinite(offsets).any() else 0
     rows.append(_row(
         "disturbances_rejected", "Both disturbances rejected",
@@ -107,8 +108,7 @@ def paper_rows(zero_mean: CaseRun, biased: CaseRun, disturbance_free: CaseRun,
         f"deg, {res_bias:.2f} deg ({joint_bias}).",
         claims.disturbance_rejection(
             at_t[0].worst()[0], at_t[1].worst()[0], res_zero, res_bias,
-            float(zero_mean.mean_error_after(clip)[moved]),
-            float(biased.mean_error_after(clip)[moved]), zero_mean.run.joint_names[moved]),
+            float(mean_zero[moved]), float(mean_biased[moved]), zero_mean.run.joint_names[moved]),
         f"{zero_mean.command} ; {biased.command}"))
     torque = _combined([zero_mean, biased])
     rows.append(_row(
@@ -161,6 +161,7 @@ def suite_rows(zeta: float, limits: dict[float, float], limits_command: str,
         claims.sampled_zeta(zeta, limits, loop_rate_hz), limits_command, "suite")]
     if payload is not None:
         carrying = largest_finite(payload.summary.max_abs_error_carrying_deg or [])
+        saturated = payload.torque_figures().saturated_share
         clip = no_payload.summary.params["law"]["zeta"] * \
             no_payload.summary.params["law"]["terminal_time_s"]
         without, _ = no_payload.worst_after(clip)
@@ -168,9 +169,8 @@ def suite_rows(zeta: float, limits: dict[float, float], limits_command: str,
             "unknown_payload", f"An unknown {payload_kg:g} kg payload",
             _quoted("unknown_payload"),
             f"max |e| while carrying {carrying:.2f} deg; without payload, after zeta T, "
-            f"{without:.2f} deg; saturated {100 * payload.shares()[1]:.2f} %.",
-            claims.payload(payload_kg, carrying, without,
-                           payload.torque_figures().saturated_share, offset_deg),
+            f"{without:.2f} deg; saturated {100 * saturated:.2f} %.",
+            claims.payload(payload_kg, carrying, without, saturated, offset_deg),
             payload.command, "suite"))
     finite = sorted(r for r in sweep.ratios_at_t if r == r)
     offsets = [o for o in sweep.offsets_deg if o == o]
